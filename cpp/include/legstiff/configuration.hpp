@@ -1,0 +1,21 @@
+// Operations on the configuration space, quaternion-aware for the spatial floating base.
+#pragma once
+
+#include "legstiff/kinematics.hpp"
+
+namespace legstiff {
+
+using VectorRef = Eigen::Ref<VectorX>;
+
+// q_out = q (+) v: moves along v for unit time (SE(3) exponential on a free-flyer). q_out may alias q.
+void integrate(const Model& model, ConstVectorRef q, ConstVectorRef v, VectorRef q_out);
+// v_out = q1 (-) q0: the velocity that integrate() turns q0 into q1 with.
+void difference(const Model& model, ConstVectorRef q0, ConstVectorRef q1, VectorRef v_out);
+// Rescales the base quaternion to unit norm; a no-op without a spatial base.
+void normalize(const Model& model, VectorRef q);
+
+namespace detail {
+void integrate_unchecked(const Model& model, const double* q, const double* v, double* q_out);
+}  // namespace detail
+
+}  // namespace legstiff

@@ -1,0 +1,127 @@
+// The immutable description of a robot: a kinematic tree of rigid bodies, its joints and named frames.
+#pragma once
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "legstiff/spatial.hpp"
+
+namespace legstiff {
+
+enum class JointType {
+  Fixed,      // root only: the root body is welded to the world (nq = nv = 0)
+  Revolute,   // rotation about an axis of the joint frame (nq = nv = 1)
+  Prismatic,  // translation along an axis of the joint frame (nq = nv = 1)
+  Planar,     // root only: q = [x, y, theta] in the world xy plane, v = dq/dt (world frame)
+  FreeFlyer,  // root only: q = [p, quaternion x y z w], v = body-frame twist [v; w] (Pinocchio)
+};
+
+enum class FloatingBase { Fixed, Planar, Spatial };
+
+const char* to_string(JointType t);
+
+// Position limits apply to 1-dof joints; velocity and effort limits to every dof of the joint.
+struct JointLimits {
+  double lower = -std::numeric_limits<double>::infinity();     // position lower bound (rad or m)
+  double upper = std::numeric_limits<double>::infinity();      // position upper bound (rad or m)
+  double velocity = std::numeric_limits<double>::infinity();   // |dq/dt| bound (rad/s or m/s)
+  double effort = std::numeric_limits<double>::infinity();     // |tau| bound (N m or N)
+};
+
+// One body and the joint that connects it to its parent.
+struct Body {
+  std::string name;                    // body (link) name
+  std::string joint_name;              // name of the joint above this body
+  int parent = -1;                     // parent body index; -1 is the world
+  JointType joint_type = JointType::Fixed;
+  Vector3 axis = Vector3::UnitZ();     // revolute or prismatic axis, in the joint frame
+  SE3 placement;                       // joint frame in the parent body's frame at zero joint position
+  Inertia inertia;                     // in the body's frame, fixed children merged in
+  int idx_q = 0, idx_v = 0, nq = 0, nv = 0;
+};
+
+// A named operational frame rigidly attached to a body.
+struct Frame {
+  std::string name;
+  int body = 0;
+  SE3 placement;  // in the body's frame
+};
+
+class ModelBuilder;
+
+class Model {
+ public:
+  int nq() const { return nq_; }
+  int nv() const { return nv_; }
+  // Number of actuated velocity coordinates: every dof but the floating base's.
+  int na() const { return nv_ - root_nv(); }
+  int root_nv() const { return bodies_.empty() ? 0 : bodies_[0].nv; }
+  int root_nq() const { return bodies_.empty() ? 0 : bodies_[0].nq; }
+  FloatingBase floating_base() const { return floating_base_; }
+  int nbodies() const { return static_cast<int>(bodies_.size()); }
+  const std::vector<Body>& bodies() const { return bodies_; }
+  const std::vector<Frame>& frames() const { return frames_; }
+  const Vector3& gravity() const { return gravity_; }
+  const std::string& name() const { return name_; }
+
+  // Throws std::invalid_argument naming the frame when it does not exist.
+  int frame_id(const std::string& name) const;
+  bool has_frame(const std::string& name) const;
+  std::vector<std::string> frame_names() const;
+  // The joints in the order of their coordinates in q and v, the floating base first
+  // (a welded root has no coordinates and is not listed).
+  std::vector<std::string> joint_names() const;
+  // Names of the actuated joints, in the order of the columns of the selector B.
+  std::vector<std::string> actuated_joint_names() const;
+
+  // Per-coordinate limits; the floating base's entries are unbounded.
+  const VectorX& lower_position_limit() const { return lower_; }      // size nq
+  const VectorX& upper_position_limit() const { return upper_; }      // size nq
+  const VectorX& velocity_limit() const { return velocity_limit_; }   // size nv
+  const VectorX& effort_limit() const { return effort_limit_; }       // size nv
+
+  // Zero joint positions, identity base orientation.
+  VectorX neutral() const;
+  // Total mass of the robot (kg).
+  double total_mass() const { return total_mass_; }
+
+ private:
+  friend class ModelBuilder;
+  std::string name_;
+  FloatingBase floating_base_ = FloatingBase::Fixed;
+  int nq_ = 0, nv_ = 0;
+  std::vector<Body> bodies_;
+  std::vector<Frame> frames_;
+  Vector3 gravity_ = Vector3(0.0, 0.0, -9.81);
+  VectorX lower_, upper_, velocity_limit_, effort_limit_;
+  double total_mass_ = 0.0;
+};
+
+// Assembles a Model body by body. Bodies must be added parent first.
+class ModelBuilder {
+ public:
+  // The root body, attached to the world by the given floating base.
+  ModelBuilder(const std::string& model_name, FloatingBase base, const std::string& root_body,
+               const Inertia& root_inertia);
+
+  // Adds a body below `parent` through a revolute or prismatic joint; returns its index.
+  int add_joint(const std::string& joint_name, JointType type, const std::string& parent,
+                const SE3& placement, const Vector3& axis, const std::string& body_name,
+                const Inertia& inertia, const JointLimits& limits = JointLimits());
+  // Welds a body to `parent`: its inertia merges into the parent and its name becomes a frame.
+  void add_fixed_body(const std::string& parent, const SE3& placement, const std::string& body_name,
+                      const Inertia& inertia);
+  // Attaches a named frame to a body or to an existing frame.
+  void add_frame(const std::string& name, const std::string& parent, const SE3& placement);
+  void set_gravity(const Vector3& g);
+
+  // Validates the tree (names, inertias, limits) and returns the model.
+  Model build() const;
+
+ private:
+  const Frame& find_parent(const std::string& parent, const char* what) const;
+  Model model_;
+};
+
+}  // namespace legstiff

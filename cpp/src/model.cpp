@@ -1,0 +1,201 @@
+#include "legstiff/model.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "legstiff/error.hpp"
+
+namespace legstiff {
+
+const char* to_string(JointType t) {
+  switch (t) {
+    case JointType::Fixed: return "fixed";
+    case JointType::Revolute: return "revolute";
+    case JointType::Prismatic: return "prismatic";
+    case JointType::Planar: return "planar";
+    case JointType::FreeFlyer: return "free-flyer";
+  }
+  return "unknown";
+}
+
+int Model::frame_id(const std::string& name) const {
+  for (std::size_t i = 0; i < frames_.size(); ++i)
+    if (frames_[i].name == name) return static_cast<int>(i);
+  throw Error("unknown frame '" + name + "' in model '" + name_ + "'");
+}
+
+bool Model::has_frame(const std::string& name) const {
+  for (const auto& f : frames_)
+    if (f.name == name) return true;
+  return false;
+}
+
+std::vector<std::string> Model::frame_names() const {
+  std::vector<std::string> out;
+  for (const auto& f : frames_) out.push_back(f.name);
+  return out;
+}
+
+std::vector<std::string> Model::joint_names() const {
+  std::vector<std::string> out;
+  for (const auto& b : bodies_)
+    if (b.nv > 0) out.push_back(b.joint_name);
+  return out;
+}
+
+std::vector<std::string> Model::actuated_joint_names() const {
+  std::vector<std::string> out;
+  for (std::size_t i = 1; i < bodies_.size(); ++i) out.push_back(bodies_[i].joint_name);
+  return out;
+}
+
+VectorX Model::neutral() const {
+  VectorX q = VectorX::Zero(nq_);
+  if (floating_base_ == FloatingBase::Spatial) q[6] = 1.0;
+  // Joints whose range excludes zero start at the middle of their range.
+  for (std::size_t i = 1; i < bodies_.size(); ++i) {
+    const int k = bodies_[i].idx_q;
+    if (lower_[k] > 0.0 || upper_[k] < 0.0) q[k] = 0.5 * (lower_[k] + upper_[k]);
+  }
+  return q;
+}
+
+ModelBuilder::ModelBuilder(const std::string& model_name, FloatingBase base,
+                           const std::string& root_body, const Inertia& root_inertia) {
+  model_.name_ = model_name;
+  model_.floating_base_ = base;
+  Body b;
+  b.name = root_body;
+  b.joint_name = "root_joint";
+  b.parent = -1;
+  b.inertia = root_inertia;
+  switch (base) {
+    case FloatingBase::Fixed: b.joint_type = JointType::Fixed; b.nq = 0; b.nv = 0; break;
+    case FloatingBase::Planar: b.joint_type = JointType::Planar; b.nq = 3; b.nv = 3; break;
+    case FloatingBase::Spatial: b.joint_type = JointType::FreeFlyer; b.nq = 7; b.nv = 6; break;
+  }
+  model_.nq_ = b.nq;
+  model_.nv_ = b.nv;
+  model_.bodies_.push_back(b);
+  model_.frames_.push_back(Frame{root_body, 0, SE3::Identity()});
+  const double inf = std::numeric_limits<double>::infinity();
+  model_.lower_ = VectorX::Constant(b.nq, -inf);
+  model_.upper_ = VectorX::Constant(b.nq, inf);
+  model_.velocity_limit_ = VectorX::Constant(b.nv, inf);
+  model_.effort_limit_ = VectorX::Constant(b.nv, inf);
+}
+
+const Frame& ModelBuilder::find_parent(const std::string& parent, const char* what) const {
+  for (const auto& f : model_.frames_)
+    if (f.name == parent) return f;
+  throw Error(std::string(what) + ": parent '" + parent + "' is neither a body nor a frame");
+}
+
+static void check_unique_frame(const Model& m, const std::string& name) {
+  if (name.empty()) throw Error("frame or body name must not be empty");
+  if (m.has_frame(name)) throw Error("duplicate frame or body name '" + name + "'");
+}
+
+int ModelBuilder::add_joint(const std::string& joint_name, JointType type, const std::string& parent,
+                            const SE3& placement, const Vector3& axis, const std::string& body_name,
+                            const Inertia& inertia, const JointLimits& limits) {
+  if (type != JointType::Revolute && type != JointType::Prismatic)
+    throw Error("joint '" + joint_name + "': only revolute and prismatic joints can be added below the root, got " +
+                to_string(type));
+  const Frame& pf = find_parent(parent, ("joint '" + joint_name + "'").c_str());
+  check_unique_frame(model_, body_name);
+  for (const auto& b : model_.bodies_)
+    if (b.joint_name == joint_name) throw Error("duplicate joint name '" + joint_name + "'");
+  const double n = axis.norm();
+  if (!(n > 1e-12) || !axis.allFinite())
+    throw Error("joint '" + joint_name + "': axis must be a non-zero finite vector");
+  if (limits.lower > limits.upper)
+    throw Error("joint '" + joint_name + "': position limit lower " + std::to_string(limits.lower) +
+                " > upper " + std::to_string(limits.upper));
+  if (limits.velocity < 0.0 || limits.effort < 0.0)
+    throw Error("joint '" + joint_name + "': velocity and effort limits must be non-negative");
+  if (!(inertia.mass >= 0.0) || !inertia.com.allFinite() || !inertia.rotational.allFinite())
+    throw Error("body '" + body_name + "': mass must be non-negative and inertia finite");
+
+  Body b;
+  b.name = body_name;
+  b.joint_name = joint_name;
+  b.parent = pf.body;
+  b.joint_type = type;
+  b.axis = axis / n;
+  b.placement = pf.placement * placement;
+  b.inertia = inertia;
+  b.idx_q = model_.nq_;
+  b.idx_v = model_.nv_;
+  b.nq = 1;
+  b.nv = 1;
+  model_.nq_ += 1;
+  model_.nv_ += 1;
+  model_.bodies_.push_back(b);
+  const int id = static_cast<int>(model_.bodies_.size()) - 1;
+  model_.frames_.push_back(Frame{body_name, id, SE3::Identity()});
+
+  auto grow = [](VectorX& v, double x) {
+    v.conservativeResize(v.size() + 1);
+    v[v.size() - 1] = x;
+  };
+  grow(model_.lower_, limits.lower);
+  grow(model_.upper_, limits.upper);
+  grow(model_.velocity_limit_, limits.velocity);
+  grow(model_.effort_limit_, limits.effort);
+  return id;
+}
+
+void ModelBuilder::add_fixed_body(const std::string& parent, const SE3& placement,
+                                  const std::string& body_name, const Inertia& inertia) {
+  const Frame pf = find_parent(parent, ("fixed body '" + body_name + "'").c_str());
+  check_unique_frame(model_, body_name);
+  if (!(inertia.mass >= 0.0)) throw Error("body '" + body_name + "': mass must be non-negative");
+  const SE3 M = pf.placement * placement;
+  Body& host = model_.bodies_[pf.body];
+  host.inertia = host.inertia + inertia.transformed(M);
+  model_.frames_.push_back(Frame{body_name, pf.body, M});
+}
+
+void ModelBuilder::add_frame(const std::string& name, const std::string& parent, const SE3& placement) {
+  const Frame pf = find_parent(parent, ("frame '" + name + "'").c_str());
+  check_unique_frame(model_, name);
+  model_.frames_.push_back(Frame{name, pf.body, pf.placement * placement});
+}
+
+void ModelBuilder::set_gravity(const Vector3& g) {
+  if (!g.allFinite()) throw Error("gravity must be finite");
+  model_.gravity_ = g;
+}
+
+Model ModelBuilder::build() const {
+  Model m = model_;
+  const int nb = m.nbodies();
+  // Subtree mass and rotational inertia tell whether each joint moves something.
+  std::vector<double> sub_mass(nb, 0.0), sub_rot(nb, 0.0);
+  for (int i = nb - 1; i >= 0; --i) {
+    sub_mass[i] += m.bodies_[i].inertia.mass;
+    sub_rot[i] += m.bodies_[i].inertia.rotational.norm();
+    const int p = m.bodies_[i].parent;
+    if (p >= 0) {
+      sub_mass[p] += sub_mass[i];
+      sub_rot[p] += sub_rot[i];
+    }
+  }
+  for (int i = 0; i < nb; ++i) {
+    const Body& b = m.bodies_[i];
+    if (b.nv == 0) continue;
+    const bool moves_mass = sub_mass[i] > 0.0;
+    const bool rotates_inertia = b.joint_type == JointType::Revolute && sub_rot[i] > 0.0;
+    if (!moves_mass && !rotates_inertia)
+      throw Error("body '" + b.name + "' and everything below it have no inertia, so joint '" + b.joint_name +
+                  "' would have a singular mass matrix; give the link an <inertial>");
+  }
+  if (m.floating_base_ == FloatingBase::Spatial && m.bodies_[0].inertia.rotational.norm() == 0.0 &&
+      sub_rot[0] == 0.0)
+    throw Error("a spatial floating base needs rotational inertia somewhere in the tree");
+  m.total_mass_ = sub_mass[0];
+  return m;
+}
+
+}  // namespace legstiff

@@ -1,0 +1,214 @@
+#include "legstiff/urdf.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <Eigen/Eigenvalues>
+#include <tinyxml2.h>
+
+#include "legstiff/error.hpp"
+
+// A URDF reader on tinyxml2. Children are visited in alphabetical order of joint name, as urdfdom and
+// Pinocchio do, so that the coordinate order matches theirs.
+namespace legstiff {
+
+namespace {
+
+using tinyxml2::XMLElement;
+
+struct Ctx {
+  std::string source;
+  std::string where(const XMLElement* e) const { return source + " line " + std::to_string(e->GetLineNum()); }
+};
+
+std::vector<double> parse_numbers(const Ctx& c, const XMLElement* e, const char* attr, std::size_t n,
+                                  const std::vector<double>& fallback) {
+  const char* s = e->Attribute(attr);
+  if (!s) {
+    if (fallback.empty())
+      throw Error(c.where(e) + ": <" + e->Name() + "> is missing attribute '" + attr + "'");
+    return fallback;
+  }
+  std::istringstream is(s);
+  std::vector<double> out;
+  std::string tok;
+  while (is >> tok) {
+    char* end = nullptr;
+    const double x = std::strtod(tok.c_str(), &end);
+    if (end == tok.c_str() || *end != '\0' || !std::isfinite(x))
+      throw Error(c.where(e) + ": <" + e->Name() + " " + attr + "=\"" + s + "\"> is not a list of numbers");
+    out.push_back(x);
+  }
+  if (out.size() != n)
+    throw Error(c.where(e) + ": <" + e->Name() + " " + attr + "> has " + std::to_string(out.size()) +
+                " numbers, expected " + std::to_string(n));
+  return out;
+}
+
+double parse_number(const Ctx& c, const XMLElement* e, const char* attr, double fallback, bool required) {
+  if (!e->Attribute(attr)) {
+    if (required) throw Error(c.where(e) + ": <" + e->Name() + "> is missing attribute '" + attr + "'");
+    return fallback;
+  }
+  return parse_numbers(c, e, attr, 1, {})[0];
+}
+
+SE3 parse_origin(const Ctx& c, const XMLElement* parent) {
+  const XMLElement* o = parent->FirstChildElement("origin");
+  if (!o) return SE3::Identity();
+  const auto xyz = parse_numbers(c, o, "xyz", 3, {0, 0, 0});
+  const auto rpy = parse_numbers(c, o, "rpy", 3, {0, 0, 0});
+  const Matrix3 R = (Eigen::AngleAxisd(rpy[2], Vector3::UnitZ()) * Eigen::AngleAxisd(rpy[1], Vector3::UnitY()) *
+                     Eigen::AngleAxisd(rpy[0], Vector3::UnitX()))
+                        .toRotationMatrix();
+  return SE3(R, Vector3(xyz[0], xyz[1], xyz[2]));
+}
+
+const char* required_name(const Ctx& c, const XMLElement* e) {
+  const char* n = e->Attribute("name");
+  if (!n || !*n) throw Error(c.where(e) + ": <" + e->Name() + "> has no 'name'");
+  return n;
+}
+
+Inertia parse_inertial(const Ctx& c, const XMLElement* link) {
+  const XMLElement* in = link->FirstChildElement("inertial");
+  const std::string name = link->Attribute("name");
+  if (!in) return Inertia();
+  const XMLElement* mass_el = in->FirstChildElement("mass");
+  const XMLElement* inertia_el = in->FirstChildElement("inertia");
+  if (!mass_el) throw Error(c.where(in) + ": link '" + name + "' <inertial> has no <mass>");
+  if (!inertia_el) throw Error(c.where(in) + ": link '" + name + "' <inertial> has no <inertia>");
+  const double m = parse_number(c, mass_el, "value", 0.0, true);
+  if (m < 0.0) throw Error(c.where(mass_el) + ": link '" + name + "' has negative mass " + std::to_string(m));
+  const char* keys[] = {"ixx", "ixy", "ixz", "iyy", "iyz", "izz"};
+  double v[6];
+  for (int k = 0; k < 6; ++k) v[k] = parse_number(c, inertia_el, keys[k], 0.0, true);
+  Matrix3 I;
+  I << v[0], v[1], v[2], v[1], v[3], v[4], v[2], v[4], v[5];
+  if (Eigen::SelfAdjointEigenSolver<Matrix3>(I).eigenvalues().minCoeff() < -1e-12)
+    throw Error(c.where(inertia_el) + ": link '" + name + "' has an inertia tensor that is not positive semi-definite");
+  const SE3 M = parse_origin(c, in);
+  return Inertia(m, M.p, M.R * I * M.R.transpose());
+}
+
+struct JointInfo {
+  const XMLElement* el;
+  std::string name, type, parent, child;
+};
+
+void add_subtree(const Ctx& c, ModelBuilder& b, const std::string& link,
+                 const std::multimap<std::string, JointInfo>& by_parent,
+                 const std::map<std::string, const XMLElement*>& links) {
+  std::vector<const JointInfo*> children;
+  for (auto it = by_parent.lower_bound(link); it != by_parent.upper_bound(link); ++it) children.push_back(&it->second);
+  std::sort(children.begin(), children.end(), [](const JointInfo* a, const JointInfo* b) { return a->name < b->name; });
+  for (const JointInfo* j : children) {
+    const XMLElement* child_el = links.at(j->child);
+    const Inertia inertia = parse_inertial(c, child_el);
+    const SE3 placement = parse_origin(c, j->el);
+    if (j->type == "fixed") {
+      b.add_fixed_body(link, placement, j->child, inertia);
+    } else if (j->type == "revolute" || j->type == "continuous" || j->type == "prismatic") {
+      Vector3 axis = Vector3::UnitX();
+      if (const XMLElement* ax = j->el->FirstChildElement("axis")) {
+        const auto a = parse_numbers(c, ax, "xyz", 3, {1, 0, 0});
+        axis = Vector3(a[0], a[1], a[2]);
+        if (axis.norm() < 1e-12) throw Error(c.where(ax) + ": joint '" + j->name + "' has a zero axis");
+      }
+      JointLimits lim;
+      const XMLElement* le = j->el->FirstChildElement("limit");
+      if (!le && j->type != "continuous")
+        throw Error(c.where(j->el) + ": " + j->type + " joint '" + j->name + "' has no <limit>");
+      if (le) {
+        if (j->type != "continuous") {
+          lim.lower = parse_number(c, le, "lower", 0.0, false);
+          lim.upper = parse_number(c, le, "upper", 0.0, false);
+          if (lim.lower > lim.upper)
+            throw Error(c.where(le) + ": joint '" + j->name + "' has lower limit > upper limit");
+        }
+        const double eff = parse_number(c, le, "effort", 0.0, j->type != "continuous");
+        const double vel = parse_number(c, le, "velocity", 0.0, j->type != "continuous");
+        if (eff < 0.0 || vel < 0.0)
+          throw Error(c.where(le) + ": joint '" + j->name + "' has a negative effort or velocity limit");
+        if (eff > 0.0) lim.effort = eff;
+        if (vel > 0.0) lim.velocity = vel;
+      }
+      b.add_joint(j->name, j->type == "prismatic" ? JointType::Prismatic : JointType::Revolute, link, placement, axis,
+                  j->child, inertia, lim);
+    } else {
+      throw Error(c.where(j->el) + ": joint '" + j->name + "' has type '" + j->type +
+                  "'; only revolute, continuous, prismatic and fixed joints are supported");
+    }
+    add_subtree(c, b, j->child, by_parent, links);
+  }
+}
+
+}  // namespace
+
+Model model_from_urdf_string(const std::string& xml, FloatingBase base, const Vector3& gravity,
+                             const std::string& source) {
+  Ctx c{source};
+  tinyxml2::XMLDocument doc;
+  if (doc.Parse(xml.c_str(), xml.size()) != tinyxml2::XML_SUCCESS)
+    throw Error("malformed URDF " + source + ": " + (doc.ErrorStr() ? doc.ErrorStr() : "XML parse error"));
+  const XMLElement* robot = doc.FirstChildElement("robot");
+  if (!robot) throw Error("malformed URDF " + source + ": no <robot> element");
+
+  std::map<std::string, const XMLElement*> links;
+  for (const XMLElement* l = robot->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) {
+    const std::string n = required_name(c, l);
+    if (!links.emplace(n, l).second) throw Error(c.where(l) + ": duplicate link '" + n + "'");
+  }
+  if (links.empty()) throw Error("URDF " + source + " has no <link>");
+
+  std::multimap<std::string, JointInfo> by_parent;
+  std::map<std::string, std::string> parent_of;
+  for (const XMLElement* j = robot->FirstChildElement("joint"); j; j = j->NextSiblingElement("joint")) {
+    JointInfo info;
+    info.el = j;
+    info.name = required_name(c, j);
+    const char* type = j->Attribute("type");
+    if (!type) throw Error(c.where(j) + ": joint '" + info.name + "' has no 'type'");
+    info.type = type;
+    const XMLElement* p = j->FirstChildElement("parent");
+    const XMLElement* ch = j->FirstChildElement("child");
+    if (!p || !p->Attribute("link")) throw Error(c.where(j) + ": joint '" + info.name + "' has no <parent link=...>");
+    if (!ch || !ch->Attribute("link")) throw Error(c.where(j) + ": joint '" + info.name + "' has no <child link=...>");
+    info.parent = p->Attribute("link");
+    info.child = ch->Attribute("link");
+    if (!links.count(info.parent))
+      throw Error(c.where(j) + ": joint '" + info.name + "' names unknown parent link '" + info.parent + "'");
+    if (!links.count(info.child))
+      throw Error(c.where(j) + ": joint '" + info.name + "' names unknown child link '" + info.child + "'");
+    if (!parent_of.emplace(info.child, info.parent).second)
+      throw Error(c.where(j) + ": link '" + info.child + "' has more than one parent joint");
+    by_parent.emplace(info.parent, info);
+  }
+  std::vector<std::string> roots;
+  for (const auto& kv : links)
+    if (!parent_of.count(kv.first)) roots.push_back(kv.first);
+  if (roots.size() != 1)
+    throw Error("URDF " + source + " must have exactly one root link, found " + std::to_string(roots.size()));
+
+  const std::string& root = roots[0];
+  const XMLElement* root_el = links.at(root);
+  const std::string robot_name = robot->Attribute("name") ? robot->Attribute("name") : "robot";
+  ModelBuilder b(robot_name, base, root, parse_inertial(c, root_el));
+  b.set_gravity(gravity);
+  add_subtree(c, b, root, by_parent, links);
+  return b.build();
+}
+
+Model model_from_urdf(const std::string& path, FloatingBase base, const Vector3& gravity) {
+  std::ifstream in(path);
+  if (!in) throw Error("URDF file not found or unreadable: '" + path + "'");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return model_from_urdf_string(ss.str(), base, gravity, "'" + path + "'");
+}
+
+}  // namespace legstiff

@@ -1,0 +1,4 @@
+"""legstiff: whole-body stiffness control of legged robots that carry an arm."""
+from ._core import *  # noqa: F401,F403
+from ._core import __version__  # noqa: F401
+from . import models  # noqa: F401

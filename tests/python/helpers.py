@@ -1,0 +1,79 @@
+"""Shared test helpers: reference robots built in Pinocchio, random states, and finite differences."""
+import os
+
+import numpy as np
+
+L = 0.2
+
+
+def b1_z1_urdf():
+    from importlib.metadata import distribution
+
+    path = distribution("example-robot-data").locate_file(
+        "cmeel.prefix/share/example-robot-data/robots/b1_description/urdf/b1-z1.urdf")
+    path = str(path)
+    assert os.path.exists(path), path
+    return path
+
+
+def pinocchio_paper_quadruped():
+    """The paper's planar robot (MODEL.md) built independently in Pinocchio, PX-PY-RZ base."""
+    import pinocchio as pin
+
+    m = pin.Model()
+    m.gravity.linear = np.array([0.0, -9.81, 0.0])
+
+    def bar(mass, length, centred):
+        inertia = mass * length ** 2 / 12.0
+        com = np.zeros(3) if centred else np.array([length / 2, 0.0, 0.0])
+        return pin.Inertia(mass, com, np.diag([0.0, inertia, inertia]))
+
+    def along_x(d):
+        return pin.SE3(np.eye(3), np.array([d, 0.0, 0.0]))
+
+    jx = m.addJoint(0, pin.JointModelPX(), pin.SE3.Identity(), "base_x")
+    jy = m.addJoint(jx, pin.JointModelPY(), pin.SE3.Identity(), "base_y")
+    jb = m.addJoint(jy, pin.JointModelRZ(), pin.SE3.Identity(), "base_theta")
+    m.appendBodyToJoint(jb, bar(2.0, 2 * L, True), pin.SE3.Identity())
+    link = bar(1.0, L, False)
+    tips = {}
+    for prefix, parent, offset, tip in (("rear", jb, -L, "F"), ("front", jb, L, "E"), ("arm", jb, 0.0, "D")):
+        j1 = m.addJoint(parent, pin.JointModelRZ(), along_x(offset), prefix + "_1")
+        m.appendBodyToJoint(j1, link, pin.SE3.Identity())
+        j2 = m.addJoint(j1, pin.JointModelRZ(), along_x(L), prefix + "_2")
+        m.appendBodyToJoint(j2, link, pin.SE3.Identity())
+        tips[tip] = (j2, along_x(L))
+    for name, (joint, placement) in tips.items():
+        m.addFrame(pin.Frame(name, joint, 0, placement, pin.FrameType.OP_FRAME))
+    return m
+
+
+def random_state(model, rng, q_ref=None, spread=1.0):
+    """A random (q, v) for a legstiff model: unit quaternion, joints near q_ref."""
+    q = np.array(model.neutral() if q_ref is None else q_ref, dtype=float)
+    nq0 = {"Spatial": 7, "Planar": 3, "Fixed": 0}[model.floating_base.name]
+    if nq0 == 7:
+        q[:3] = rng.uniform(-1, 1, 3)
+        quat = rng.normal(size=4)
+        q[3:7] = quat / np.linalg.norm(quat)
+    elif nq0 == 3:
+        q[:3] += rng.uniform(-0.5, 0.5, 3) * spread
+    q[nq0:] += rng.uniform(-1, 1, model.nq - nq0) * spread
+    v = rng.uniform(-1, 1, model.nv) * 2.0
+    return q, v
+
+
+def finite_difference(f, x, eps=1e-6, plus=None, dim=None):
+    """Central differences of f at x, one column per tangent direction: shape (len(f(x)), dim).
+
+    plus(x, dx) moves x along the tangent vector dx (e.g. the configuration-space integrate); the default
+    is x + dx with dim = len(x).
+    """
+    if plus is None:
+        plus, dim = (lambda x_, dx: x_ + dx), len(x)
+    cols = []
+    for k in range(dim):
+        dx = np.zeros(dim)
+        dx[k] = eps
+        cols.append((np.atleast_1d(f(plus(x, dx))) - np.atleast_1d(f(plus(x, -dx)))) / (2 * eps))
+    return np.array(cols).T
