@@ -1,0 +1,32 @@
+find_package(benchmark REQUIRED)
+
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c
+          "import importlib.metadata as m; print(m.distribution('example-robot-data').locate_file('cmeel.prefix/share/example-robot-data/robots/b1_description/urdf/b1-z1.urdf'))"
+  OUTPUT_VARIABLE LEGSTIFF_B1_Z1_URDF OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+
+# Pinocchio's C++ library, from the pin wheel, is the reference measured in the same run.
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c "import importlib.metadata as m; print(m.distribution('libpinocchio').locate_file('cmeel.prefix'))"
+  OUTPUT_VARIABLE LEGSTIFF_PIN_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(LEGSTIFF_PIN_PREFIX)
+  list(APPEND CMAKE_PREFIX_PATH "${LEGSTIFF_PIN_PREFIX}")
+  find_package(pinocchio CONFIG QUIET)
+endif()
+
+function(legstiff_benchmark name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE legstiff benchmark::benchmark)
+  target_compile_definitions(${name} PRIVATE LEGSTIFF_B1_Z1_URDF="${LEGSTIFF_B1_Z1_URDF}")
+  if(pinocchio_FOUND)
+    target_link_libraries(${name} PRIVATE pinocchio::pinocchio_parsers pinocchio::pinocchio_default)
+    target_compile_definitions(${name} PRIVATE LEGSTIFF_WITH_PINOCCHIO)
+    set_target_properties(${name} PROPERTIES BUILD_RPATH "${LEGSTIFF_PIN_PREFIX}/lib")
+  endif()
+endfunction()
+
+file(GLOB LEGSTIFF_BENCHES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${LEGSTIFF_BENCHES})
+  get_filename_component(name ${src} NAME_WE)
+  legstiff_benchmark(${name})
+endforeach()

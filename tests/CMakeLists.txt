@@ -1,0 +1,22 @@
+find_package(GTest REQUIRED)
+
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c
+          "import importlib.metadata as m; print(m.distribution('example-robot-data').locate_file('cmeel.prefix/share/example-robot-data/robots/b1_description/urdf/b1-z1.urdf'))"
+  OUTPUT_VARIABLE LEGSTIFF_B1_Z1_URDF OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+
+file(GLOB LEGSTIFF_CPP_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/test_*.cpp)
+list(FILTER LEGSTIFF_CPP_TESTS EXCLUDE REGEX "test_support\\.cpp$")
+add_executable(legstiff_tests ${LEGSTIFF_CPP_TESTS} cpp/test_support.cpp cpp/alloc_counter.cpp)
+target_link_libraries(legstiff_tests PRIVATE legstiff GTest::gtest_main)
+if(EXISTS "${LEGSTIFF_B1_Z1_URDF}")
+  target_compile_definitions(legstiff_tests PRIVATE LEGSTIFF_B1_Z1_URDF="${LEGSTIFF_B1_Z1_URDF}")
+else()
+  message(WARNING "example-robot-data not found: the C++ tests run on the paper model only")
+endif()
+include(GoogleTest)
+gtest_discover_tests(legstiff_tests DISCOVERY_TIMEOUT 60)
+
+# The Python tests run against the installed package, from outside the source tree.
+add_test(NAME pytest COMMAND "${Python_EXECUTABLE}" -m pytest -q -p no:cacheprovider "${CMAKE_CURRENT_SOURCE_DIR}/python"
+         WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")

@@ -1,0 +1,28 @@
+// Shared helpers for the C++ tests: seeded random states, finite differences, the B1+Z1 model.
+#pragma once
+
+#include <functional>
+#include <random>
+#include <string>
+
+#include "legstiff/configuration.hpp"
+#include "legstiff/model.hpp"
+
+namespace legstiff_test {
+
+using legstiff::MatrixX;
+using legstiff::Model;
+using legstiff::VectorX;
+
+// A random configuration near q_ref (unit quaternion for a spatial base) and a random velocity.
+void random_state(const Model& model, std::mt19937& rng, const VectorX& q_ref, VectorX& q, VectorX& v,
+                  double spread = 1.0);
+
+// Central differences of f along the tangent directions of the configuration space at q: (rows, nv).
+MatrixX finite_difference(const Model& model, const std::function<VectorX(const VectorX&)>& f, const VectorX& q,
+                          double eps = 1e-6);
+
+// Path of b1-z1.urdf from the example-robot-data wheel, found at configure time; empty if absent.
+std::string b1_z1_urdf();
+
+}  // namespace legstiff_test
