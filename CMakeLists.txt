@@ -57,7 +57,8 @@ target_compile_options(legstiff PRIVATE -Wall -Wextra)
 
 if(LEGSTIFF_BUILD_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
-  pybind11_add_module(_core MODULE cpp/python/bindings.cpp)
+  file(GLOB LEGSTIFF_BINDINGS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/python/*.cpp)
+  pybind11_add_module(_core MODULE ${LEGSTIFF_BINDINGS})
   target_link_libraries(_core PRIVATE legstiff)
   # The extension sits in site-packages/legstiff; eiquadprog's library in site-packages/cmeel.prefix/lib.
   set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib" BUILD_RPATH "${LEGSTIFF_CMEEL_PREFIX}/lib")

@@ -11,6 +11,7 @@
 #include "legstiff/kinematics.hpp"
 #include "legstiff/model.hpp"
 #include "legstiff/sample_models.hpp"
+#include "legstiff/status.hpp"
 #include "legstiff/urdf.hpp"
 
 namespace py = pybind11;
@@ -29,12 +30,14 @@ FloatingBase parse_base(const std::string& s) {
 }  // namespace
 
 void bind_all(py::module_& m);
+void bind_contact(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "legstiff: whole-body stiffness control of legged manipulators (compiled core).";
   m.attr("__version__") = LEGSTIFF_VERSION;
   py::register_exception<Error>(m, "Error", PyExc_ValueError);
   bind_all(m);
+  bind_contact(m);
 }
 
 void bind_all(py::module_& m) {
@@ -44,6 +47,12 @@ void bind_all(py::module_& m) {
       .value("Prismatic", JointType::Prismatic)
       .value("Planar", JointType::Planar)
       .value("FreeFlyer", JointType::FreeFlyer);
+  py::enum_<Status>(m, "Status")
+      .value("OPTIMAL", Status::Optimal)
+      .value("RELAXED", Status::Relaxed)
+      .value("FAILED", Status::Failed)
+      .value("INVALID_INPUT", Status::InvalidInput)
+      .value("BASELINE", Status::Baseline);
   py::enum_<FloatingBase>(m, "FloatingBase")
       .value("Fixed", FloatingBase::Fixed)
       .value("Planar", FloatingBase::Planar)

@@ -1,0 +1,76 @@
+// Stance-constrained dynamics, eqs. (11)-(15): M qdd + h_k = B tau + A^T lambda, A qdd + dA v = 0.
+#pragma once
+
+#include <Eigen/Cholesky>
+
+#include "legstiff/compliant_plane.hpp"
+#include "legstiff/data.hpp"
+#include "legstiff/kinematics.hpp"
+#include "legstiff/stance.hpp"
+
+namespace legstiff {
+
+// Constraint stabilisation c'' + kd c' + kp c = 0 on the foot closure c1 (Baumgarte).
+struct Baumgarte {
+  bool enabled = true;  // false: the plain acceleration constraint A qdd + dA v = 0
+  double kp = 400.0;    // position gain (1/s^2)
+  double kd = 40.0;     // velocity gain (1/s)
+};
+
+// Workspaces for the constrained terms of one Model and Stance.
+struct ContactData {
+  ContactData(const Model& model, const Stance& stance);
+
+  MatrixX A;          // contact Jacobian d*s x nv, world rows of each foot, stacked in stance order
+  VectorX dA_v;       // dA/dt v (d*s)
+  VectorX c1;         // closure residual: foot positions - anchors (d*s)
+  VectorX h_k;        // h plus the plane's contribution, eq. (12) (nv)
+  Matrix3X J_D;       // end-effector translational Jacobian (3 x nv)
+  Vector3 r_D = Vector3::Zero();  // end-effector position (m)
+  double penetration = 0.0;       // s = n^T (r_D - r*) (m)
+  double plane_force = 0.0;       // force on the plane (N)
+
+  Eigen::LLT<MatrixX> M_llt;       // Cholesky of M
+  MatrixX Minv_At;                 // M^-1 A^T (nv x d*s)
+  MatrixX AMinvAt;                 // A M^-1 A^T (d*s x d*s)
+  Eigen::LLT<MatrixX> AMinvAt_llt;
+  VectorX Minv_h;                  // M^-1 h_k
+  MatrixX B1;                      // lambda = B1 tau + B2, eq. (15) (d*s x na)
+  VectorX B2;
+  MatrixX normal_map;              // N = normal_map tau + normal_offset, eq. (25) (s x na)
+  VectorX normal_offset;
+  MatrixX tangent_map;             // f = tangent_map tau + tangent_offset ((d-1)*s x na), per foot stacked
+  VectorX tangent_offset;
+
+  VectorX lambda;     // world-frame foot reactions, stacked (d*s)
+  VectorX ddq;        // accelerations from forward_dynamics (nv)
+  VectorX N;          // normal force per foot (s)
+  VectorX f;          // tangential force per foot, (d-1) entries each
+  VectorX rhs;        // scratch (d*s)
+  VectorX rhs_v;      // scratch (nv)
+};
+
+// After compute_all_terms: fills A, dA_v, c1, J_D, r_D, penetration, plane_force and h_k. plane may be null.
+void compute_constraint_terms(const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane,
+                              ContactData& cd);
+
+// After compute_constraint_terms: factorises M and A M^-1 A^T and fills B1, B2 and the per-foot maps.
+// Returns false when A M^-1 A^T is singular (feet at a kinematic singularity).
+bool compute_contact_maps(const Model& model, const Data& data, const Stance& stance, ContactData& cd);
+
+// Splits stacked reactions into normal forces N and tangential forces f per foot.
+void split_contact_forces(const Stance& stance, const VectorX& lambda, VectorX& N, VectorX& f);
+
+// Forward dynamics from the KKT system of (13): fills cd.ddq and cd.lambda (and N, f) for torques tau (na).
+// Runs compute_all_terms, the constraint terms and the factorisations. Returns false if singular.
+bool forward_dynamics(const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane,
+                      ContactData& cd, ConstVectorRef q, ConstVectorRef v, ConstVectorRef tau,
+                      const Baumgarte& baumgarte = Baumgarte());
+
+namespace detail {
+bool forward_dynamics_unchecked(const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane,
+                                ContactData& cd, const double* q, const double* v, const double* tau,
+                                const Baumgarte& baumgarte);
+}  // namespace detail
+
+}  // namespace legstiff

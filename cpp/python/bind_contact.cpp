@@ -1,0 +1,257 @@
+// Bindings of the stance, the compliant plane, the constrained dynamics and the simulator.
+#include <exception>
+
+#include <pybind11/eigen.h>
+#include <pybind11/functional.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "legstiff/constrained_dynamics.hpp"
+#include "legstiff/dynamics.hpp"
+#include "legstiff/error.hpp"
+#include "legstiff/simulator.hpp"
+
+namespace py = pybind11;
+using namespace legstiff;
+
+namespace {
+
+Vector3 as_vector3(const Eigen::VectorXd& x, const char* what) {
+  if (x.size() == 2) return Vector3(x[0], x[1], 0.0);
+  if (x.size() == 3) return Vector3(x[0], x[1], x[2]);
+  throw Error(std::string(what) + " must have 2 (planar) or 3 entries, got " + std::to_string(x.size()));
+}
+
+// Wraps a Python callable f(t, q, v) -> tau or (tau, Status) as a TorqueController.
+class PyCallbackController : public TorqueController {
+ public:
+  explicit PyCallbackController(py::function f) : f_(std::move(f)) {}
+  Status compute(double t, const VectorX& q, const VectorX& v, VectorX& tau) noexcept override {
+    try {
+      py::object r = f_(t, q, v);
+      Status status = Status::Optimal;
+      if (py::isinstance<py::tuple>(r)) {
+        py::tuple tup = r;
+        status = tup[1].cast<Status>();
+        r = tup[0];
+      }
+      const VectorX out = r.cast<VectorX>();
+      if (out.size() != tau.size()) throw Error("controller returned " + std::to_string(out.size()) +
+                                                " torques, expected " + std::to_string(tau.size()));
+      tau = out;
+      return status;
+    } catch (...) {
+      error_ = std::current_exception();
+      tau.setConstant(std::numeric_limits<double>::quiet_NaN());
+      return Status::Failed;
+    }
+  }
+  void rethrow() {
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  py::function f_;
+  std::exception_ptr error_;
+};
+
+std::vector<Foot> feet_from_python(const py::list& feet) {
+  std::vector<Foot> out;
+  for (const auto& item : feet) out.push_back(item.cast<Foot>());
+  return out;
+}
+
+}  // namespace
+
+void bind_contact(py::module_& m) {
+  py::class_<Foot>(m, "Foot", "A point foot held at a fixed world point.")
+      .def(py::init([](const std::string& frame, const Eigen::VectorXd& anchor, const Eigen::VectorXd& normal,
+                       double friction) {
+             Foot f;
+             f.frame = frame;
+             f.anchor = as_vector3(anchor, "anchor");
+             f.normal = normal.size() == 0 ? Vector3(Vector3::Zero()) : as_vector3(normal, "normal");
+             f.friction = friction;
+             return f;
+           }),
+           py::arg("frame"), py::arg("anchor"), py::arg("normal") = Eigen::VectorXd(), py::arg("friction") = 0.5,
+           "frame: foot frame name; anchor: (2,) or (3,) world point, m; normal: ground normal (normalised; "
+           "default up); friction: mu for the simulator's slip flags")
+      .def_readwrite("frame", &Foot::frame)
+      .def_readwrite("anchor", &Foot::anchor)
+      .def_readwrite("normal", &Foot::normal)
+      .def_readwrite("friction", &Foot::friction);
+  py::class_<StanceFoot>(m, "StanceFoot")
+      .def_readonly("frame_name", &StanceFoot::frame_name)
+      .def_readonly("frame", &StanceFoot::frame)
+      .def_readonly("anchor", &StanceFoot::anchor)
+      .def_readonly("normal", &StanceFoot::normal)
+      .def_readonly("tangents", &StanceFoot::tangents)
+      .def_readonly("friction", &StanceFoot::friction);
+  py::class_<Stance>(m, "Stance", "Point feet at fixed world points, each with its own ground normal.")
+      .def(py::init([](const Model& model, const py::list& feet) { return Stance(model, feet_from_python(feet)); }),
+           py::arg("model"), py::arg("feet"))
+      .def_static(
+          "at_configuration",
+          [](const Model& model, const VectorX& q, const std::vector<std::string>& frames,
+             const Eigen::VectorXd& normal, double friction) {
+            return Stance::at_configuration(model, q, frames,
+                                            normal.size() == 0 ? Vector3(Vector3::Zero()) : as_vector3(normal, "normal"),
+                                            friction);
+          },
+          py::arg("model"), py::arg("q"), py::arg("frames"), py::arg("normal") = Eigen::VectorXd(),
+          py::arg("friction") = 0.5, "Feet anchored where the frames are at q.")
+      .def_property_readonly("size", &Stance::size, "number of feet")
+      .def_property_readonly("dim", &Stance::dim, "2 (planar) or 3")
+      .def_property_readonly("rows", &Stance::rows, "dim * size")
+      .def_property_readonly("feet", &Stance::feet)
+      .def("frame_names", [](const Stance& s) {
+        std::vector<std::string> out;
+        for (const auto& f : s.feet()) out.push_back(f.frame_name);
+        return out;
+      });
+
+  py::class_<CompliantPlane>(m, "CompliantPlane", "A plane of stiffness k that the end-effector frame presses into.")
+      .def(py::init([](const Model& model, const std::string& frame, const Eigen::VectorXd& point,
+                       const Eigen::VectorXd& normal, double stiffness) {
+             return CompliantPlane(model, frame, as_vector3(point, "point"), as_vector3(normal, "normal"), stiffness);
+           }),
+           py::arg("model"), py::arg("frame"), py::arg("point"), py::arg("normal"), py::arg("stiffness"),
+           "frame: end-effector D; point: r_D* on the plane, m; normal: out of the environment (normalised); "
+           "stiffness: N/m")
+      .def("penetration", &CompliantPlane::penetration, py::arg("r"), "n^T (r - r*), m; negative inside")
+      .def("force", &CompliantPlane::force, py::arg("r"), "force on the plane, N")
+      .def_property_readonly("frame", &CompliantPlane::frame)
+      .def_property_readonly("frame_name", &CompliantPlane::frame_name)
+      .def_property_readonly("point", &CompliantPlane::point)
+      .def_property_readonly("normal", &CompliantPlane::normal)
+      .def_property_readonly("stiffness", &CompliantPlane::stiffness);
+
+  py::class_<Baumgarte>(m, "Baumgarte", "Closure stabilisation c'' + kd c' + kp c = 0.")
+      .def(py::init([](bool enabled, double kp, double kd) { return Baumgarte{enabled, kp, kd}; }),
+           py::arg("enabled") = true, py::arg("kp") = Baumgarte().kp, py::arg("kd") = Baumgarte().kd)
+      .def_readwrite("enabled", &Baumgarte::enabled)
+      .def_readwrite("kp", &Baumgarte::kp, "1/s^2")
+      .def_readwrite("kd", &Baumgarte::kd, "1/s");
+
+  py::class_<ContactData>(m, "ContactData", "Workspaces of the constrained dynamics.")
+      .def(py::init<const Model&, const Stance&>(), py::arg("model"), py::arg("stance"))
+      .def_readonly("A", &ContactData::A, "contact Jacobian, (d*s, nv)")
+      .def_readonly("dA_v", &ContactData::dA_v, "(d*s,)")
+      .def_readonly("c1", &ContactData::c1, "closure residual, (d*s,), m")
+      .def_readonly("h_k", &ContactData::h_k, "(nv,)")
+      .def_readonly("J_D", &ContactData::J_D, "(3, nv)")
+      .def_readonly("r_D", &ContactData::r_D, "(3,), m")
+      .def_readonly("penetration", &ContactData::penetration, "m")
+      .def_readonly("plane_force", &ContactData::plane_force, "N")
+      .def_readonly("B1", &ContactData::B1, "(d*s, na)")
+      .def_readonly("B2", &ContactData::B2, "(d*s,)")
+      .def_readonly("normal_map", &ContactData::normal_map, "(s, na)")
+      .def_readonly("normal_offset", &ContactData::normal_offset, "(s,), N")
+      .def_readonly("tangent_map", &ContactData::tangent_map, "((d-1)*s, na)")
+      .def_readonly("tangent_offset", &ContactData::tangent_offset, "((d-1)*s,), N")
+      .def_readonly("lambda_", &ContactData::lambda, "foot reactions, world frame, (d*s,), N")
+      .def_readonly("ddq", &ContactData::ddq, "(nv,)")
+      .def_readonly("N", &ContactData::N, "(s,), N")
+      .def_readonly("f", &ContactData::f, "((d-1)*s,), N");
+
+  m.def(
+      "compute_constraint_terms",
+      [](const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane, ContactData& cd,
+         const VectorX& q, const VectorX& v) {
+        compute_all_terms(model, data, q, v);
+        compute_constraint_terms(model, data, stance, plane, cd);
+      },
+      py::arg("model"), py::arg("data"), py::arg("stance"), py::arg("plane"), py::arg("cd"), py::arg("q"),
+      py::arg("v"), "compute_all_terms, then A, dA v, c1, h_k and the plane terms into cd (plane may be None).");
+  m.def(
+      "compute_contact_maps",
+      [](const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane, ContactData& cd,
+         const VectorX& q, const VectorX& v) {
+        compute_all_terms(model, data, q, v);
+        compute_constraint_terms(model, data, stance, plane, cd);
+        if (!compute_contact_maps(model, data, stance, cd)) throw Error("singular constraint: A M^-1 A^T");
+      },
+      py::arg("model"), py::arg("data"), py::arg("stance"), py::arg("plane"), py::arg("cd"), py::arg("q"),
+      py::arg("v"), "Also B1, B2 (eq. 15) and the per-foot maps N = normal_map tau + normal_offset (eq. 25).");
+  m.def(
+      "forward_dynamics",
+      [](const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane, ContactData& cd,
+         const VectorX& q, const VectorX& v, const VectorX& tau, const Baumgarte& b) {
+        if (!forward_dynamics(model, data, stance, plane, cd, q, v, tau, b)) throw Error("singular constraint");
+        return VectorX(cd.ddq);
+      },
+      py::arg("model"), py::arg("data"), py::arg("stance"), py::arg("plane"), py::arg("cd"), py::arg("q"),
+      py::arg("v"), py::arg("tau"), py::arg("baumgarte") = Baumgarte(),
+      "KKT forward dynamics of (13); returns qdd (nv,), and fills cd.lambda_, cd.N, cd.f.");
+
+  py::enum_<SimulationStatus>(m, "SimulationStatus")
+      .value("COMPLETED", SimulationStatus::Completed)
+      .value("DIVERGED", SimulationStatus::Diverged)
+      .value("SINGULAR", SimulationStatus::Singular)
+      .value("CONTROLLER_NON_FINITE", SimulationStatus::ControllerNonFinite);
+  py::class_<SimulationSettings>(m, "SimulationSettings")
+      .def(py::init([](double duration, double time_step, double control_rate, const Baumgarte& b) {
+             return SimulationSettings{duration, time_step, control_rate, b};
+           }),
+           py::arg("duration") = SimulationSettings().duration, py::arg("time_step") = SimulationSettings().time_step,
+           py::arg("control_rate") = SimulationSettings().control_rate, py::arg("baumgarte") = Baumgarte())
+      .def_readwrite("duration", &SimulationSettings::duration, "s")
+      .def_readwrite("time_step", &SimulationSettings::time_step, "RK4 step, s")
+      .def_readwrite("control_rate", &SimulationSettings::control_rate, "Hz")
+      .def_readwrite("baumgarte", &SimulationSettings::baumgarte);
+
+#define LOG_FIELD(name, doc) \
+  .def_property_readonly(#name, [](const SimulationLog& L) { return L.name.topRows(L.samples).eval(); }, doc)
+  py::class_<SimulationLog>(m, "SimulationLog", "Per control sample records; rows = samples.")
+      LOG_FIELD(t, "(K,), s")
+      LOG_FIELD(q, "(K, nq)")
+      LOG_FIELD(v, "(K, nv)")
+      LOG_FIELD(tau, "(K, na), N m")
+      LOG_FIELD(lambda, "(K, d*s), N, world frame")
+      LOG_FIELD(normal_force, "(K, s), N")
+      LOG_FIELD(tangential_force, "(K, (d-1)*s), N")
+      LOG_FIELD(friction_ratio, "(K, s): f/N (planar, signed) or |f|/N")
+      LOG_FIELD(end_effector, "(K, 3), m")
+      LOG_FIELD(penetration, "(K,), m")
+      LOG_FIELD(plane_force, "(K,), N")
+      LOG_FIELD(closure_residual, "(K,), max |c1|, m")
+      LOG_FIELD(controller_status, "(K,) controller Status codes")
+      LOG_FIELD(lift_off, "(K, s) 1 where N < 0")
+      LOG_FIELD(slip, "(K, s) 1 where |f| > mu N")
+      .def_readonly("samples", &SimulationLog::samples)
+      .def_readonly("status", &SimulationLog::status)
+      .def_readonly("stop_time", &SimulationLog::stop_time, "s")
+      .def_readonly("steps", &SimulationLog::steps, "RK4 steps taken");
+#undef LOG_FIELD
+
+  py::class_<TorqueController>(m, "TorqueController", "Base of the C++ controllers the simulator can sample.");
+
+  py::class_<Simulator>(m, "Simulator", "RK4 simulation of the stance-constrained dynamics.")
+      .def(py::init([](const Model& model, const Stance& stance, const CompliantPlane* plane,
+                       const SimulationSettings& s) {
+             return Simulator(model, stance, plane ? std::optional<CompliantPlane>(*plane) : std::nullopt, s);
+           }),
+           py::arg("model"), py::arg("stance"), py::arg("plane") = nullptr,
+           py::arg("settings") = SimulationSettings())
+      .def(
+          "run",
+          [](Simulator& sim, const VectorX& q0, const VectorX& v0, py::object controller) -> const SimulationLog& {
+            if (py::isinstance<TorqueController>(controller)) {
+              TorqueController& c = controller.cast<TorqueController&>();
+              py::gil_scoped_release release;
+              return sim.run(q0, v0, c);
+            }
+            if (!PyCallable_Check(controller.ptr()))
+              throw Error("controller must be a legstiff controller or a callable f(t, q, v) -> tau");
+            PyCallbackController c(controller.cast<py::function>());
+            const SimulationLog& log = sim.run(q0, v0, c);
+            c.rethrow();
+            return log;
+          },
+          py::arg("q0"), py::arg("v0"), py::arg("controller"), py::return_value_policy::reference_internal,
+          "Simulate from (q0, v0). controller: a C++ controller (no Python in the loop) or f(t, q, v) -> tau "
+          "or (tau, Status).")
+      .def_property_readonly("log", &Simulator::log, py::return_value_policy::reference_internal)
+      .def_property_readonly("substeps", &Simulator::substeps);
+}

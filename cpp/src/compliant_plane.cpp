@@ -1,0 +1,18 @@
+#include "legstiff/compliant_plane.hpp"
+
+#include "legstiff/error.hpp"
+#include "legstiff/stance.hpp"
+
+namespace legstiff {
+
+CompliantPlane::CompliantPlane(const Model& model, const std::string& frame, const Vector3& point,
+                               const Vector3& normal, double stiffness)
+    : frame_name_(frame), point_(point), normal_(unit_direction(model, normal, "plane normal")), stiffness_(stiffness) {
+  if (!model.has_frame(frame)) throw Error("plane end-effector frame '" + frame + "' is not in model '" + model.name() + "'");
+  frame_ = model.frame_id(frame);
+  if (!point.allFinite()) throw Error("plane point is not finite");
+  if (!(stiffness >= 0.0) || !std::isfinite(stiffness))
+    throw Error("plane stiffness must be finite and non-negative, got " + std::to_string(stiffness));
+}
+
+}  // namespace legstiff

@@ -1,0 +1,143 @@
+#include "legstiff/constrained_dynamics.hpp"
+
+#include "legstiff/dynamics.hpp"
+#include "legstiff/error.hpp"
+
+namespace legstiff {
+
+ContactData::ContactData(const Model& model, const Stance& stance)
+    : A(MatrixX::Zero(stance.rows(), model.nv())),
+      dA_v(VectorX::Zero(stance.rows())),
+      c1(VectorX::Zero(stance.rows())),
+      h_k(VectorX::Zero(model.nv())),
+      J_D(Matrix3X::Zero(3, model.nv())),
+      M_llt(model.nv()),
+      Minv_At(MatrixX::Zero(model.nv(), stance.rows())),
+      AMinvAt(MatrixX::Zero(stance.rows(), stance.rows())),
+      AMinvAt_llt(stance.rows()),
+      Minv_h(VectorX::Zero(model.nv())),
+      B1(MatrixX::Zero(stance.rows(), model.na())),
+      B2(VectorX::Zero(stance.rows())),
+      normal_map(MatrixX::Zero(stance.size(), model.na())),
+      normal_offset(VectorX::Zero(stance.size())),
+      tangent_map(MatrixX::Zero((stance.dim() - 1) * stance.size(), model.na())),
+      tangent_offset(VectorX::Zero((stance.dim() - 1) * stance.size())),
+      lambda(VectorX::Zero(stance.rows())),
+      ddq(VectorX::Zero(model.nv())),
+      N(VectorX::Zero(stance.size())),
+      f(VectorX::Zero((stance.dim() - 1) * stance.size())),
+      rhs(VectorX::Zero(stance.rows())),
+      rhs_v(VectorX::Zero(model.nv())) {}
+
+namespace {
+
+// Cholesky of M and of the operational-space inverse A M^-1 A^T, with M^-1 A^T kept.
+bool factorize_constraints(const Data& data, ContactData& cd) {
+  cd.M_llt.compute(data.M);
+  if (cd.M_llt.info() != Eigen::Success) return false;
+  cd.Minv_At = cd.A.transpose();
+  cd.M_llt.solveInPlace(cd.Minv_At);
+  cd.AMinvAt.noalias() = cd.A * cd.Minv_At;
+  cd.AMinvAt_llt.compute(cd.AMinvAt);
+  if (cd.AMinvAt_llt.info() != Eigen::Success) return false;
+  return true;
+}
+
+}  // namespace
+
+void compute_constraint_terms(const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane,
+                              ContactData& cd) {
+  const int d = stance.dim();
+  for (int i = 0; i < stance.size(); ++i) {
+    const StanceFoot& foot = stance.feet()[i];
+    const Matrix6X& J = get_frame_jacobian(model, data, foot.frame);
+    cd.A.middleRows(d * i, d) = J.topRows(d);
+    cd.dA_v.segment(d * i, d) = get_frame_bias_acceleration(model, data, foot.frame).head(d);
+    cd.c1.segment(d * i, d) = (data.oMf[foot.frame].p - foot.anchor).head(d);
+  }
+  cd.h_k = data.nle;
+  if (plane) {
+    cd.J_D = get_frame_jacobian(model, data, plane->frame()).topRows<3>();
+    cd.r_D = data.oMf[plane->frame()].p;
+    cd.penetration = plane->penetration(cd.r_D);
+    cd.plane_force = plane->force(cd.r_D);
+    // Eq. (12) as corrected in MODEL.md: h_k = h + k s J_D^T n inside the environment.
+    if (cd.penetration < 0.0) cd.h_k.noalias() += (plane->stiffness() * cd.penetration) * (cd.J_D.transpose() * plane->normal());
+  }
+}
+
+void split_contact_forces(const Stance& stance, const VectorX& lambda, VectorX& N, VectorX& f) {
+  const int d = stance.dim();
+  for (int i = 0; i < stance.size(); ++i) {
+    const StanceFoot& foot = stance.feet()[i];
+    const auto li = lambda.segment(d * i, d);
+    N[i] = foot.normal.head(d).dot(li);
+    for (int t = 0; t < d - 1; ++t) f[(d - 1) * i + t] = foot.tangents.col(t).head(d).dot(li);
+  }
+}
+
+bool compute_contact_maps(const Model& model, const Data& data, const Stance& stance, ContactData& cd) {
+  const int na = model.na(), d = stance.dim();
+  if (!factorize_constraints(data, cd)) return false;
+  // B1 = -(A M^-1 A^T)^-1 A M^-1 B, and A M^-1 B is the last na columns of (M^-1 A^T)^T.
+  cd.B1 = -cd.Minv_At.bottomRows(na).transpose();
+  cd.AMinvAt_llt.solveInPlace(cd.B1);
+  // B2 = (A M^-1 A^T)^-1 (A M^-1 h_k - dA v).
+  cd.B2.noalias() = cd.Minv_At.transpose() * cd.h_k;
+  cd.B2 -= cd.dA_v;
+  cd.AMinvAt_llt.solveInPlace(cd.B2);
+  for (int i = 0; i < stance.size(); ++i) {
+    const StanceFoot& foot = stance.feet()[i];
+    const auto n = foot.normal.head(d);
+    cd.normal_map.row(i).noalias() = n.transpose() * cd.B1.middleRows(d * i, d);
+    cd.normal_offset[i] = n.dot(cd.B2.segment(d * i, d));
+    for (int t = 0; t < d - 1; ++t) {
+      const auto tv = foot.tangents.col(t).head(d);
+      cd.tangent_map.row((d - 1) * i + t).noalias() = tv.transpose() * cd.B1.middleRows(d * i, d);
+      cd.tangent_offset[(d - 1) * i + t] = tv.dot(cd.B2.segment(d * i, d));
+    }
+  }
+  return true;
+}
+
+namespace detail {
+
+bool forward_dynamics_unchecked(const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane,
+                                ContactData& cd, const double* q, const double* v, const double* tau,
+                                const Baumgarte& baumgarte) {
+  compute_all_terms_unchecked(model, data, q, v);
+  compute_constraint_terms(model, data, stance, plane, cd);
+  if (!factorize_constraints(data, cd)) return false;
+  // Free acceleration M^-1 (B tau - h_k), then lambda enforcing A qdd = -dA v - kd A v - kp c1.
+  const int na = model.na();
+  cd.rhs_v = -cd.h_k;
+  cd.rhs_v.tail(na) += Eigen::Map<const VectorX>(tau, na);
+  cd.M_llt.solveInPlace(cd.rhs_v);
+  cd.rhs = -cd.dA_v;
+  if (baumgarte.enabled) {
+    cd.rhs.noalias() -= baumgarte.kd * (cd.A * Eigen::Map<const VectorX>(v, model.nv()));
+    cd.rhs -= baumgarte.kp * cd.c1;
+  }
+  cd.rhs.noalias() -= cd.A * cd.rhs_v;
+  cd.lambda = cd.rhs;
+  cd.AMinvAt_llt.solveInPlace(cd.lambda);
+  cd.ddq = cd.rhs_v;
+  cd.ddq.noalias() += cd.Minv_At * cd.lambda;
+  split_contact_forces(stance, cd.lambda, cd.N, cd.f);
+  return true;
+}
+
+}  // namespace detail
+
+bool forward_dynamics(const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane,
+                      ContactData& cd, ConstVectorRef q, ConstVectorRef v, ConstVectorRef tau,
+                      const Baumgarte& baumgarte) {
+  check_configuration(model, q);
+  check_velocity(model, v);
+  check_vector(tau, model.na(), "tau");
+  if (cd.A.rows() != stance.rows() || cd.A.cols() != model.nv())
+    throw Error("ContactData was built for another model or stance");
+  return detail::forward_dynamics_unchecked(model, data, stance, plane, cd, q.data(), v.data(), tau.data(), baumgarte);
+}
+
+}  // namespace legstiff

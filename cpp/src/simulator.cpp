@@ -1,0 +1,155 @@
+#include "legstiff/simulator.hpp"
+
+#include <cmath>
+
+#include "legstiff/configuration.hpp"
+#include "legstiff/error.hpp"
+
+namespace legstiff {
+
+const char* to_string(SimulationStatus s) {
+  switch (s) {
+    case SimulationStatus::Completed: return "COMPLETED";
+    case SimulationStatus::Diverged: return "DIVERGED";
+    case SimulationStatus::Singular: return "SINGULAR";
+    case SimulationStatus::ControllerNonFinite: return "CONTROLLER_NON_FINITE";
+  }
+  return "UNKNOWN";
+}
+
+Simulator::Simulator(const Model& model, const Stance& stance, std::optional<CompliantPlane> plane,
+                     const SimulationSettings& settings)
+    : model_(model), stance_(stance), plane_(std::move(plane)), settings_(settings), data_(model_),
+      cd_(model_, stance_) {
+  if (!(settings.control_rate > 0.0) || !std::isfinite(settings.control_rate))
+    throw Error("control_rate must be positive and finite, got " + std::to_string(settings.control_rate) + " Hz");
+  if (!(settings.duration > 0.0) || !std::isfinite(settings.duration))
+    throw Error("duration must be positive and finite, got " + std::to_string(settings.duration) + " s");
+  const double period = 1.0 / settings.control_rate;
+  if (!(settings.time_step > 0.0))
+    throw Error("time_step must be positive, got " + std::to_string(settings.time_step) + " s");
+  if (settings.time_step > period * (1.0 + 1e-12))
+    throw Error("time_step " + std::to_string(settings.time_step) + " s is larger than the control period " +
+                std::to_string(period) + " s");
+  if (settings.baumgarte.enabled && (!(settings.baumgarte.kp >= 0.0) || !(settings.baumgarte.kd >= 0.0)))
+    throw Error("Baumgarte gains must be non-negative");
+  substeps_ = static_cast<int>(std::ceil(period / settings.time_step - 1e-9));
+  h_ = period / substeps_;
+
+  const int K = static_cast<int>(std::floor(settings.duration * settings.control_rate + 1e-9)) + 1;
+  const int nq = model_.nq(), nv = model_.nv(), na = model_.na(), s = stance_.size(), d = stance_.dim();
+  log_.t = VectorX::Zero(K);
+  log_.q = MatrixX::Zero(K, nq);
+  log_.v = MatrixX::Zero(K, nv);
+  log_.tau = MatrixX::Zero(K, na);
+  log_.lambda = MatrixX::Zero(K, d * s);
+  log_.normal_force = MatrixX::Zero(K, s);
+  log_.tangential_force = MatrixX::Zero(K, (d - 1) * s);
+  log_.friction_ratio = MatrixX::Zero(K, s);
+  log_.end_effector = MatrixX::Zero(K, 3);
+  log_.penetration = VectorX::Zero(K);
+  log_.plane_force = VectorX::Zero(K);
+  log_.closure_residual = VectorX::Zero(K);
+  log_.controller_status = Eigen::VectorXi::Zero(K);
+  log_.lift_off = Eigen::MatrixXi::Zero(K, s);
+  log_.slip = Eigen::MatrixXi::Zero(K, s);
+  for (VectorX* x : {&q_, &qs_}) x->setZero(nq);
+  for (VectorX* x : {&v_, &a1_, &a2_, &a3_, &a4_, &vs_, &vsum_, &dq_}) x->setZero(nv);
+  tau_.setZero(na);
+}
+
+bool Simulator::accelerations(const VectorX& q, const VectorX& v, const VectorX& tau, VectorX& a) {
+  if (!detail::forward_dynamics_unchecked(model_, data_, stance_, plane_ ? &*plane_ : nullptr, cd_, q.data(),
+                                          v.data(), tau.data(), settings_.baumgarte))
+    return false;
+  a = cd_.ddq;
+  return true;
+}
+
+void Simulator::record(int k, double t, Status status) {
+  SimulationLog& L = log_;
+  const int s = stance_.size(), d = stance_.dim();
+  L.t[k] = t;
+  L.q.row(k) = q_.transpose();
+  L.v.row(k) = v_.transpose();
+  L.tau.row(k) = tau_.transpose();
+  L.lambda.row(k) = cd_.lambda.transpose();
+  L.normal_force.row(k) = cd_.N.transpose();
+  L.tangential_force.row(k) = cd_.f.transpose();
+  for (int i = 0; i < s; ++i) {
+    const double N = cd_.N[i];
+    const auto fi = cd_.f.segment((d - 1) * i, d - 1);
+    const double ft = d == 2 ? fi[0] : fi.norm();
+    L.friction_ratio(k, i) = N != 0.0 ? ft / N : std::copysign(INFINITY, ft);
+    L.lift_off(k, i) = N < 0.0;
+    L.slip(k, i) = std::abs(ft) > stance_.feet()[i].friction * N;
+  }
+  L.end_effector.row(k) = cd_.r_D.transpose();
+  L.penetration[k] = cd_.penetration;
+  L.plane_force[k] = cd_.plane_force;
+  L.closure_residual[k] = cd_.c1.cwiseAbs().maxCoeff();
+  L.controller_status[k] = static_cast<int>(status);
+  L.samples = k + 1;
+  L.stop_time = t;
+}
+
+const SimulationLog& Simulator::run(const VectorX& q0, const VectorX& v0, TorqueController& controller) {
+  check_configuration(model_, q0, "q0");
+  check_velocity(model_, v0, "v0");
+  q_ = q0;
+  v_ = v0;
+  log_.samples = 0;
+  log_.steps = 0;
+  log_.status = SimulationStatus::Completed;
+  const int K = static_cast<int>(log_.t.size());
+  const double period = 1.0 / settings_.control_rate;
+  for (int k = 0; k < K; ++k) {
+    const double t = k * period;
+    const Status st = controller.compute(t, q_, v_, tau_);
+    if (!tau_.allFinite() || tau_.size() != model_.na()) {
+      log_.status = SimulationStatus::ControllerNonFinite;
+      log_.stop_time = t;
+      return log_;
+    }
+    if (!accelerations(q_, v_, tau_, a1_)) {
+      log_.status = SimulationStatus::Singular;
+      return log_;
+    }
+    record(k, t, st);
+    if (k == K - 1) break;
+    for (int sub = 0; sub < substeps_; ++sub) {
+      const double h = h_;
+      // The sample's own evaluation serves as the first stage of the first step.
+      bool ok = sub == 0 || accelerations(q_, v_, tau_, a1_);
+      vs_ = v_ + 0.5 * h * a1_;
+      detail::integrate_unchecked(model_, q_.data(), (dq_ = 0.5 * h * v_).data(), qs_.data());
+      vsum_ = v_;
+      ok = ok && accelerations(qs_, vs_, tau_, a2_);
+      vsum_ += 2.0 * vs_;
+      detail::integrate_unchecked(model_, q_.data(), (dq_ = 0.5 * h * vs_).data(), qs_.data());
+      vs_ = v_ + 0.5 * h * a2_;
+      ok = ok && accelerations(qs_, vs_, tau_, a3_);
+      vsum_ += 2.0 * vs_;
+      detail::integrate_unchecked(model_, q_.data(), (dq_ = h * vs_).data(), qs_.data());
+      vs_ = v_ + h * a3_;
+      ok = ok && accelerations(qs_, vs_, tau_, a4_);
+      vsum_ += vs_;
+      if (!ok) {
+        log_.status = SimulationStatus::Singular;
+        return log_;
+      }
+      detail::integrate_unchecked(model_, q_.data(), (dq_ = (h / 6.0) * vsum_).data(), q_.data());
+      v_ += (h / 6.0) * (a1_ + 2.0 * a2_ + 2.0 * a3_ + a4_);
+      ++log_.steps;
+      if (!q_.allFinite() || !v_.allFinite()) {
+        log_.status = SimulationStatus::Diverged;
+        log_.stop_time = t + (sub + 1) * h;
+        return log_;
+      }
+      if (model_.floating_base() == FloatingBase::Spatial) q_.segment<4>(3).normalize();
+    }
+  }
+  return log_;
+}
+
+}  // namespace legstiff

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Installs legstiff and everything it needs on a fresh Debian 12 machine (run as root):
+# Debian build dependencies, then a virtual environment at .venv with legstiff and its test references.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends \
+  g++ cmake ninja-build pkg-config \
+  libeigen3-dev libtinyxml2-dev coinor-libipopt-dev libnlopt-cxx-dev \
+  libgtest-dev libbenchmark-dev >/dev/null
+
+if [ ! -x .venv/bin/python ]; then
+  python3 -m venv .venv
+fi
+.venv/bin/python -m pip install -q --upgrade pip
+.venv/bin/python -m pip install -q ".[test]"
+echo "legstiff $(.venv/bin/python -c 'import legstiff; print(legstiff.__version__)') installed in .venv"
