@@ -217,6 +217,7 @@ void bind_contact(py::module_& m) {
       LOG_FIELD(plane_force, "(K,), N")
       LOG_FIELD(closure_residual, "(K,), max |c1|, m")
       LOG_FIELD(controller_status, "(K,) controller Status codes")
+      LOG_FIELD(controller_time, "(K,) wall time of each controller call, s")
       LOG_FIELD(lift_off, "(K, s) 1 where N < 0")
       LOG_FIELD(slip, "(K, s) 1 where |f| > mu N")
       .def_readonly("samples", &SimulationLog::samples)

@@ -31,6 +31,7 @@ FloatingBase parse_base(const std::string& s) {
 
 void bind_all(py::module_& m);
 void bind_contact(py::module_& m);
+void bind_controller(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "legstiff: whole-body stiffness control of legged manipulators (compiled core).";
@@ -38,6 +39,7 @@ PYBIND11_MODULE(_core, m) {
   py::register_exception<Error>(m, "Error", PyExc_ValueError);
   bind_all(m);
   bind_contact(m);
+  bind_controller(m);
 }
 
 void bind_all(py::module_& m) {

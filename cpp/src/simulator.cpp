@@ -51,6 +51,7 @@ Simulator::Simulator(const Model& model, const Stance& stance, std::optional<Com
   log_.plane_force = VectorX::Zero(K);
   log_.closure_residual = VectorX::Zero(K);
   log_.controller_status = Eigen::VectorXi::Zero(K);
+  log_.controller_time = VectorX::Zero(K);
   log_.lift_off = Eigen::MatrixXi::Zero(K, s);
   log_.slip = Eigen::MatrixXi::Zero(K, s);
   for (VectorX* x : {&q_, &qs_}) x->setZero(nq);
@@ -66,7 +67,7 @@ bool Simulator::accelerations(const VectorX& q, const VectorX& v, const VectorX&
   return true;
 }
 
-void Simulator::record(int k, double t, Status status) {
+void Simulator::record(int k, double t, Status status, double compute_time) {
   SimulationLog& L = log_;
   const int s = stance_.size(), d = stance_.dim();
   L.t[k] = t;
@@ -89,6 +90,7 @@ void Simulator::record(int k, double t, Status status) {
   L.plane_force[k] = cd_.plane_force;
   L.closure_residual[k] = cd_.c1.cwiseAbs().maxCoeff();
   L.controller_status[k] = static_cast<int>(status);
+  L.controller_time[k] = compute_time;
   L.samples = k + 1;
   L.stop_time = t;
 }
@@ -115,7 +117,7 @@ const SimulationLog& Simulator::run(const VectorX& q0, const VectorX& v0, Torque
       log_.status = SimulationStatus::Singular;
       return log_;
     }
-    record(k, t, st);
+    record(k, t, st, controller.last_compute_seconds());
     if (k == K - 1) break;
     for (int sub = 0; sub < substeps_; ++sub) {
       const double h = h_;

@@ -33,6 +33,7 @@ struct SimulationLog {
   VectorX plane_force;       // (K) N
   VectorX closure_residual;  // (K) max |c1| (m)
   Eigen::VectorXi controller_status;  // (K) controller Status codes
+  VectorX controller_time;   // (K) wall time of each controller call (s), 0 if not measured
   Eigen::MatrixXi lift_off;  // (K, s) 1 where N_i < 0
   Eigen::MatrixXi slip;      // (K, s) 1 where |f_i| > mu_i N_i
   int samples = 0;           // rows filled (fewer than allocated if the run stopped early)
@@ -56,7 +57,7 @@ class Simulator {
 
  private:
   bool accelerations(const VectorX& q, const VectorX& v, const VectorX& tau, VectorX& a);
-  void record(int k, double t, Status status);
+  void record(int k, double t, Status status, double compute_time);
 
   Model model_;
   Stance stance_;

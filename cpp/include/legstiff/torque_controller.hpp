@@ -11,6 +11,8 @@ class TorqueController {
   virtual ~TorqueController() = default;
   // Torques (na) for the measured state at time t (s). Must not throw; reports trouble in the status.
   virtual Status compute(double t, const VectorX& q, const VectorX& v, VectorX& tau) noexcept = 0;
+  // Wall time of the last compute() (s), or 0 when the controller does not measure it.
+  virtual double last_compute_seconds() const noexcept { return 0.0; }
 };
 
 }  // namespace legstiff

@@ -1,0 +1,174 @@
+// The per-loop minimum-effort stiffness controller of the paper's section 3.1, eqs. (21)-(26).
+//
+// One update runs three separable stages:
+//   1. desired accelerations: PD law (23) on the actuated coordinates, passive ones from A u = -dA v (4);
+//   2. projection: C spans the null space of A (QR), M^ = C^T M, h^_k = C^T h_k, B^ = C^T B (16)-(20);
+//   3. QP (26): min tau^T W tau s.t. B^ tau = M^ u + h^_k, N_i >= N_L, |f_i| <= zeta N_i, tau limits,
+//      relaxed with a penalised tracking slack when infeasible. Or the unconstrained baseline (24).
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <optional>
+
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
+
+#include "legstiff/constrained_dynamics.hpp"
+#include "legstiff/qp_solver.hpp"
+#include "legstiff/torque_controller.hpp"
+#include "legstiff/trajectory.hpp"
+
+namespace legstiff {
+
+enum class ControllerMode {
+  Qp,        // eq. (26) with contact, friction and torque limits
+  Baseline,  // eq. (24) alone: tau = B^+ (M^ u + h^_k), the paper's unconstrained comparison
+};
+
+// What the controller returns when it cannot solve: it never returns NaN or last-loop torques.
+enum class Fallback {
+  StaticHold,  // B^+ h^_k at the measured state (hold still, ignoring contact limits), clipped to the torque
+               // limits; zero torques when the state itself is invalid
+  Zero,        // zero torques
+};
+
+// Constraint families, as bits, for naming what binds.
+enum ConstraintFamily : int { kNoFamily = 0, kNormalForce = 1, kFriction = 2, kTorqueLimit = 4 };
+const char* constraint_family_name(int family);
+
+struct ControllerSettings {
+  double kp = 300.0;                 // PD position gain of eq. (23) on every actuated coordinate (1/s^2)
+  double kd = 120.0;                 // PD velocity gain of eq. (23) (1/s)
+  VectorX kp_joint;                  // per-joint kp (na); empty means kp everywhere
+  VectorX kd_joint;                  // per-joint kd (na); empty means kd everywhere
+  double min_normal_force = 10.0;    // N_L for every foot (N)
+  VectorX min_normal_force_foot;     // per-foot N_L (s); empty means min_normal_force
+  double friction_ratio = 0.2;       // zeta for every foot, |f| <= zeta N
+  VectorX friction_ratio_foot;       // per-foot zeta (s); empty means friction_ratio
+  int friction_facets = 4;           // 3-D: facets of the inscribed pyramid (>= 3); never outside the true cone
+  VectorX tau_min;                   // per-actuator lower torque bound (na); empty means -effort limit of the model
+  VectorX tau_max;                   // per-actuator upper torque bound (na); empty means +effort limit
+  VectorX torque_weight;             // diagonal W of the effort cost (na, > 0); empty means identity
+  double slack_weight = 1e6;         // penalty on the tracking slack of the relaxed QP (relative to W)
+  ControllerMode mode = ControllerMode::Qp;  // QP (26) or the unconstrained baseline (24)
+  Fallback fallback = Fallback::StaticHold;  // safe output on FAILED or INVALID_INPUT
+};
+
+struct ControllerInput {
+  VectorX q;      // measured configuration (nq)
+  VectorX v;      // measured velocity (nv)
+  VectorX q_des;  // desired configuration (nq); only the actuated coordinates are tracked
+  VectorX v_des;  // desired velocity (nv)
+  VectorX a_des;  // desired acceleration (nv)
+  explicit ControllerInput(const Model& model);
+};
+
+struct ControllerDiagnostics {
+  int qp_iterations = 0;       // active-set iterations of the last QP solved
+  int active_set_size = 0;     // active constraints at the solution, equalities included
+  double solve_time = 0.0;     // wall time of the whole update (s)
+  double slack_norm = 0.0;     // ||sigma|| of the relaxed QP (0 when OPTIMAL)
+  int binding_family = kNoFamily;   // family with the largest multiplier when RELAXED
+  int active_families = kNoFamily;  // bit set of the families with an active constraint
+};
+
+struct ControllerOutput {
+  VectorX tau;               // joint torques (na), N m or N
+  VectorX normal_force;      // predicted N_i (s), N
+  VectorX tangential_force;  // predicted f_i ((d-1)*s), N
+  VectorX u;                 // the assembled desired acceleration (nv)
+  Status status = Status::Failed;
+  ControllerDiagnostics diagnostics;
+  explicit ControllerOutput(const Model& model, const Stance& stance);
+};
+
+class Controller : public TorqueController {
+ public:
+  // Validates the settings (sizes, signs, tau_min <= tau_max, facets >= 3) and allocates everything.
+  Controller(const Model& model, const Stance& stance, std::optional<CompliantPlane> plane,
+             const ControllerSettings& settings = ControllerSettings(),
+             std::unique_ptr<DenseQPSolver> solver = make_eiquadprog_solver());
+
+  // One control loop. Never allocates, never throws; NaN never reaches out.tau.
+  Status update(const ControllerInput& in, ControllerOutput& out) noexcept;
+
+  // The simulator's hook: samples the reference at t, then update().
+  Status compute(double t, const VectorX& q, const VectorX& v, VectorX& tau) noexcept override;
+  double last_compute_seconds() const noexcept override { return out_.diagnostics.solve_time; }
+  // Without a reference, compute() holds the measured configuration at rest.
+  void set_reference(std::shared_ptr<const Reference> reference);
+  const ControllerOutput& last_output() const { return out_; }
+
+  // The QP of the last update as solved (the relaxed one when RELAXED), in DenseQP form: x = tau or [tau; sigma].
+  const DenseQP& last_qp() const { return last_relaxed_ ? qp_relaxed_ : qp_; }
+  bool last_qp_relaxed() const { return last_relaxed_; }
+  // The solver's x for last_qp(): tau, or [tau; sigma] when relaxed.
+  const VectorX& last_qp_solution() const { return last_relaxed_ ? x_relaxed_ : x_; }
+  // Inequality row ranges of the QP: normal [0, s), friction [s, s + nf), torque limits after.
+  int num_normal_rows() const { return n_normal_; }
+  int num_friction_rows() const { return n_friction_; }
+  int num_torque_rows() const { return n_torque_; }
+
+  // Stage outputs of the last update, for inspection and for later stages' extensions.
+  const MatrixX& null_space_basis() const { return C_; }   // C (nv x nv-m)
+  const MatrixX& projected_actuation() const { return Bhat_; }  // B^ (nv-m x na)
+  const VectorX& projected_rhs() const { return rhs_; }   // M^ u + h^_k (nv-m)
+  const ContactData& contact_data() const { return cd_; }
+  const Model& model() const { return model_; }
+  const Stance& stance() const { return stance_; }
+  const ControllerSettings& settings() const { return settings_; }
+  const VectorX& tau_min() const { return tau_min_; }
+  const VectorX& tau_max() const { return tau_max_; }
+  const VectorX& min_normal_force() const { return n_min_; }
+  const VectorX& friction_ratio() const { return zeta_; }
+
+  // Stages 1-3, exposed so that each can be tested and extended on its own.
+  void stage_desired_accelerations(const ControllerInput& in, VectorX& u) noexcept;
+  bool stage_projection(const VectorX& u) noexcept;
+  Status stage_qp(ControllerOutput& out) noexcept;
+
+ private:
+  void fill_inequalities(DenseQP& qp) const noexcept;
+  bool solve_min_norm(const MatrixX& Bhat, const VectorX& rhs, VectorX& tau) noexcept;
+  void safe_output(ControllerOutput& out, bool state_valid) noexcept;
+  void predict_forces(const VectorX& tau, ControllerOutput& out) const noexcept;
+  int families_of_active(const DenseQPSolver& s, int* binding) const noexcept;
+
+  Model model_;
+  Stance stance_;
+  std::optional<CompliantPlane> plane_;
+  ControllerSettings settings_;
+  std::unique_ptr<DenseQPSolver> solver_, solver_relaxed_;
+  std::shared_ptr<const Reference> reference_;
+
+  Data data_;
+  ContactData cd_;
+  VectorX kp_, kd_, n_min_, zeta_, tau_min_, tau_max_, weight_;
+  int m_ = 0, dof_ = 0, n_normal_ = 0, n_friction_ = 0, n_torque_ = 0;
+  MatrixX friction_dirs_;  // per facet: [cos, sin] weights of the two tangents (3-D)
+  std::vector<int> torque_row_index_;  // actuator of each torque row
+  std::vector<double> torque_row_sign_;
+
+  // Stage workspaces.
+  MatrixX A_o_;                          // passive columns of A
+  Eigen::LLT<MatrixX> AoTAo_llt_;
+  MatrixX AoTAo_;
+  VectorX rhs_o_, u_o_;
+  Eigen::HouseholderQR<MatrixX> qr_;
+  MatrixX At_;
+  VectorX qr_work_;
+  MatrixX C_, Bhat_;
+  VectorX Mu_, rhs_;
+  MatrixX BBt_;
+  Eigen::LLT<MatrixX> BBt_llt_;
+  VectorX y_;
+  DenseQP qp_, qp_relaxed_;
+  VectorX x_, x_relaxed_;
+  bool last_relaxed_ = false;
+
+  ControllerInput in_;
+  ControllerOutput out_;
+};
+
+}  // namespace legstiff

@@ -1,0 +1,46 @@
+// A small interface to dense QP solvers, so that backends can be swapped without touching the controller.
+#pragma once
+
+#include <memory>
+
+#include "legstiff/spatial.hpp"
+
+namespace legstiff {
+
+// min 1/2 x^T H x + g^T x  s.t.  CE x + ce0 = 0,  CI x + ci0 >= 0.  H must be positive definite.
+struct DenseQP {
+  MatrixX H;
+  VectorX g;
+  MatrixX CE;
+  VectorX ce0;
+  MatrixX CI;
+  VectorX ci0;
+
+  void resize(int n, int n_eq, int n_in);
+  int n() const { return static_cast<int>(H.rows()); }
+  int n_eq() const { return static_cast<int>(CE.rows()); }
+  int n_in() const { return static_cast<int>(CI.rows()); }
+};
+
+enum class QPStatus { Optimal, Infeasible, MaxIterations, Error };
+const char* to_string(QPStatus s);
+
+class DenseQPSolver {
+ public:
+  virtual ~DenseQPSolver() = default;
+  // Allocates for problems of this shape; solve() then allocates nothing.
+  virtual void reserve(int n, int n_eq, int n_in) = 0;
+  virtual QPStatus solve(const DenseQP& qp, VectorX& x) noexcept = 0;
+  virtual int iterations() const noexcept = 0;
+  // Number of active constraints at the solution, equalities included.
+  virtual int active_set_size() const noexcept = 0;
+  // Active inequality indices (0-based, into CI) and their multipliers, valid after an optimal solve.
+  virtual int active_inequality(int k) const noexcept = 0;
+  virtual double active_multiplier(int k) const noexcept = 0;
+  virtual const char* name() const noexcept = 0;
+};
+
+// Goldfarb-Idnani dual active set (eiquadprog-fast).
+std::unique_ptr<DenseQPSolver> make_eiquadprog_solver();
+
+}  // namespace legstiff

@@ -1,0 +1,58 @@
+// Point-to-point polynomial trajectories on the configuration space.
+#pragma once
+
+#include "legstiff/model.hpp"
+
+namespace legstiff {
+
+enum class TrajectoryKind {
+  Quartic,  // the paper's: rest at the start, q'(T) = q''(T) = 0 (q''(0) is free)
+  Quintic,  // rest at both ends: q'(0) = q''(0) = q'(T) = q''(T) = 0
+};
+
+// A reference the controller tracks: desired (q, v, a) at time t.
+class Reference {
+ public:
+  virtual ~Reference() = default;
+  // q (nq), v and a (nv). Must not allocate or throw.
+  virtual void sample(double t, VectorX& q, VectorX& v, VectorX& a) const noexcept = 0;
+};
+
+// q(t) = q0 (+) s(t/T) (q_f (-) q0), held at q_f after T and at q0 before 0. On a free-flyer base this is the
+// constant-twist screw motion, so the orientation moves along the quaternion manifold.
+class PolynomialTrajectory final : public Reference {
+ public:
+  PolynomialTrajectory(const Model& model, const VectorX& q0, const VectorX& qf, double duration,
+                       TrajectoryKind kind = TrajectoryKind::Quartic);
+  void sample(double t, VectorX& q, VectorX& v, VectorX& a) const noexcept override;
+  double duration() const { return T_; }
+  TrajectoryKind kind() const { return kind_; }
+  const VectorX& start() const { return q0_; }
+  const VectorX& end() const { return qf_; }
+
+  // The normalised profile s(x) and its first two derivatives in x, for x in [0, 1].
+  static void profile(TrajectoryKind kind, double x, double& s, double& ds, double& dds) noexcept;
+
+ private:
+  Model model_;
+  VectorX q0_, qf_, delta_;
+  double T_;
+  TrajectoryKind kind_;
+  mutable VectorX step_;
+};
+
+// Holds one configuration, at rest.
+class ConstantReference final : public Reference {
+ public:
+  explicit ConstantReference(const VectorX& q) : q_(q) {}
+  void sample(double, VectorX& q, VectorX& v, VectorX& a) const noexcept override {
+    q = q_;
+    v.setZero();
+    a.setZero();
+  }
+
+ private:
+  VectorX q_;
+};
+
+}  // namespace legstiff

@@ -1,0 +1,141 @@
+// Bindings of the trajectories, the QP interface and the per-loop controller.
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "legstiff/controller.hpp"
+#include "legstiff/error.hpp"
+
+namespace py = pybind11;
+using namespace legstiff;
+
+void bind_controller(py::module_& m) {
+  py::enum_<TrajectoryKind>(m, "TrajectoryKind")
+      .value("Quartic", TrajectoryKind::Quartic)
+      .value("Quintic", TrajectoryKind::Quintic);
+  py::class_<Reference, std::shared_ptr<Reference>>(m, "Reference", "A desired (q, v, a) over time.")
+      .def(
+          "sample",
+          [](const Reference& r, double t, const Model& model) {
+            VectorX q(model.nq()), v(model.nv()), a(model.nv());
+            r.sample(t, q, v, a);
+            return py::make_tuple(q, v, a);
+          },
+          py::arg("t"), py::arg("model"), "(q (nq,), v (nv,), a (nv,)) at time t (s)");
+  py::class_<PolynomialTrajectory, Reference, std::shared_ptr<PolynomialTrajectory>>(
+      m, "PolynomialTrajectory", "q0 (+) s(t/T) (q_f (-) q0): quartic (the paper's) or quintic, held after T.")
+      .def(py::init<const Model&, const VectorX&, const VectorX&, double, TrajectoryKind>(), py::arg("model"),
+           py::arg("q0"), py::arg("q_f"), py::arg("duration"), py::arg("kind") = TrajectoryKind::Quartic)
+      .def_property_readonly("duration", &PolynomialTrajectory::duration, "s")
+      .def_property_readonly("kind", &PolynomialTrajectory::kind)
+      .def_property_readonly("start", &PolynomialTrajectory::start)
+      .def_property_readonly("end", &PolynomialTrajectory::end)
+      .def_static(
+          "profile",
+          [](TrajectoryKind k, double x) {
+            double s, ds, dds;
+            PolynomialTrajectory::profile(k, x, s, ds, dds);
+            return py::make_tuple(s, ds, dds);
+          },
+          py::arg("kind"), py::arg("x"), "(s, ds/dx, d2s/dx2) of the normalised profile at x in [0, 1]");
+  py::class_<ConstantReference, Reference, std::shared_ptr<ConstantReference>>(m, "ConstantReference")
+      .def(py::init<const VectorX&>(), py::arg("q"));
+
+  py::class_<DenseQP>(m, "DenseQP", "min 1/2 x'Hx + g'x s.t. CE x + ce0 = 0, CI x + ci0 >= 0.")
+      .def_readonly("H", &DenseQP::H)
+      .def_readonly("g", &DenseQP::g)
+      .def_readonly("CE", &DenseQP::CE)
+      .def_readonly("ce0", &DenseQP::ce0)
+      .def_readonly("CI", &DenseQP::CI)
+      .def_readonly("ci0", &DenseQP::ci0);
+
+  py::enum_<ControllerMode>(m, "ControllerMode")
+      .value("Qp", ControllerMode::Qp)
+      .value("Baseline", ControllerMode::Baseline);
+  py::enum_<Fallback>(m, "Fallback").value("StaticHold", Fallback::StaticHold).value("Zero", Fallback::Zero);
+
+  py::class_<ControllerSettings>(m, "ControllerSettings", "Per-loop controller settings; see controller.hpp.")
+      .def(py::init<>())
+      .def_readwrite("kp", &ControllerSettings::kp, "PD position gain of eq. (23), 1/s^2")
+      .def_readwrite("kd", &ControllerSettings::kd, "PD velocity gain, 1/s")
+      .def_readwrite("kp_joint", &ControllerSettings::kp_joint, "(na,) per-joint kp, or empty")
+      .def_readwrite("kd_joint", &ControllerSettings::kd_joint, "(na,) per-joint kd, or empty")
+      .def_readwrite("min_normal_force", &ControllerSettings::min_normal_force, "N_L, N")
+      .def_readwrite("min_normal_force_foot", &ControllerSettings::min_normal_force_foot, "(s,) per foot, or empty")
+      .def_readwrite("friction_ratio", &ControllerSettings::friction_ratio, "zeta")
+      .def_readwrite("friction_ratio_foot", &ControllerSettings::friction_ratio_foot, "(s,) per foot, or empty")
+      .def_readwrite("friction_facets", &ControllerSettings::friction_facets, "3-D inscribed pyramid facets")
+      .def_readwrite("tau_min", &ControllerSettings::tau_min, "(na,), N m; empty: -model effort limits")
+      .def_readwrite("tau_max", &ControllerSettings::tau_max, "(na,), N m; empty: +model effort limits")
+      .def_readwrite("torque_weight", &ControllerSettings::torque_weight, "(na,) diagonal W, or empty")
+      .def_readwrite("slack_weight", &ControllerSettings::slack_weight, "penalty on the relaxed tracking slack")
+      .def_readwrite("mode", &ControllerSettings::mode)
+      .def_readwrite("fallback", &ControllerSettings::fallback);
+
+  py::class_<ControllerInput>(m, "ControllerInput")
+      .def(py::init<const Model&>(), py::arg("model"))
+      .def_readwrite("q", &ControllerInput::q, "(nq,)")
+      .def_readwrite("v", &ControllerInput::v, "(nv,)")
+      .def_readwrite("q_des", &ControllerInput::q_des, "(nq,)")
+      .def_readwrite("v_des", &ControllerInput::v_des, "(nv,)")
+      .def_readwrite("a_des", &ControllerInput::a_des, "(nv,)");
+  py::class_<ControllerDiagnostics>(m, "ControllerDiagnostics")
+      .def_readonly("qp_iterations", &ControllerDiagnostics::qp_iterations)
+      .def_readonly("active_set_size", &ControllerDiagnostics::active_set_size)
+      .def_readonly("solve_time", &ControllerDiagnostics::solve_time, "s")
+      .def_readonly("slack_norm", &ControllerDiagnostics::slack_norm)
+      .def_property_readonly("binding_family",
+                             [](const ControllerDiagnostics& d) { return constraint_family_name(d.binding_family); })
+      .def_property_readonly("active_families", [](const ControllerDiagnostics& d) {
+        std::vector<std::string> out;
+        for (int f : {kNormalForce, kFriction, kTorqueLimit})
+          if (d.active_families & f) out.push_back(constraint_family_name(f));
+        return out;
+      });
+  py::class_<ControllerOutput>(m, "ControllerOutput")
+      .def(py::init<const Model&, const Stance&>(), py::arg("model"), py::arg("stance"))
+      .def_readonly("tau", &ControllerOutput::tau, "(na,), N m")
+      .def_readonly("normal_force", &ControllerOutput::normal_force, "(s,), N")
+      .def_readonly("tangential_force", &ControllerOutput::tangential_force, "((d-1)*s,), N")
+      .def_readonly("u", &ControllerOutput::u, "(nv,) desired accelerations")
+      .def_readonly("status", &ControllerOutput::status)
+      .def_readonly("diagnostics", &ControllerOutput::diagnostics);
+
+  py::class_<Controller, TorqueController>(m, "Controller", "The per-loop minimum-effort controller (26).")
+      .def(py::init([](const Model& model, const Stance& stance, const CompliantPlane* plane,
+                       const ControllerSettings& s) {
+             return new Controller(model, stance, plane ? std::optional<CompliantPlane>(*plane) : std::nullopt, s);
+           }),
+           py::arg("model"), py::arg("stance"), py::arg("plane") = nullptr,
+           py::arg("settings") = ControllerSettings())
+      .def("update", &Controller::update, py::arg("input"), py::arg("output"),
+           py::call_guard<py::gil_scoped_release>(), "One loop; writes output, returns its Status.")
+      .def(
+          "solve",
+          [](Controller& c, const VectorX& q, const VectorX& v, const VectorX& q_des, const VectorX& v_des,
+             const VectorX& a_des) {
+            ControllerInput in(c.model());
+            in.q = q, in.v = v, in.q_des = q_des, in.v_des = v_des, in.a_des = a_des;
+            ControllerOutput out(c.model(), c.stance());
+            c.update(in, out);
+            return out;
+          },
+          py::arg("q"), py::arg("v"), py::arg("q_des"), py::arg("v_des"), py::arg("a_des"),
+          "Convenience: update() on fresh Input/Output objects; returns the ControllerOutput.")
+      .def("set_reference", &Controller::set_reference, py::arg("reference"),
+           "The trajectory compute()/the simulator tracks.")
+      .def("last_qp", &Controller::last_qp, py::return_value_policy::copy)
+      .def_property_readonly("last_qp_relaxed", &Controller::last_qp_relaxed)
+      .def("last_qp_solution", &Controller::last_qp_solution, py::return_value_policy::copy)
+      .def_property_readonly("num_normal_rows", &Controller::num_normal_rows)
+      .def_property_readonly("num_friction_rows", &Controller::num_friction_rows)
+      .def_property_readonly("num_torque_rows", &Controller::num_torque_rows)
+      .def_property_readonly("null_space_basis", &Controller::null_space_basis, "C, (nv, nv-m)")
+      .def_property_readonly("projected_actuation", &Controller::projected_actuation, "B^, (nv-m, na)")
+      .def_property_readonly("projected_rhs", &Controller::projected_rhs, "M^ u + h^_k, (nv-m,)")
+      .def_property_readonly("tau_min", &Controller::tau_min)
+      .def_property_readonly("tau_max", &Controller::tau_max)
+      .def_property_readonly("min_normal_force", &Controller::min_normal_force)
+      .def_property_readonly("friction_ratio", &Controller::friction_ratio)
+      .def_property_readonly("last_output", &Controller::last_output, py::return_value_policy::copy);
+}

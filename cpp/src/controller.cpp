@@ -1,0 +1,361 @@
+#include "legstiff/controller.hpp"
+
+#include <cmath>
+
+#include "legstiff/dynamics.hpp"
+#include "legstiff/error.hpp"
+
+namespace legstiff {
+
+const char* constraint_family_name(int family) {
+  switch (family) {
+    case kNormalForce: return "normal_force";
+    case kFriction: return "friction";
+    case kTorqueLimit: return "torque_limit";
+    default: return "none";
+  }
+}
+
+ControllerInput::ControllerInput(const Model& model)
+    : q(model.neutral()), v(VectorX::Zero(model.nv())), q_des(model.neutral()), v_des(VectorX::Zero(model.nv())),
+      a_des(VectorX::Zero(model.nv())) {}
+
+ControllerOutput::ControllerOutput(const Model& model, const Stance& stance)
+    : tau(VectorX::Zero(model.na())), normal_force(VectorX::Zero(stance.size())),
+      tangential_force(VectorX::Zero((stance.dim() - 1) * stance.size())), u(VectorX::Zero(model.nv())) {}
+
+namespace {
+
+VectorX per_item(const VectorX& given, double fallback, int n, const char* name, bool allow_zero) {
+  const VectorX out = given.size() == 0 ? VectorX::Constant(n, fallback) : given;
+  if (out.size() != n)
+    throw Error(std::string(name) + " has size " + std::to_string(out.size()) + ", expected " + std::to_string(n));
+  for (int i = 0; i < n; ++i) {
+    const bool ok = std::isfinite(out[i]) && (allow_zero ? out[i] >= 0.0 : out[i] > 0.0);
+    if (!ok)
+      throw Error(std::string(name) + "[" + std::to_string(i) + "] = " + std::to_string(out[i]) + " must be " +
+                  (allow_zero ? "finite and >= 0" : "finite and > 0"));
+  }
+  return out;
+}
+
+}  // namespace
+
+Controller::Controller(const Model& model, const Stance& stance, std::optional<CompliantPlane> plane,
+                       const ControllerSettings& settings, std::unique_ptr<DenseQPSolver> solver)
+    : model_(model), stance_(stance), plane_(std::move(plane)), settings_(settings), solver_(std::move(solver)),
+      data_(model_), cd_(model_, stance_), in_(model_), out_(model_, stance_) {
+  const int na = model_.na(), nv = model_.nv(), s = stance_.size(), d = stance_.dim();
+  m_ = stance_.rows();
+  dof_ = nv - m_;
+  if (na == 0) throw Error("the model has no actuated joints");
+  if (dof_ <= 0)
+    throw Error("the stance removes every degree of freedom (" + std::to_string(m_) + " constraints on " +
+                std::to_string(nv) + " velocities)");
+  if (!solver_) throw Error("no QP solver given");
+  kp_ = per_item(settings.kp_joint, settings.kp, na, settings.kp_joint.size() ? "kp_joint" : "kp", true);
+  kd_ = per_item(settings.kd_joint, settings.kd, na, settings.kd_joint.size() ? "kd_joint" : "kd", true);
+  n_min_ = per_item(settings.min_normal_force_foot, settings.min_normal_force, s,
+                    settings.min_normal_force_foot.size() ? "min_normal_force_foot" : "min_normal_force", true);
+  zeta_ = per_item(settings.friction_ratio_foot, settings.friction_ratio, s,
+                   settings.friction_ratio_foot.size() ? "friction_ratio_foot" : "friction_ratio", false);
+  weight_ = per_item(settings.torque_weight, 1.0, na, "torque_weight", false);
+  if (!(settings.slack_weight > 0.0) || !std::isfinite(settings.slack_weight))
+    throw Error("slack_weight must be finite and > 0");
+  if (d == 3 && settings.friction_facets < 3)
+    throw Error("friction_facets must be >= 3, got " + std::to_string(settings.friction_facets));
+  const VectorX effort = model_.effort_limit().tail(na);
+  tau_min_ = settings.tau_min.size() ? settings.tau_min : VectorX(-effort);
+  tau_max_ = settings.tau_max.size() ? settings.tau_max : effort;
+  if (tau_min_.size() != na) throw Error("tau_min has size " + std::to_string(tau_min_.size()) + ", expected " + std::to_string(na));
+  if (tau_max_.size() != na) throw Error("tau_max has size " + std::to_string(tau_max_.size()) + ", expected " + std::to_string(na));
+  const auto names = model_.actuated_joint_names();
+  for (int j = 0; j < na; ++j) {
+    if (std::isnan(tau_min_[j]) || std::isnan(tau_max_[j])) throw Error("torque limit of '" + names[j] + "' is NaN");
+    if (tau_min_[j] > tau_max_[j])
+      throw Error("tau_min > tau_max for joint '" + names[j] + "' (" + std::to_string(tau_min_[j]) + " > " +
+                  std::to_string(tau_max_[j]) + ")");
+  }
+
+  n_normal_ = s;
+  n_friction_ = d == 2 ? 2 * s : settings.friction_facets * s;
+  if (d == 3) {
+    const int K = settings.friction_facets;
+    friction_dirs_.resize(K, 2);
+    for (int k = 0; k < K; ++k) {
+      const double th = 2.0 * M_PI * k / K;
+      friction_dirs_(k, 0) = std::cos(th);
+      friction_dirs_(k, 1) = std::sin(th);
+    }
+  }
+  for (int j = 0; j < na; ++j) {
+    if (std::isfinite(tau_min_[j])) torque_row_index_.push_back(j), torque_row_sign_.push_back(1.0);
+    if (std::isfinite(tau_max_[j])) torque_row_index_.push_back(j), torque_row_sign_.push_back(-1.0);
+  }
+  n_torque_ = static_cast<int>(torque_row_index_.size());
+  const int n_in = n_normal_ + n_friction_ + n_torque_;
+
+  qp_.resize(na, dof_, n_in);
+  qp_.H.diagonal() = weight_;
+  qp_relaxed_.resize(na + dof_, dof_, n_in);
+  qp_relaxed_.H.diagonal().head(na) = weight_;
+  qp_relaxed_.H.diagonal().tail(dof_).setConstant(settings.slack_weight);
+  qp_relaxed_.CE.rightCols(dof_) = -MatrixX::Identity(dof_, dof_);
+  for (int r = 0; r < n_torque_; ++r) {
+    const int j = torque_row_index_[r];
+    const double sg = torque_row_sign_[r];
+    const int row = n_normal_ + n_friction_ + r;
+    qp_.CI(row, j) = sg;
+    qp_.ci0[row] = sg > 0 ? -tau_min_[j] : tau_max_[j];
+    qp_relaxed_.CI(row, j) = sg;
+    qp_relaxed_.ci0[row] = qp_.ci0[row];
+  }
+  solver_->reserve(na, dof_, n_in);
+  solver_relaxed_ = make_eiquadprog_solver();
+  solver_relaxed_->reserve(na + dof_, dof_, n_in);
+  x_.setZero(na);
+  x_relaxed_.setZero(na + dof_);
+
+  const int np = model_.root_nv();
+  A_o_.setZero(m_, np);
+  AoTAo_.setZero(np, np);
+  AoTAo_llt_ = Eigen::LLT<MatrixX>(np);
+  rhs_o_.setZero(m_);
+  u_o_.setZero(np);
+  At_.setZero(nv, m_);
+  qr_ = Eigen::HouseholderQR<MatrixX>(nv, m_);
+  qr_work_.setZero(nv);
+  C_.setZero(nv, dof_);
+  Bhat_.setZero(dof_, na);
+  Mu_.setZero(nv);
+  rhs_.setZero(dof_);
+  const int bb = std::min(dof_, na);
+  BBt_.setZero(bb, bb);
+  BBt_llt_ = Eigen::LLT<MatrixX>(bb);
+  y_.setZero(std::max(dof_, na));
+}
+
+void Controller::set_reference(std::shared_ptr<const Reference> reference) { reference_ = std::move(reference); }
+
+void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX& u) noexcept {
+  const int na = model_.na(), np = model_.root_nv();
+  // Eq. (23) on the actuated coordinates.
+  u.tail(na) = in.a_des.tail(na) + kd_.cwiseProduct(in.v_des.tail(na) - in.v.tail(na)) +
+               kp_.cwiseProduct(in.q_des.tail(na) - in.q.tail(na));
+  if (np == 0) return;
+  // Passive accelerations from A u = -dA v, least squares in the passive coordinates.
+  A_o_ = cd_.A.leftCols(np);
+  rhs_o_ = -cd_.dA_v;
+  rhs_o_.noalias() -= cd_.A.rightCols(na) * u.tail(na);
+  AoTAo_.noalias() = A_o_.transpose() * A_o_;
+  AoTAo_llt_.compute(AoTAo_);
+  u_o_.noalias() = A_o_.transpose() * rhs_o_;
+  AoTAo_llt_.solveInPlace(u_o_);
+  u.head(np) = u_o_;
+}
+
+bool Controller::stage_projection(const VectorX& u) noexcept {
+  const int na = model_.na();
+  At_ = cd_.A.transpose();
+  qr_.compute(At_);
+  const auto& R = qr_.matrixQR();
+  const double scale = std::max(1.0, R.diagonal().cwiseAbs().maxCoeff());
+  for (int i = 0; i < m_; ++i)
+    if (!(std::abs(R(i, i)) > 1e-10 * scale)) return false;  // redundant or singular contacts
+  // C = Q [0; I]: the last nv - m columns of Q span the null space of A.
+  C_.setZero();
+  C_.bottomRows(dof_).setIdentity();
+  qr_.householderQ().applyThisOnTheLeft(C_, qr_work_);
+  Bhat_ = C_.bottomRows(na).transpose();
+  Mu_ = cd_.h_k;
+  Mu_.noalias() += data_.M * u;
+  rhs_.noalias() = C_.transpose() * Mu_;
+  return Bhat_.allFinite() && rhs_.allFinite();
+}
+
+bool Controller::solve_min_norm(const MatrixX& Bhat, const VectorX& rhs, VectorX& tau) noexcept {
+  const int na = model_.na();
+  if (dof_ <= na) {
+    // tau = B^T (B B^T)^-1 rhs: the minimum-norm solution of B tau = rhs.
+    BBt_.noalias() = Bhat * Bhat.transpose();
+    BBt_llt_.compute(BBt_);
+    if (BBt_llt_.info() != Eigen::Success) return false;
+    y_.head(dof_) = rhs;
+    BBt_llt_.solveInPlace(y_.head(dof_));
+    tau.noalias() = Bhat.transpose() * y_.head(dof_);
+  } else {
+    // More equations than actuators: least squares.
+    BBt_.noalias() = Bhat.transpose() * Bhat;
+    BBt_llt_.compute(BBt_);
+    if (BBt_llt_.info() != Eigen::Success) return false;
+    tau.noalias() = Bhat.transpose() * rhs;
+    BBt_llt_.solveInPlace(tau);
+  }
+  return tau.allFinite();
+}
+
+void Controller::fill_inequalities(DenseQP& qp) const noexcept {
+  const int na = model_.na(), d = stance_.dim();
+  for (int i = 0; i < stance_.size(); ++i) {
+    qp.CI.row(i).head(na) = cd_.normal_map.row(i);
+    qp.ci0[i] = cd_.normal_offset[i] - n_min_[i];
+  }
+  int row = n_normal_;
+  for (int i = 0; i < stance_.size(); ++i) {
+    const double z = zeta_[i];
+    if (d == 2) {
+      for (double sg : {1.0, -1.0}) {
+        // zeta N - sg f >= 0
+        qp.CI.row(row).head(na) = z * cd_.normal_map.row(i) - sg * cd_.tangent_map.row(i);
+        qp.ci0[row] = z * cd_.normal_offset[i] - sg * cd_.tangent_offset[i];
+        ++row;
+      }
+    } else {
+      // Inscribed pyramid: its vertices lie on the cone, so every facet sits inside it.
+      const double zc = z * std::cos(M_PI / settings_.friction_facets);
+      for (int k = 0; k < settings_.friction_facets; ++k) {
+        const double c = friction_dirs_(k, 0), s = friction_dirs_(k, 1);
+        qp.CI.row(row).head(na) = zc * cd_.normal_map.row(i) - c * cd_.tangent_map.row(2 * i) -
+                                  s * cd_.tangent_map.row(2 * i + 1);
+        qp.ci0[row] = zc * cd_.normal_offset[i] - c * cd_.tangent_offset[2 * i] - s * cd_.tangent_offset[2 * i + 1];
+        ++row;
+      }
+    }
+  }
+}
+
+int Controller::families_of_active(const DenseQPSolver& s, int* binding) const noexcept {
+  double weight[3] = {0.0, 0.0, 0.0};
+  int families = kNoFamily;
+  const int n_active = s.active_set_size() - dof_;
+  for (int k = 0; k < n_active; ++k) {
+    const int idx = s.active_inequality(k);
+    const double mult = std::abs(s.active_multiplier(k));
+    const int f = idx < n_normal_ ? 0 : idx < n_normal_ + n_friction_ ? 1 : 2;
+    weight[f] += mult;
+    families |= 1 << f;
+  }
+  if (binding) {
+    int best = -1;
+    for (int f = 0; f < 3; ++f)
+      if (weight[f] > 0.0 && (best < 0 || weight[f] > weight[best])) best = f;
+    *binding = best < 0 ? kNoFamily : 1 << best;
+  }
+  return families;
+}
+
+void Controller::predict_forces(const VectorX& tau, ControllerOutput& out) const noexcept {
+  out.normal_force = cd_.normal_offset;
+  out.normal_force.noalias() += cd_.normal_map * tau;
+  out.tangential_force = cd_.tangent_offset;
+  out.tangential_force.noalias() += cd_.tangent_map * tau;
+}
+
+void Controller::safe_output(ControllerOutput& out, bool state_valid) noexcept {
+  out.tau.setZero();
+  if (state_valid && settings_.fallback == Fallback::StaticHold && C_.allFinite()) {
+    // Static hold: B^ tau = C^T h_k, clipped to the limits.
+    rhs_.noalias() = C_.transpose() * cd_.h_k;
+    if (!solve_min_norm(Bhat_, rhs_, out.tau)) out.tau.setZero();
+    out.tau = out.tau.cwiseMax(tau_min_).cwiseMin(tau_max_);
+    if (!out.tau.allFinite()) out.tau.setZero();
+  }
+  if (state_valid && cd_.normal_map.allFinite()) {
+    predict_forces(out.tau, out);
+  } else {
+    out.normal_force.setZero();
+    out.tangential_force.setZero();
+  }
+}
+
+Status Controller::stage_qp(ControllerOutput& out) noexcept {
+  ControllerDiagnostics& dg = out.diagnostics;
+  last_relaxed_ = false;
+  if (settings_.mode == ControllerMode::Baseline) {
+    if (!solve_min_norm(Bhat_, rhs_, out.tau)) return Status::Failed;
+    predict_forces(out.tau, out);
+    return Status::Baseline;
+  }
+  qp_.CE = Bhat_;
+  qp_.ce0 = -rhs_;
+  fill_inequalities(qp_);
+  QPStatus st = solver_->solve(qp_, x_);
+  dg.qp_iterations = solver_->iterations();
+  dg.active_set_size = solver_->active_set_size();
+  if (st == QPStatus::Optimal && x_.allFinite()) {
+    out.tau = x_;
+    dg.active_families = families_of_active(*solver_, nullptr);
+    predict_forces(out.tau, out);
+    return Status::Optimal;
+  }
+  // Relaxed: B^ tau - sigma = rhs, with the contact and torque rows unchanged and sigma penalised.
+  last_relaxed_ = true;
+  qp_relaxed_.CE.leftCols(model_.na()) = Bhat_;
+  qp_relaxed_.ce0 = -rhs_;
+  qp_relaxed_.CI.topRows(n_normal_ + n_friction_).leftCols(model_.na()) = qp_.CI.topRows(n_normal_ + n_friction_);
+  qp_relaxed_.ci0.head(n_normal_ + n_friction_) = qp_.ci0.head(n_normal_ + n_friction_);
+  st = solver_relaxed_->solve(qp_relaxed_, x_relaxed_);
+  dg.qp_iterations += solver_relaxed_->iterations();
+  dg.active_set_size = solver_relaxed_->active_set_size();
+  if (st == QPStatus::Optimal && x_relaxed_.allFinite()) {
+    out.tau = x_relaxed_.head(model_.na());
+    dg.slack_norm = x_relaxed_.tail(dof_).norm();
+    dg.active_families = families_of_active(*solver_relaxed_, &dg.binding_family);
+    predict_forces(out.tau, out);
+    return Status::Relaxed;
+  }
+  return Status::Failed;
+}
+
+Status Controller::update(const ControllerInput& in, ControllerOutput& out) noexcept {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (out.tau.size() != model_.na() || out.normal_force.size() != stance_.size() ||
+      out.tangential_force.size() != (stance_.dim() - 1) * stance_.size() || out.u.size() != model_.nv()) {
+    return out.status = Status::InvalidInput;  // cannot be written without allocating
+  }
+  out.diagnostics = ControllerDiagnostics();
+  auto finish = [&](Status s) {
+    out.status = s;
+    out.diagnostics.solve_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return s;
+  };
+  const bool sizes_ok = in.q_des.size() == model_.nq() && in.v_des.size() == model_.nv() &&
+                        in.a_des.size() == model_.nv();
+  if (!sizes_ok || !is_valid_state(model_, in.q, in.v) || !in.q_des.allFinite() || !in.v_des.allFinite() ||
+      !in.a_des.allFinite()) {
+    C_.setConstant(std::numeric_limits<double>::quiet_NaN());
+    safe_output(out, false);
+    out.u.setZero();
+    return finish(Status::InvalidInput);
+  }
+  detail::compute_all_terms_unchecked(model_, data_, in.q.data(), in.v.data());
+  compute_constraint_terms(model_, data_, stance_, plane_ ? &*plane_ : nullptr, cd_);
+  const bool maps_ok = compute_contact_maps(model_, data_, stance_, cd_);
+  stage_desired_accelerations(in, out.u);
+  if (!maps_ok || !out.u.allFinite() || !stage_projection(out.u)) {
+    C_.setConstant(std::numeric_limits<double>::quiet_NaN());
+    safe_output(out, false);
+    return finish(Status::Failed);
+  }
+  const Status s = stage_qp(out);
+  if (s == Status::Failed) safe_output(out, true);
+  return finish(s);
+}
+
+Status Controller::compute(double t, const VectorX& q, const VectorX& v, VectorX& tau) noexcept {
+  if (q.size() != model_.nq() || v.size() != model_.nv() || tau.size() != model_.na()) return Status::InvalidInput;
+  in_.q = q;
+  in_.v = v;
+  if (reference_) {
+    reference_->sample(t, in_.q_des, in_.v_des, in_.a_des);
+  } else {
+    in_.q_des = q;
+    in_.v_des.setZero();
+    in_.a_des.setZero();
+  }
+  const Status s = update(in_, out_);
+  tau = out_.tau;
+  return s;
+}
+
+}  // namespace legstiff

@@ -1,0 +1,224 @@
+"""The per-loop minimum-effort controller, eqs. (21)-(26)."""
+import numpy as np
+import osqp
+import pytest
+import scipy.sparse as sp
+from scipy.optimize import linprog
+
+import legstiff
+from helpers import random_state
+from scenes import b1_scene, paper_scene
+
+
+def paper_controller(depth=0.0, **settings):
+    sc = paper_scene(depth)
+    s = legstiff.ControllerSettings()
+    for k, v in settings.items():
+        setattr(s, k, v)
+    return sc, legstiff.Controller(sc.model, sc.stance, sc.plane, s)
+
+
+def b1_controller(path, **settings):
+    sc = b1_scene(path, depth=0.02)
+    s = legstiff.ControllerSettings()
+    s.friction_ratio = 0.5
+    s.min_normal_force = 20.0
+    for k, v in settings.items():
+        setattr(s, k, v)
+    return sc, legstiff.Controller(sc.model, sc.stance, sc.plane, s)
+
+
+def osqp_solve(qp):
+    """The same QP in OSQP's form l <= A x <= u, polished to high accuracy."""
+    n = qp.H.shape[0]
+    A = sp.csc_matrix(np.vstack([qp.CE, qp.CI]))
+    lo = np.r_[-qp.ce0, -qp.ci0]
+    hi = np.r_[-qp.ce0, np.full(len(qp.ci0), np.inf)]
+    solver = osqp.OSQP()
+    solver.setup(P=sp.csc_matrix(qp.H), q=qp.g, A=A, l=lo, u=hi, eps_abs=1e-10, eps_rel=1e-10, max_iter=200000,
+                 polishing=True, verbose=False)
+    res = solver.solve()
+    assert res.info.status_val in (1, 2), res.info.status
+    return res.x[:n]
+
+
+def arm_reach(sc, delta=0.1):
+    """A quartic reference moving the last two arm joints by delta over 0.6 s."""
+    qf = sc.q0.copy()
+    qf[-2:] += delta
+    return legstiff.PolynomialTrajectory(sc.model, sc.q0, qf, 0.6)
+
+
+def recorded_states(sc, controller, n, duration=1.0):
+    """(q, v, q_des, v_des, a_des) at n samples of a closed-loop run of the controller on its reference."""
+    ref = arm_reach(sc)
+    controller.set_reference(ref)
+    log = legstiff.Simulator(sc.model, sc.stance, sc.plane, legstiff.SimulationSettings(duration=duration)).run(
+        sc.q0, np.zeros(sc.model.nv), controller)
+    assert log.status == legstiff.SimulationStatus.COMPLETED
+    picks = np.linspace(0, log.samples - 1, n).astype(int)
+    return [(log.q[k], log.v[k]) + tuple(ref.sample(log.t[k], sc.model)) for k in picks]
+
+
+@pytest.mark.parametrize("robot", ["paper", "b1"])
+def test_qp_matches_osqp_and_satisfies_constraints(robot, rng, b1_z1_path):
+    sc, c = paper_controller() if robot == "paper" else b1_controller(b1_z1_path)
+    checked = {"OPTIMAL": 0, "RELAXED": 0}
+    for q, v, qd, vd, ad in recorded_states(sc, c, 40):
+        out = c.solve(q, v, qd, vd, ad)
+        if out.status not in (legstiff.Status.OPTIMAL, legstiff.Status.RELAXED):
+            continue
+        checked[out.status.name] += 1
+        qp = c.last_qp()
+        x = c.last_qp_solution()
+        assert np.array_equal(x[:sc.model.na], out.tau)
+        x_ref = osqp_solve(qp)
+        assert np.abs(x - x_ref).max() < 1e-6
+        assert np.abs(qp.CE @ x + qp.ce0).max() < 1e-9
+        assert (qp.CI @ x + qp.ci0).min() > -1e-9
+    assert checked["OPTIMAL"] >= 10, checked
+    # Perturbed states that the QP cannot track exactly exercise the relaxed problem too.
+    for _ in range(10):
+        q, v = random_state(sc.model, rng, sc.q0, spread=0.05)
+        out = c.solve(q, v, sc.q0, np.zeros(sc.model.nv), np.zeros(sc.model.nv))
+        if out.status == legstiff.Status.RELAXED:
+            qp, x = c.last_qp(), c.last_qp_solution()
+            assert np.abs(x - osqp_solve(qp)).max() < 1e-6
+            assert np.abs(qp.CE @ x + qp.ce0).max() < 1e-9 and (qp.CI @ x + qp.ci0).min() > -1e-9
+
+
+def test_forward_dynamics_realise_u_and_predicted_forces(rng, b1_z1_path):
+    for sc, c in (paper_controller(), b1_controller(b1_z1_path)):
+        m = sc.model
+        for q, v, qd, vd, ad in recorded_states(sc, c, 10):
+            out = c.solve(q, v, qd, vd, ad)
+            assert out.status == legstiff.Status.OPTIMAL
+            qdd = legstiff.forward_dynamics(m, sc.data, sc.stance, sc.plane, sc.cd, q, v, out.tau,
+                                            legstiff.Baumgarte(enabled=False))
+            C = c.null_space_basis
+            M = m.mass_matrix(q)
+            assert np.abs(sc.cd.A @ C).max() < 1e-12
+            assert np.abs(C.T @ M @ (qdd - out.u)).max() < 1e-8
+            assert np.abs(sc.cd.N - out.normal_force).max() < 1e-8
+            assert np.abs(sc.cd.f - out.tangential_force).max() < 1e-8
+            assert (out.normal_force >= c.min_normal_force - 1e-9).all()
+
+
+def test_paper_closed_loop_meets_limits():
+    sc, c = paper_controller()
+    qf = sc.q0.copy()
+    qf[7] += 0.1
+    c.set_reference(legstiff.PolynomialTrajectory(sc.model, sc.q0, qf, 0.6))
+    log = legstiff.Simulator(sc.model, sc.stance, sc.plane, legstiff.SimulationSettings(duration=1.0)).run(
+        sc.q0, np.zeros(9), c)
+    assert log.status == legstiff.SimulationStatus.COMPLETED
+    assert (log.controller_status == int(legstiff.Status.OPTIMAL)).all()
+    assert log.normal_force.min() >= 10.0 - 1e-6
+    assert np.abs(log.friction_ratio).max() <= 0.2 + 1e-6
+    assert np.abs(log.tau).max() <= 10.0 + 1e-9
+    assert abs(log.q[-1, 7] - qf[7]) < 1e-3
+
+
+def test_friction_pyramid_inside_true_cone(rng, b1_z1_path):
+    """Maximise the tangential force along random directions under the QP's friction rows: the optimum
+    (a pyramid vertex) never leaves the Coulomb cone |f| <= zeta N."""
+    for facets in (3, 4, 8):
+        sc, c = b1_controller(b1_z1_path, friction_facets=facets)
+        q = sc.q0
+        c.solve(q, np.zeros(sc.model.nv), q, np.zeros(sc.model.nv), np.zeros(sc.model.nv))
+        qp = c.last_qp()
+        s, nf = c.num_normal_rows, c.num_friction_rows
+        legstiff.compute_contact_maps(sc.model, sc.data, sc.stance, sc.plane, sc.cd, q, np.zeros(sc.model.nv))
+        cd = sc.cd
+        na = sc.model.na
+        rows = slice(0, s + nf)
+        for _ in range(10):
+            foot = rng.integers(s)
+            ang = rng.uniform(0, 2 * np.pi)
+            d = np.cos(ang) * cd.tangent_map[2 * foot] + np.sin(ang) * cd.tangent_map[2 * foot + 1]
+            res = linprog(-d, A_ub=-qp.CI[rows, :na], b_ub=qp.ci0[rows], bounds=[(-500, 500)] * na, method="highs")
+            assert res.status == 0
+            tau = res.x
+            N = cd.normal_map @ tau + cd.normal_offset
+            f = (cd.tangent_map @ tau + cd.tangent_offset).reshape(s, 2)
+            zeta = c.friction_ratio
+            assert (np.linalg.norm(f, axis=1) <= zeta * N * (1 + 1e-9) + 1e-9).all()
+        # And geometrically: random (N, f) accepted by the facets lie inside the cone.
+        K = facets
+        dirs = np.array([[np.cos(2 * np.pi * k / K), np.sin(2 * np.pi * k / K)] for k in range(K)])
+        f = rng.normal(size=(20000, 2)) * 0.3
+        accepted = (f @ dirs.T <= 0.5 * np.cos(np.pi / K)).all(axis=1)
+        assert accepted.any()
+        assert (np.linalg.norm(f[accepted], axis=1) <= 0.5 + 1e-12).all()
+
+
+@pytest.mark.parametrize("setting,family", [
+    ({"min_normal_force": 45.0}, "normal_force"),
+    # Pressing 10 N on the tilted plane needs 8.7 N of net ground friction; zeta = 0.01 allows 0.8 N.
+    ({"friction_ratio": 0.01, "depth": 0.01}, "friction"),
+    ({"tau_min": np.full(6, -1.0), "tau_max": np.full(6, 1.0)}, "torque_limit"),
+])
+def test_infeasible_gives_relaxed_with_binding_family(setting, family):
+    sc, c = paper_controller(**setting)
+    out = c.solve(sc.q0, np.zeros(9), sc.q0, np.zeros(9), np.zeros(9))
+    assert out.status == legstiff.Status.RELAXED
+    assert out.diagnostics.binding_family == family
+    assert out.diagnostics.slack_norm > 1e-6
+    assert np.isfinite(out.tau).all()
+    qp = c.last_qp()
+    assert (qp.CI[:, :6] @ out.tau + qp.ci0).min() > -1e-9  # contact and torque limits stay hard
+
+
+def test_impossible_gives_failed_with_static_hold():
+    sc, c = paper_controller(min_normal_force=60.0, tau_min=np.full(6, -0.01), tau_max=np.full(6, 0.01))
+    out = c.solve(sc.q0, np.zeros(9), sc.q0, np.zeros(9), np.zeros(9))
+    assert out.status == legstiff.Status.FAILED
+    # Documented safe output: B^+ C^T h_k, clipped to the torque limits.
+    legstiff.compute_constraint_terms(sc.model, sc.data, sc.stance, sc.plane, sc.cd, sc.q0, np.zeros(9))
+    C, B = c.null_space_basis, c.projected_actuation
+    hold = np.linalg.pinv(B) @ (C.T @ sc.cd.h_k)
+    assert np.allclose(out.tau, np.clip(hold, -0.01, 0.01), atol=1e-12)
+    zero = paper_controller(min_normal_force=60.0, tau_min=np.full(6, -0.01), tau_max=np.full(6, 0.01),
+                            fallback=legstiff.Fallback.Zero)[1]
+    assert (zero.solve(sc.q0, np.zeros(9), sc.q0, np.zeros(9), np.zeros(9)).tau == 0).all()
+
+
+def test_invalid_input_gives_flagged_safe_output():
+    sc, c = paper_controller()
+    q = sc.q0.copy()
+    q[2] = np.nan
+    out = c.solve(q, np.zeros(9), sc.q0, np.zeros(9), np.zeros(9))
+    assert out.status == legstiff.Status.INVALID_INPUT
+    assert (out.tau == 0).all() and np.isfinite(out.normal_force).all()
+    out = c.solve(sc.q0, np.zeros(9), sc.q0, np.full(9, np.inf), np.zeros(9))
+    assert out.status == legstiff.Status.INVALID_INPUT
+    # The next valid call recovers.
+    assert c.solve(sc.q0, np.zeros(9), sc.q0, np.zeros(9), np.zeros(9)).status == legstiff.Status.OPTIMAL
+
+
+def test_baseline_is_the_min_norm_solution_of_eq24(rng):
+    sc, c = paper_controller(mode=legstiff.ControllerMode.Baseline)
+    q, v = random_state(sc.model, rng, sc.q0, spread=0.05)
+    out = c.solve(q, v, sc.q0, np.zeros(9), np.zeros(9))
+    assert out.status == legstiff.Status.BASELINE
+    B, rhs = c.projected_actuation, c.projected_rhs
+    assert np.allclose(out.tau, np.linalg.pinv(B) @ rhs, atol=1e-10)
+    assert np.abs(B @ out.tau - rhs).max() < 1e-10
+
+
+class TestBadSettings:
+    @pytest.mark.parametrize("field,value,msg", [
+        ("kp_joint", np.ones(5), "kp_joint has size 5, expected 6"),
+        ("kd", -1.0, r"kd\[0\] = -1.0+ must be finite and >= 0"),
+        ("min_normal_force", -1.0, "min_normal_force"),
+        ("friction_ratio", 0.0, r"friction_ratio\[0\] = 0.0+ must be finite and > 0"),
+        ("tau_min", np.full(6, 20.0), "tau_min > tau_max for joint 'rear_hip'"),
+        ("friction_facets", 2, None),
+    ])
+    def test_rejected(self, field, value, msg, b1_z1_path):
+        if field == "friction_facets":
+            with pytest.raises(ValueError, match="friction_facets must be >= 3"):
+                b1_controller(b1_z1_path, friction_facets=2)
+            return
+        with pytest.raises(ValueError, match=msg):
+            paper_controller(**{field: value})
