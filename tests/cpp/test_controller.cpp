@@ -1,0 +1,112 @@
+#include <gtest/gtest.h>
+
+#include "alloc_counter.hpp"
+#include "legstiff/controller.hpp"
+#include "legstiff/error.hpp"
+#include "legstiff/sample_models.hpp"
+#include "legstiff/urdf.hpp"
+#include "test_support.hpp"
+
+using namespace legstiff;
+using namespace legstiff_test;
+
+namespace {
+
+CompliantPlane paper_plane(const Model& m, const VectorX& q0, double depth) {
+  Data d(m);
+  forward_kinematics(m, d, q0);
+  const Vector3 n(-std::cos(M_PI / 6), -std::sin(M_PI / 6), 0.0);
+  return CompliantPlane(m, "D", get_frame_placement(m, d, m.frame_id("D")).p + depth * n, n, 1000.0);
+}
+
+struct Case {
+  Model model;
+  VectorX q0;
+  Stance stance;
+  CompliantPlane plane;
+};
+
+std::vector<Case> cases() {
+  std::vector<Case> out;
+  const Model paper = paper_quadruped();
+  const VectorX q0 = paper_quadruped_q0();
+  out.push_back({paper, q0, Stance::at_configuration(paper, q0, {"E", "F"}), paper_plane(paper, q0, 0.01)});
+  if (!b1_z1_urdf().empty()) {
+    const Model b1 = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);
+    VectorX q = b1.neutral();
+    q[2] = 0.5;
+    const auto names = b1.joint_names();
+    for (const char* leg : {"FR", "FL", "RR", "RL"}) {
+      q[7 + std::find(names.begin(), names.end(), std::string(leg) + "_thigh_joint") - names.begin() - 1] = 0.8;
+      q[7 + std::find(names.begin(), names.end(), std::string(leg) + "_calf_joint") - names.begin() - 1] = -1.5;
+    }
+    const Stance st = Stance::at_configuration(b1, q, {"FR_foot", "FL_foot", "RR_foot", "RL_foot"});
+    Data d(b1);
+    forward_kinematics(b1, d, q);
+    const Vector3 n = Vector3(-1.0, 0.2, 0.1).normalized();
+    const CompliantPlane pl(b1, "gripperMover", get_frame_placement(b1, d, b1.frame_id("gripperMover")).p + 0.02 * n,
+                            n, 1000.0);
+    out.push_back({b1, q, st, pl});
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Controller, UpdateMakesNoHeapAllocationOnEveryPath) {
+  for (const Case& c : cases()) {
+    ControllerSettings s;
+    s.min_normal_force = 10.0;
+    s.friction_ratio = 0.3;
+    Controller ctrl(c.model, c.stance, c.plane, s);
+    ControllerInput in(c.model);
+    ControllerOutput out(c.model, c.stance);
+    in.q = c.q0;
+    in.q_des = c.q0;
+    // Optimal, relaxed (a far target) and invalid-input paths, each warmed up once.
+    VectorX far = c.q0;
+    far.tail(2).array() += 1.0;
+    const VectorX nan_q = VectorX::Constant(c.model.nq(), std::nan(""));
+    auto run_all = [&](std::vector<Status>& got) {
+      got.clear();
+      in.q_des = c.q0;
+      got.push_back(ctrl.update(in, out));
+      in.q_des = far;
+      in.a_des.setConstant(1e3);
+      got.push_back(ctrl.update(in, out));
+      in.a_des.setZero();
+      in.q = nan_q;
+      got.push_back(ctrl.update(in, out));
+      in.q = c.q0;
+    };
+    std::vector<Status> warm, got;
+    warm.reserve(3);
+    got.reserve(3);
+    run_all(warm);
+    AllocationGuard guard;
+    run_all(got);
+    EXPECT_EQ(guard.count(), 0u) << c.model.name();
+    EXPECT_EQ(got[0], Status::Optimal);
+    EXPECT_EQ(got[1], Status::Relaxed);
+    EXPECT_EQ(got[2], Status::InvalidInput);
+    EXPECT_TRUE(out.tau.allFinite());
+  }
+}
+
+TEST(Controller, RejectsBadConfiguration) {
+  const Case c = cases()[0];
+  auto make = [&](const ControllerSettings& s) { Controller(c.model, c.stance, c.plane, s); };
+  ControllerSettings s;
+  s.kp_joint = VectorX::Ones(3);
+  EXPECT_THROW(make(s), Error);
+  s = ControllerSettings();
+  s.min_normal_force = -1.0;
+  EXPECT_THROW(make(s), Error);
+  s = ControllerSettings();
+  s.friction_ratio = 0.0;
+  EXPECT_THROW(make(s), Error);
+  s = ControllerSettings();
+  s.tau_min = VectorX::Constant(6, 1.0);
+  s.tau_max = VectorX::Constant(6, -1.0);
+  EXPECT_THROW(make(s), Error);
+}
