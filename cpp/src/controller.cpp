@@ -4,6 +4,7 @@
 
 #include "legstiff/dynamics.hpp"
 #include "legstiff/error.hpp"
+#include "legstiff/friction_cone.hpp"
 
 namespace legstiff {
 
@@ -78,16 +79,11 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   }
 
   n_normal_ = s;
-  n_friction_ = d == 2 ? 2 * s : settings.friction_facets * s;
-  if (d == 3) {
-    const int K = settings.friction_facets;
-    friction_dirs_.resize(K, 2);
-    for (int k = 0; k < K; ++k) {
-      const double th = 2.0 * M_PI * k / K;
-      friction_dirs_(k, 0) = std::cos(th);
-      friction_dirs_(k, 1) = std::sin(th);
-    }
-  }
+  const int per = friction_rows_per_foot(d, settings.friction_facets);
+  n_friction_ = per * s;
+  friction_G_.setZero(n_friction_, d);
+  for (int i = 0; i < s; ++i)
+    friction_cone_rows(stance_.feet()[i], d, zeta_[i], settings.friction_facets, friction_G_.middleRows(per * i, per));
   for (int j = 0; j < na; ++j) {
     if (std::isfinite(tau_min_[j])) torque_row_index_.push_back(j), torque_row_sign_.push_back(1.0);
     if (std::isfinite(tau_max_[j])) torque_row_index_.push_back(j), torque_row_sign_.push_back(-1.0);
@@ -200,27 +196,14 @@ void Controller::fill_inequalities(DenseQP& qp) const noexcept {
     qp.CI.row(i).head(na) = cd_.normal_map.row(i);
     qp.ci0[i] = cd_.normal_offset[i] - n_min_[i];
   }
+  // Friction rows G lambda_i >= 0 with lambda_i = B1_i tau + B2_i.
   int row = n_normal_;
+  const int per = friction_rows_per_foot(d, settings_.friction_facets);
   for (int i = 0; i < stance_.size(); ++i) {
-    const double z = zeta_[i];
-    if (d == 2) {
-      for (double sg : {1.0, -1.0}) {
-        // zeta N - sg f >= 0
-        qp.CI.row(row).head(na) = z * cd_.normal_map.row(i) - sg * cd_.tangent_map.row(i);
-        qp.ci0[row] = z * cd_.normal_offset[i] - sg * cd_.tangent_offset[i];
-        ++row;
-      }
-    } else {
-      // Inscribed pyramid: its vertices lie on the cone, so every facet sits inside it.
-      const double zc = z * std::cos(M_PI / settings_.friction_facets);
-      for (int k = 0; k < settings_.friction_facets; ++k) {
-        const double c = friction_dirs_(k, 0), s = friction_dirs_(k, 1);
-        qp.CI.row(row).head(na) = zc * cd_.normal_map.row(i) - c * cd_.tangent_map.row(2 * i) -
-                                  s * cd_.tangent_map.row(2 * i + 1);
-        qp.ci0[row] = zc * cd_.normal_offset[i] - c * cd_.tangent_offset[2 * i] - s * cd_.tangent_offset[2 * i + 1];
-        ++row;
-      }
-    }
+    const auto G = friction_G_.middleRows(row - n_normal_, per);
+    qp.CI.block(row, 0, per, na).noalias() = G * cd_.B1.middleRows(d * i, d);
+    qp.ci0.segment(row, per).noalias() = G * cd_.B2.segment(d * i, d);
+    row += per;
   }
 }
 

@@ -146,7 +146,7 @@ class Controller : public TorqueController {
   ContactData cd_;
   VectorX kp_, kd_, n_min_, zeta_, tau_min_, tau_max_, weight_;
   int m_ = 0, dof_ = 0, n_normal_ = 0, n_friction_ = 0, n_torque_ = 0;
-  MatrixX friction_dirs_;  // per facet: [cos, sin] weights of the two tangents (3-D)
+  MatrixX friction_G_;  // friction rows acting on each foot's reaction, stacked per foot
   std::vector<int> torque_row_index_;  // actuator of each torque row
   std::vector<double> torque_row_sign_;
 
