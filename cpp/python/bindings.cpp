@@ -32,6 +32,7 @@ FloatingBase parse_base(const std::string& s) {
 void bind_all(py::module_& m);
 void bind_contact(py::module_& m);
 void bind_controller(py::module_& m);
+void bind_planner(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "legstiff: whole-body stiffness control of legged manipulators (compiled core).";
@@ -40,6 +41,7 @@ PYBIND11_MODULE(_core, m) {
   bind_all(m);
   bind_contact(m);
   bind_controller(m);
+  bind_planner(m);
 }
 
 void bind_all(py::module_& m) {
