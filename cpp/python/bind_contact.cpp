@@ -237,22 +237,31 @@ void bind_contact(py::module_& m) {
            py::arg("settings") = SimulationSettings())
       .def(
           "run",
-          [](Simulator& sim, const VectorX& q0, const VectorX& v0, py::object controller) -> const SimulationLog& {
+          [](Simulator& sim, const VectorX& q0, const VectorX& v0, py::object controller,
+             py::object progress) -> const SimulationLog& {
+            std::function<void(double)> report;
+            if (!progress.is_none()) {
+              report = [progress](double fraction) {
+                py::gil_scoped_acquire gil;
+                progress(fraction);
+              };
+            }
             if (py::isinstance<TorqueController>(controller)) {
               TorqueController& c = controller.cast<TorqueController&>();
               py::gil_scoped_release release;
-              return sim.run(q0, v0, c);
+              return sim.run(q0, v0, c, report);
             }
             if (!PyCallable_Check(controller.ptr()))
               throw Error("controller must be a legstiff controller or a callable f(t, q, v) -> tau");
             PyCallbackController c(controller.cast<py::function>());
-            const SimulationLog& log = sim.run(q0, v0, c);
+            const SimulationLog& log = sim.run(q0, v0, c, report);
             c.rethrow();
             return log;
           },
-          py::arg("q0"), py::arg("v0"), py::arg("controller"), py::return_value_policy::reference_internal,
+          py::arg("q0"), py::arg("v0"), py::arg("controller"), py::arg("progress") = py::none(),
+          py::return_value_policy::reference_internal,
           "Simulate from (q0, v0). controller: a C++ controller (no Python in the loop) or f(t, q, v) -> tau "
-          "or (tau, Status).")
+          "or (tau, Status). progress: optional f(fraction) called about every 1% of the run.")
       .def_property_readonly("log", &Simulator::log, py::return_value_policy::reference_internal)
       .def_property_readonly("substeps", &Simulator::substeps);
 }

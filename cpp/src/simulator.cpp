@@ -1,5 +1,6 @@
 #include "legstiff/simulator.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "legstiff/configuration.hpp"
@@ -95,7 +96,8 @@ void Simulator::record(int k, double t, Status status, double compute_time) {
   L.stop_time = t;
 }
 
-const SimulationLog& Simulator::run(const VectorX& q0, const VectorX& v0, TorqueController& controller) {
+const SimulationLog& Simulator::run(const VectorX& q0, const VectorX& v0, TorqueController& controller,
+                                    const std::function<void(double)>& progress) {
   check_configuration(model_, q0, "q0");
   check_velocity(model_, v0, "v0");
   q_ = q0;
@@ -118,6 +120,7 @@ const SimulationLog& Simulator::run(const VectorX& q0, const VectorX& v0, Torque
       return log_;
     }
     record(k, t, st, controller.last_compute_seconds());
+    if (progress && (k % std::max(1, K / 100) == 0 || k == K - 1)) progress(static_cast<double>(k + 1) / K);
     if (k == K - 1) break;
     for (int sub = 0; sub < substeps_; ++sub) {
       const double h = h_;

@@ -1,6 +1,7 @@
 // Fixed-step RK4 simulation of the stance-constrained dynamics under a sampled, zero-order-held controller.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 
@@ -48,8 +49,10 @@ class Simulator {
   Simulator(const Model& model, const Stance& stance, std::optional<CompliantPlane> plane,
             const SimulationSettings& settings = SimulationSettings());
 
-  // Runs from (q0, v0). The log is preallocated; the loop itself does not allocate.
-  const SimulationLog& run(const VectorX& q0, const VectorX& v0, TorqueController& controller);
+  // Runs from (q0, v0). The log is preallocated; the loop itself does not allocate. `progress`, if given, is
+  // called with the fraction done about every 1% of the samples.
+  const SimulationLog& run(const VectorX& q0, const VectorX& v0, TorqueController& controller,
+                           const std::function<void(double)>& progress = nullptr);
   const SimulationLog& log() const { return log_; }
   const SimulationSettings& settings() const { return settings_; }
   // Control period split into this many RK4 steps.

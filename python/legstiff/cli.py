@@ -1,0 +1,109 @@
+"""The `legstiff` command: reproduce the paper, or run the same pipeline on any robot from a scenario file."""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import threading
+import time
+
+from . import _core, pipeline, report, scenario
+
+EPILOG = """
+commands:
+  reproduce   the paper's planar example (MODEL.md): plan q_f with (27), quartic trajectories over 0.6 s,
+              2 s of RK4 simulation with the QP controller (26) at 200 Hz, then again with the baseline (24).
+  run FILE    the same pipeline for the robot, stance, plane and task described in a TOML scenario file
+              (see examples/paper.toml and examples/b1_z1_wall.toml).
+
+Both write figures (PNG), report.md and summary.json to --out, print one screen of pass/fail per claim, and exit
+with 0 when every claim passes, 1 when a claim fails and 2 when the input is rejected.
+"""
+
+
+class Progress:
+    """A progress bar on stderr, shown only once a stage has run for more than a second."""
+
+    def __init__(self, stream=sys.stderr, delay=1.0):
+        self.stream, self.delay = stream, delay
+        self.stage, self.start, self.shown = None, 0.0, False
+        self.lock = threading.Lock()
+
+    def __call__(self, stage, fraction):
+        with self.lock:
+            now = time.perf_counter()
+            if stage != self.stage:
+                if self.shown:
+                    self.stream.write("\n")
+                self.stage, self.start, self.shown = stage, now, False
+            if now - self.start < self.delay and fraction < 1.0:
+                return
+            if now - self.start < self.delay and not self.shown:
+                return
+            width = 30
+            filled = int(round(width * fraction))
+            self.stream.write(f"\r{stage:<24} [{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f}% "
+                              f"{now - self.start:5.1f} s")
+            self.stream.flush()
+            self.shown = True
+
+    def close(self):
+        if self.shown:
+            self.stream.write("\n")
+            self.shown = False
+
+
+def print_summary(r, out, stream=sys.stdout):
+    width = max(len(c.name) for c in r.claims)
+    stream.write(f"\nlegstiff {_core.__version__}: {r.scenario.name}\n")
+    for c in r.claims:
+        stream.write(f"  {'PASS' if c.passed else 'FAIL'}  {c.name:<{width}}  {c.value}\n")
+    n_pass = sum(c.passed for c in r.claims)
+    stream.write(f"\n{n_pass}/{len(r.claims)} claims pass. Figures, report.md and summary.json in {out}\n")
+
+
+def execute(sc, out, quiet=False):
+    prog = Progress() if not quiet else (lambda stage, fraction: None)
+    try:
+        result = pipeline.run(sc, prog)
+    finally:
+        if not quiet:
+            prog.close()
+    report.write_report(result, out)
+    if not quiet:
+        print_summary(result, out)
+    return 0 if result.passed else 1
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="legstiff", description="Whole-body stiffness control of legged manipulators.",
+                                epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"legstiff {_core.__version__}")
+    sub = p.add_subparsers(dest="command", metavar="{reproduce,run}")
+    rp = sub.add_parser("reproduce", help="reproduce the paper's planar example, figures 5-11",
+                        description="Reproduce the paper's planar example exactly as MODEL.md specifies it.")
+    rp.add_argument("--out", default="legstiff-out", help="output folder (default: %(default)s)")
+    rp.add_argument("--quiet", action="store_true", help="no progress bar and no summary screen")
+    rr = sub.add_parser("run", help="run the pipeline on a scenario TOML file",
+                        description="Run plan, simulation and claims for the scenario in FILE.")
+    rr.add_argument("scenario", metavar="FILE", help="scenario TOML file; paths inside are relative to it")
+    rr.add_argument("--out", default=None, help="output folder (default: legstiff-out/<scenario name>)")
+    rr.add_argument("--quiet", action="store_true", help="no progress bar and no summary screen")
+    args = p.parse_args(argv)
+    if args.command is None:
+        p.print_help()
+        return 2
+    try:
+        if args.command == "reproduce":
+            sc, out = scenario.paper(), args.out
+        else:
+            sc = scenario.load(args.scenario)
+            out = args.out or os.path.join("legstiff-out", sc.name)
+    except (scenario.ScenarioError, ValueError) as e:
+        sys.stderr.write(f"legstiff: error: {e}\n")
+        return 2
+    return execute(sc, out, args.quiet)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

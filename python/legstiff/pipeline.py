@@ -1,0 +1,191 @@
+"""The end-to-end pipeline: plan q_f (27), quartic trajectories, closed-loop RK4 simulation with the QP controller
+(26) and with the unconstrained baseline (24), then the claims checked on the logs."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Dict, List, Optional
+
+import numpy as np
+
+from . import _core
+from .scenario import Scenario
+
+# Numerical slack on the claims: the logged forces come from the simulated dynamics, not the QP.
+FORCE_TOL = 1e-6
+RATIO_TOL = 1e-6
+
+
+@dataclass
+class Claim:
+    name: str
+    passed: bool
+    value: str
+    figure: str = ""
+
+
+@dataclass
+class RunResult:
+    scenario: Scenario
+    stance: object
+    plane: object
+    r_D0: np.ndarray
+    target: np.ndarray
+    plan: object
+    trajectory: object
+    logs: Dict[str, object]
+    desired_ee: np.ndarray
+    metrics: Dict[str, dict]
+    claims: List[Claim] = field(default_factory=list)
+    timing: Dict[str, float] = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.claims)
+
+
+def planner_settings(sc: Scenario) -> _core.PlannerSettings:
+    s = _core.PlannerSettings()
+    s.min_normal_force = sc.min_normal_force
+    s.friction_ratio = sc.friction_ratio
+    s.friction_facets = sc.friction_facets
+    s.stability_margin = sc.stability_margin
+    s.tau_min, s.tau_max = -sc.torque_limit, sc.torque_limit
+    s.posture_weight = sc.posture_weight
+    s.max_iterations = sc.max_iterations
+    s.backend = _core.PlannerBackend.Ipopt if sc.backend == "ipopt" else _core.PlannerBackend.NloptSlsqp
+    return s
+
+
+def controller_settings(sc: Scenario, mode) -> _core.ControllerSettings:
+    s = _core.ControllerSettings()
+    s.kp, s.kd = sc.kp, sc.kd
+    s.min_normal_force = sc.min_normal_force
+    s.friction_ratio = sc.friction_ratio
+    s.friction_facets = sc.friction_facets
+    s.tau_min, s.tau_max = -sc.torque_limit, sc.torque_limit
+    s.mode = mode
+    return s
+
+
+def _metrics(sc: Scenario, log, target, plane) -> dict:
+    feet = sc.feet
+    status_names = {int(s): s.name for s in _core.Status.__members__.values()}
+    codes, counts = np.unique(log.controller_status, return_counts=True)
+    final_ee = log.end_effector[-1]
+    violation = (log.lift_off.any(axis=1) | log.slip.any(axis=1)).sum()
+    return {
+        "final_position_error_m": float(np.linalg.norm(final_ee - target)),
+        "plane_force_final_N": float(log.plane_force[-1]),
+        "min_normal_force_N": {f: float(log.normal_force[:, i].min()) for i, f in enumerate(feet)},
+        "max_abs_friction_ratio": {f: float(np.abs(log.friction_ratio[:, i]).max()) for i, f in enumerate(feet)},
+        "max_abs_torque_Nm": float(np.abs(log.tau).max()),
+        "max_torque_limit_ratio": float((np.abs(log.tau) / sc.torque_limit).max()),
+        "status_counts": {status_names.get(int(c), str(c)): int(n) for c, n in zip(codes, counts)},
+        "max_closure_residual_m": float(log.closure_residual.max()),
+        "contact_violation_samples": int(violation),
+        "samples": int(log.samples),
+        "simulation_status": log.status.name,
+        "final_penetration_m": float(log.penetration[-1]),
+    }
+
+
+def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -> RunResult:
+    """Plan, simulate with the QP controller and the baseline, and evaluate the claims."""
+    progress = progress or (lambda stage, fraction: None)
+    m = sc.model
+    stance, plane, r0, target = sc.build()
+    timing = {}
+
+    t0 = time.perf_counter()
+    progress("planner", 0.0)
+    plan_target = _core.PlannerTarget(target, sc.orientation, sc.orientation_frame)
+    plan = _core.plan_final_configuration(m, stance, plane, sc.end_effector, plan_target, sc.q0, planner_settings(sc))
+    progress("planner", 1.0)
+    timing["planner_s"] = time.perf_counter() - t0
+
+    kind = _core.TrajectoryKind.Quartic if sc.trajectory == "quartic" else _core.TrajectoryKind.Quintic
+    traj = _core.PolynomialTrajectory(m, sc.q0, plan.q, sc.trajectory_duration, kind)
+    sim_settings = _core.SimulationSettings(duration=sc.sim_duration, time_step=sc.sim_step, control_rate=sc.rate)
+    logs = {}
+    for label, mode in (("controller", _core.ControllerMode.Qp), ("baseline", _core.ControllerMode.Baseline)):
+        ctrl = _core.Controller(m, stance, plane, controller_settings(sc, mode))
+        ctrl.set_reference(traj)
+        sim = _core.Simulator(m, stance, plane, sim_settings)
+        t0 = time.perf_counter()
+        log = sim.run(sc.q0, np.zeros(m.nv), ctrl, lambda f, label=label: progress("simulation " + label, f))
+        timing[f"simulation_{label}_s"] = time.perf_counter() - t0
+        logs[label] = log
+
+    # The desired end-effector path: forward kinematics of the desired trajectory at the control samples.
+    t = logs["controller"].t
+    desired = np.array([m.frame_position(traj.sample(tk, m)[0], sc.end_effector) for tk in t])
+    metrics = {label: _metrics(sc, log, target, plane) for label, log in logs.items()}
+    result = RunResult(sc, stance, plane, r0, target, plan, traj, logs, desired, metrics, timing=timing)
+    result.claims = claims(result)
+    return result
+
+
+def claims(r: RunResult) -> List[Claim]:
+    sc, mc, mb = r.scenario, r.metrics["controller"], r.metrics["baseline"]
+    plan = r.plan
+    out = [
+        Claim("planner finds q_f satisfying every constraint", plan.status == _core.PlannerStatus.SOLVED,
+              f"status {plan.status.name}, max violation {max(plan.residuals.values()):.2e}, cost {plan.cost:.4f}",
+              "fig5_planner_cost.png"),
+        Claim("simulation completes", r.logs["controller"].status == _core.SimulationStatus.COMPLETED,
+              r.logs["controller"].status.name),
+        Claim("end-effector reaches its target within 1 mm", mc["final_position_error_m"] <= 1e-3,
+              f"final error {mc['final_position_error_m'] * 1e3:.4f} mm", "fig8_ee_path.png"),
+        Claim("plane force within 2% of the target",
+              abs(mc["plane_force_final_N"] - sc.press_force) <= 0.02 * sc.press_force,
+              f"{mc['plane_force_final_N']:.4f} N for {sc.press_force:.4g} N", "fig7_ee_y.png"),
+        Claim("torques inside their limits", mc["max_torque_limit_ratio"] <= 1.0 + 1e-9,
+              f"max |tau| {mc['max_abs_torque_Nm']:.4f} N m, {100 * mc['max_torque_limit_ratio']:.1f}% of its limit",
+              "fig9_torques.png"),
+        Claim("feet never below N_L", min(mc["min_normal_force_N"].values()) >= sc.min_normal_force - FORCE_TOL,
+              ", ".join(f"min N_{f} = {v:.3f} N" for f, v in mc["min_normal_force_N"].items())
+              + f" (N_L = {sc.min_normal_force:g} N)", "fig10_normal_forces.png"),
+        Claim("|f|/N never above zeta", max(mc["max_abs_friction_ratio"].values()) <= sc.friction_ratio + RATIO_TOL,
+              ", ".join(f"max |f/N|_{f} = {v:.4f}" for f, v in mc["max_abs_friction_ratio"].items())
+              + f" (zeta = {sc.friction_ratio:g})", "fig11_friction_ratio.png"),
+    ]
+    out.append(Claim("baseline (24) leaves the friction band (the paper: a foot would slip at once)",
+                     max(mb["max_abs_friction_ratio"].values()) > sc.friction_ratio,
+                     ", ".join(f"max |f/N|_{f} = {v:.3f}" for f, v in mb["max_abs_friction_ratio"].items()),
+                     "fig12_baseline_friction_ratio.png"))
+    return out
+
+
+def summary(r: RunResult) -> dict:
+    """summary.json: the keys later checks read, plus extras."""
+    plan = r.plan
+    times = r.logs["controller"].controller_time * 1e6
+    return {
+        "scenario": r.scenario.name,
+        "controller": r.metrics["controller"],
+        "baseline": r.metrics["baseline"],
+        "planner": {
+            "status": plan.status.name,
+            "cost": float(plan.cost),
+            "max_constraint_violation": float(max(plan.residuals.values())),
+            "q_f": [float(x) for x in plan.q],
+            "tau_f": [float(x) for x in plan.tau],
+            "iterations": int(plan.iterations),
+            "solve_time_s": float(plan.solve_time),
+            "residuals": {k: float(v) for k, v in plan.residuals.items()},
+            "violated": list(plan.violated),
+            "cost_history": [float(c) for c in plan.cost_history],
+        },
+        "timing": {
+            "controller_update_us_median": float(np.median(times)),
+            "controller_update_us_p99": float(np.percentile(times, 99)),
+            "simulation_wall_s": float(r.timing["simulation_controller_s"]),
+            "baseline_simulation_wall_s": float(r.timing["simulation_baseline_s"]),
+            "planner_wall_s": float(r.timing["planner_s"]),
+        },
+        "target": {"r_D0": [float(x) for x in r.r_D0], "r_Df": [float(x) for x in r.target],
+                   "press_force_N": float(r.scenario.press_force)},
+        "claims": [{"claim": c.name, "passed": bool(c.passed), "value": c.value} for c in r.claims],
+        "passed": bool(r.passed),
+    }

@@ -1,0 +1,304 @@
+"""Scenario files: one TOML file describes a robot, its stance, the compliant plane, the task and the settings.
+
+Every field is checked before anything runs; an error names the field (``section.key``) and what was expected.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError, distribution
+from typing import Any, Dict, List, Optional
+
+import numpy as np
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib
+
+from . import _core
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be run; the message names the field."""
+
+
+# section -> key -> (type description, checker)
+_NUM = "a number"
+_VEC = "a list of numbers"
+_STR = "a string"
+_STRS = "a list of strings"
+
+
+def _is_num(x):
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _is_vec(x):
+    return isinstance(x, list) and all(_is_num(v) for v in x)
+
+
+_SCHEMA: Dict[str, Dict[str, tuple]] = {
+    "robot": {
+        "urdf": (_STR, lambda x: isinstance(x, str)),
+        "urdf_package": ("a PyPI distribution name", lambda x: isinstance(x, str)),
+        "builtin": ("'paper_quadruped'", lambda x: x == "paper_quadruped"),
+        "floating_base": ("'spatial', 'planar' or 'fixed'", lambda x: x in ("spatial", "planar", "fixed")),
+        "feet": (_STRS, lambda x: isinstance(x, list) and x and all(isinstance(v, str) for v in x)),
+        "end_effector": (_STR, lambda x: isinstance(x, str)),
+        "q0": (_VEC, _is_vec),
+        "torque_limits": ("a table of joint name = limit (N m)",
+                          lambda x: isinstance(x, dict) and all(_is_num(v) and v >= 0 for v in x.values())),
+    },
+    "ground": {
+        "normal": (_VEC, _is_vec),
+        "normals": ("a table of foot frame = normal", lambda x: isinstance(x, dict) and all(_is_vec(v) for v in x.values())),
+    },
+    "plane": {
+        "normal": (_VEC, _is_vec),
+        "stiffness": ("a number >= 0 (N/m)", lambda x: _is_num(x) and x >= 0),
+    },
+    "task": {
+        "slide": (_VEC, _is_vec),
+        "press_force": ("a number > 0 (N)", lambda x: _is_num(x) and x > 0),
+        "press_depth": ("a number > 0 (m)", lambda x: _is_num(x) and x > 0),
+        "orientation_rpy": ("three numbers (rad)", lambda x: _is_vec(x) and len(x) == 3),
+        "orientation_frame": (_STR, lambda x: isinstance(x, str)),
+    },
+    "limits": {
+        "min_normal_force": ("a number >= 0 (N)", lambda x: _is_num(x) and x >= 0),
+        "friction_ratio": ("a number > 0", lambda x: _is_num(x) and x > 0),
+        "friction_facets": ("an integer >= 3", lambda x: isinstance(x, int) and not isinstance(x, bool) and x >= 3),
+        "stability_margin": ("a number >= 0 (m)", lambda x: _is_num(x) and x >= 0),
+    },
+    "control": {
+        "kp": ("a number >= 0 (1/s^2)", lambda x: _is_num(x) and x >= 0),
+        "kd": ("a number >= 0 (1/s)", lambda x: _is_num(x) and x >= 0),
+        "rate": ("a number > 0 (Hz)", lambda x: _is_num(x) and x > 0),
+        "trajectory": ("'quartic' or 'quintic'", lambda x: x in ("quartic", "quintic")),
+        "duration": ("a number > 0 (s)", lambda x: _is_num(x) and x > 0),
+    },
+    "simulation": {
+        "duration": ("a number > 0 (s)", lambda x: _is_num(x) and x > 0),
+        "step": ("a number > 0 (s)", lambda x: _is_num(x) and x > 0),
+        "friction": ("a number >= 0 (mu for the slip flags)", lambda x: _is_num(x) and x >= 0),
+    },
+    "planner": {
+        "backend": ("'ipopt' or 'nlopt'", lambda x: x in ("ipopt", "nlopt")),
+        "posture_weight": ("a number >= 0", lambda x: _is_num(x) and x >= 0),
+        "max_iterations": ("an integer > 0", lambda x: isinstance(x, int) and not isinstance(x, bool) and x > 0),
+    },
+}
+_REQUIRED = {"robot": ["feet", "end_effector", "q0"], "plane": ["normal", "stiffness"], "task": ["slide"]}
+
+
+@dataclass
+class Scenario:
+    """A validated scenario. Build with :func:`load` or :func:`paper`."""
+
+    name: str
+    model: Any
+    q0: np.ndarray
+    feet: List[str]
+    end_effector: str
+    ground_normals: Dict[str, np.ndarray]
+    plane_normal: np.ndarray
+    stiffness: float
+    slide: np.ndarray
+    depth: float
+    orientation: Optional[np.ndarray] = None
+    orientation_frame: str = ""
+    torque_limit: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    min_normal_force: float = 10.0
+    friction_ratio: float = 0.2
+    friction_facets: int = 4
+    stability_margin: float = 0.0
+    kp: float = 300.0
+    kd: float = 120.0
+    rate: float = 200.0
+    trajectory: str = "quartic"
+    trajectory_duration: float = 0.6
+    sim_duration: float = 2.0
+    sim_step: float = 1e-3
+    friction_mu: float = 0.5
+    backend: str = "ipopt"
+    posture_weight: float = 0.0
+    max_iterations: int = 500
+
+    @property
+    def press_force(self) -> float:
+        return self.stiffness * self.depth
+
+    def build(self):
+        """The stance, the plane through r_D(q0), r_D(q0) and the target r_Df = r_D(q0) + slide - depth n."""
+        m = self.model
+        feet = [_core.Foot(f, m.frame_position(self.q0, f), self.ground_normals.get(f, np.zeros(0)), self.friction_mu)
+                for f in self.feet]
+        stance = _core.Stance(m, feet)
+        r0 = m.frame_position(self.q0, self.end_effector)
+        plane = _core.CompliantPlane(m, self.end_effector, r0, self.plane_normal, self.stiffness)
+        target = r0 + self.slide - self.depth * plane.normal
+        return stance, plane, r0, target
+
+
+def _vec3(x):
+    x = np.asarray(x, dtype=float)
+    return np.r_[x, 0.0] if x.size == 2 else x
+
+
+def _rpy(r, p, y):
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def _check_schema(doc: dict, source: str):
+    for section, body in doc.items():
+        if section not in _SCHEMA:
+            raise ScenarioError(f"{source}: unknown section [{section}]; expected one of {sorted(_SCHEMA)}")
+        if not isinstance(body, dict):
+            raise ScenarioError(f"{source}: [{section}] must be a table")
+        for key, value in body.items():
+            if key not in _SCHEMA[section]:
+                raise ScenarioError(f"{source}: unknown key {section}.{key}; expected one of {sorted(_SCHEMA[section])}")
+            expected, ok = _SCHEMA[section][key]
+            if not ok(value):
+                raise ScenarioError(f"{source}: {section}.{key} must be {expected}, got {value!r}")
+    for section, keys in _REQUIRED.items():
+        for key in keys:
+            if key not in doc.get(section, {}):
+                raise ScenarioError(f"{source}: missing {section}.{key}")
+
+
+def _resolve_urdf(robot: dict, base_dir: str, source: str) -> str:
+    path = robot["urdf"]
+    if "urdf_package" in robot:
+        try:
+            dist = distribution(robot["urdf_package"])
+        except PackageNotFoundError:
+            raise ScenarioError(f"{source}: robot.urdf_package '{robot['urdf_package']}' is not installed") from None
+        candidates = [dist.locate_file(os.path.join("cmeel.prefix", "share", robot["urdf_package"], path)),
+                      dist.locate_file(path)]
+        for c in candidates:
+            if os.path.exists(str(c)):
+                return str(c)
+        raise ScenarioError(f"{source}: robot.urdf '{path}' not found in package '{robot['urdf_package']}'")
+    full = path if os.path.isabs(path) else os.path.join(base_dir, path)
+    if not os.path.exists(full):
+        raise ScenarioError(f"{source}: robot.urdf '{path}' not found (paths are relative to the scenario file)")
+    return full
+
+
+def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: str = "scenario") -> Scenario:
+    """Validate a parsed scenario document and build its model."""
+    _check_schema(doc, source)
+    robot = doc["robot"]
+    if ("urdf" in robot) == ("builtin" in robot):
+        raise ScenarioError(f"{source}: give exactly one of robot.urdf or robot.builtin")
+    if "builtin" in robot:
+        model = _core.paper_quadruped()
+        if robot.get("floating_base", "planar") != "planar":
+            raise ScenarioError(f"{source}: robot.floating_base must be 'planar' for the builtin paper_quadruped")
+    else:
+        try:
+            model = _core.Model.from_urdf(_resolve_urdf(robot, base_dir, source), robot.get("floating_base", "spatial"))
+        except ValueError as e:
+            raise ScenarioError(f"{source}: robot.urdf: {e}") from None
+    for f in robot["feet"] + [robot["end_effector"]]:
+        if not model.has_frame(f):
+            raise ScenarioError(f"{source}: frame '{f}' (robot.feet / robot.end_effector) is not in the model; "
+                                f"frames are {model.frame_names()}")
+    q0 = np.asarray(robot["q0"], dtype=float)
+    if q0.size != model.nq:
+        raise ScenarioError(f"{source}: robot.q0 has {q0.size} entries, expected nq = {model.nq} "
+                            f"({', '.join(model.joint_names())})")
+    if model.floating_base == _core.FloatingBase.Spatial:
+        nrm = np.linalg.norm(q0[3:7])
+        if abs(nrm - 1.0) > 1e-6:
+            raise ScenarioError(f"{source}: robot.q0[3:7] is a quaternion of norm {nrm:.6g}; it must be unit")
+    planar = model.floating_base == _core.FloatingBase.Planar
+    dim = 2 if planar else 3
+
+    def vector(section, key, value):
+        v = np.asarray(value, dtype=float)
+        if v.size != dim:
+            raise ScenarioError(f"{source}: {section}.{key} must have {dim} entries for this model, got {v.size}")
+        if np.linalg.norm(v) == 0 and key != "slide":
+            raise ScenarioError(f"{source}: {section}.{key} must be non-zero")
+        return _vec3(v)
+
+    tl = model.effort_limit[model.nv - model.na:].copy()
+    names = model.actuated_joint_names()
+    for j, lim in robot.get("torque_limits", {}).items():
+        if j not in names:
+            raise ScenarioError(f"{source}: robot.torque_limits names unknown joint '{j}'; joints are {names}")
+        tl[names.index(j)] = lim
+    ground = doc.get("ground", {})
+    normals = {}
+    if "normal" in ground:
+        for f in robot["feet"]:
+            normals[f] = vector("ground", "normal", ground["normal"])
+    for f, n in ground.get("normals", {}).items():
+        if f not in robot["feet"]:
+            raise ScenarioError(f"{source}: ground.normals names '{f}', which is not in robot.feet")
+        normals[f] = vector("ground", f"normals.{f}", n)
+    plane, task = doc["plane"], doc["task"]
+    pn = vector("plane", "normal", plane["normal"])
+    pn = pn / np.linalg.norm(pn)
+    slide = vector("task", "slide", task["slide"])
+    if abs(slide @ pn) > 1e-9 * max(np.linalg.norm(slide), 1.0):
+        raise ScenarioError(f"{source}: task.slide must lie in the plane (perpendicular to plane.normal); "
+                            f"its normal component is {slide @ pn:.3g} m")
+    if ("press_force" in task) == ("press_depth" in task):
+        raise ScenarioError(f"{source}: give exactly one of task.press_force or task.press_depth")
+    k = float(plane["stiffness"])
+    if "press_force" in task:
+        if k <= 0:
+            raise ScenarioError(f"{source}: task.press_force needs plane.stiffness > 0")
+        depth = task["press_force"] / k
+    else:
+        depth = float(task["press_depth"])
+    orientation, oframe = None, task.get("orientation_frame", "")
+    if "orientation_rpy" in task:
+        if not oframe:
+            raise ScenarioError(f"{source}: task.orientation_rpy needs task.orientation_frame")
+        if not model.has_frame(oframe):
+            raise ScenarioError(f"{source}: task.orientation_frame '{oframe}' is not in the model")
+        orientation = _rpy(*task["orientation_rpy"])
+    lim, ctl, sim, pl = doc.get("limits", {}), doc.get("control", {}), doc.get("simulation", {}), doc.get("planner", {})
+    sc = Scenario(name=name, model=model, q0=q0, feet=list(robot["feet"]), end_effector=robot["end_effector"],
+                  ground_normals=normals, plane_normal=pn, stiffness=k, slide=slide, depth=depth,
+                  orientation=orientation, orientation_frame=oframe, torque_limit=tl)
+    for attr, src, key in [("min_normal_force", lim, "min_normal_force"), ("friction_ratio", lim, "friction_ratio"),
+                           ("friction_facets", lim, "friction_facets"), ("stability_margin", lim, "stability_margin"),
+                           ("kp", ctl, "kp"), ("kd", ctl, "kd"), ("rate", ctl, "rate"),
+                           ("trajectory", ctl, "trajectory"), ("trajectory_duration", ctl, "duration"),
+                           ("sim_duration", sim, "duration"), ("sim_step", sim, "step"), ("friction_mu", sim, "friction"),
+                           ("backend", pl, "backend"), ("posture_weight", pl, "posture_weight"),
+                           ("max_iterations", pl, "max_iterations")]:
+        if key in src:
+            setattr(sc, attr, src[key])
+    if sc.sim_step > 1.0 / sc.rate:
+        raise ScenarioError(f"{source}: simulation.step {sc.sim_step} s is larger than the control period "
+                            f"{1.0 / sc.rate} s")
+    return sc
+
+
+def load(path: str) -> Scenario:
+    """Read and validate a scenario TOML file; paths inside are relative to the file."""
+    if not os.path.exists(path):
+        raise ScenarioError(f"scenario file not found: '{path}'")
+    with open(path, "rb") as fh:
+        try:
+            doc = tomllib.load(fh)
+        except tomllib.TOMLDecodeError as e:
+            raise ScenarioError(f"{path}: not valid TOML: {e}") from None
+    name = os.path.splitext(os.path.basename(path))[0]
+    return from_dict(doc, os.path.dirname(os.path.abspath(path)), path, name)
+
+
+def paper() -> Scenario:
+    """The paper's planar example exactly as MODEL.md specifies it (the scenario `reproduce` runs)."""
+    return load(os.path.join(os.path.dirname(__file__), "scenarios", "paper.toml"))
