@@ -150,10 +150,11 @@ def claims(r: RunResult) -> List[Claim]:
               ", ".join(f"max |f/N|_{f} = {v:.4f}" for f, v in mc["max_abs_friction_ratio"].items())
               + f" (zeta = {sc.friction_ratio:g})", "fig11_friction_ratio.png"),
     ]
-    out.append(Claim("baseline (24) leaves the friction band (the paper: a foot would slip at once)",
-                     max(mb["max_abs_friction_ratio"].values()) > sc.friction_ratio,
-                     ", ".join(f"max |f/N|_{f} = {v:.3f}" for f, v in mb["max_abs_friction_ratio"].items()),
-                     "fig12_baseline_friction_ratio.png"))
+    if sc.expect_baseline_slip:
+        out.append(Claim("baseline (24) leaves the friction band (the paper: a foot would slip at once)",
+                         max(mb["max_abs_friction_ratio"].values()) > sc.friction_ratio,
+                         ", ".join(f"max |f/N|_{f} = {v:.3f}" for f, v in mb["max_abs_friction_ratio"].items()),
+                         "fig12_baseline_friction_ratio.png"))
     return out
 
 

@@ -84,6 +84,9 @@ _SCHEMA: Dict[str, Dict[str, tuple]] = {
         "step": ("a number > 0 (s)", lambda x: _is_num(x) and x > 0),
         "friction": ("a number >= 0 (mu for the slip flags)", lambda x: _is_num(x) and x >= 0),
     },
+    "claims": {
+        "baseline_leaves_friction_band": ("true or false", lambda x: isinstance(x, bool)),
+    },
     "planner": {
         "backend": ("'ipopt' or 'nlopt'", lambda x: x in ("ipopt", "nlopt")),
         "posture_weight": ("a number >= 0", lambda x: _is_num(x) and x >= 0),
@@ -125,6 +128,7 @@ class Scenario:
     backend: str = "ipopt"
     posture_weight: float = 0.0
     max_iterations: int = 500
+    expect_baseline_slip: bool = False
 
     @property
     def press_force(self) -> float:
@@ -277,7 +281,8 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
                            ("trajectory", ctl, "trajectory"), ("trajectory_duration", ctl, "duration"),
                            ("sim_duration", sim, "duration"), ("sim_step", sim, "step"), ("friction_mu", sim, "friction"),
                            ("backend", pl, "backend"), ("posture_weight", pl, "posture_weight"),
-                           ("max_iterations", pl, "max_iterations")]:
+                           ("max_iterations", pl, "max_iterations"),
+                           ("expect_baseline_slip", doc.get("claims", {}), "baseline_leaves_friction_band")]:
         if key in src:
             setattr(sc, attr, src[key])
     if sc.sim_step > 1.0 / sc.rate:

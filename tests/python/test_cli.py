@@ -1,0 +1,126 @@
+"""End to end: `legstiff reproduce` and `legstiff run` on the shipped scenarios, and rejected scenario files."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from legstiff import cli, scenario
+
+EXAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples")
+GOLDEN_METRICS = {"final_position_error_m", "plane_force_final_N", "min_normal_force_N", "max_abs_friction_ratio",
+                  "max_abs_torque_Nm", "status_counts", "max_closure_residual_m", "contact_violation_samples"}
+FIGURES = ["fig5_planner_cost.png", "fig6_ee_x.png", "fig7_ee_y.png", "fig8_ee_path.png", "fig9_torques.png",
+           "fig10_normal_forces.png", "fig11_friction_ratio.png", "fig12_baseline_friction_ratio.png"]
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    out = str(tmp_path_factory.mktemp("reproduce"))
+    rc = cli.main(["reproduce", "--out", out, "--quiet"])
+    with open(os.path.join(out, "summary.json")) as fh:
+        return rc, out, json.load(fh)
+
+
+def test_reproduce_passes_every_claim(reproduced):
+    rc, out, s = reproduced
+    assert rc == 0, [c for c in s["claims"] if not c["passed"]]
+    c = s["controller"]
+    assert c["final_position_error_m"] < 1e-3
+    assert abs(c["plane_force_final_N"] - 10.0) < 0.2
+    assert min(c["min_normal_force_N"].values()) >= 10.0 - 1e-6
+    assert max(c["max_abs_friction_ratio"].values()) <= 0.2 + 1e-6
+    assert c["max_abs_torque_Nm"] <= 10.0
+    assert c["status_counts"] == {"OPTIMAL": 401}
+    assert c["max_closure_residual_m"] < 1e-8
+    assert c["contact_violation_samples"] == 0
+    # The paper: without the no-slip constraints the friction ratio leaves +-0.2.
+    assert max(s["baseline"]["max_abs_friction_ratio"].values()) > 0.2
+    assert s["planner"]["status"] == "SOLVED" and s["planner"]["max_constraint_violation"] < 1e-8
+    assert 0.38 < s["planner"]["q_f"][1] < 0.41
+
+
+def test_summary_keys_golden(reproduced):
+    _, _, s = reproduced
+    assert {"controller", "baseline", "planner", "timing"} <= set(s)
+    for side in ("controller", "baseline"):
+        assert GOLDEN_METRICS <= set(s[side])
+        assert set(s[side]["min_normal_force_N"]) == {"E", "F"}
+        assert set(s[side]["max_abs_friction_ratio"]) == {"E", "F"}
+    assert {"status", "cost", "max_constraint_violation", "q_f", "tau_f"} <= set(s["planner"])
+    assert len(s["planner"]["q_f"]) == 9 and len(s["planner"]["tau_f"]) == 6
+    assert {"controller_update_us_median", "controller_update_us_p99", "simulation_wall_s"} <= set(s["timing"])
+
+
+def test_figures_and_report_written(reproduced):
+    _, out, _ = reproduced
+    for f in FIGURES:
+        path = os.path.join(out, f)
+        assert os.path.getsize(path) > 5000, f
+        with open(path, "rb") as fh:
+            assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
+    report = open(os.path.join(out, "report.md")).read()
+    assert "feet never below N_L" in report and "| pass |" in report and "FAIL" not in report
+
+
+@pytest.mark.parametrize("name", ["paper.toml", "b1_z1_wall.toml"])
+def test_example_scenarios_pass_their_claims(name, tmp_path):
+    rc = cli.main(["run", os.path.join(EXAMPLES, name), "--out", str(tmp_path), "--quiet"])
+    s = json.load(open(tmp_path / "summary.json"))
+    assert rc == 0, [c for c in s["claims"] if not c["passed"]]
+    press = s["target"]["press_force_N"]
+    assert abs(s["controller"]["plane_force_final_N"] - press) <= 0.02 * press
+    assert s["controller"]["final_position_error_m"] <= 1e-3
+
+
+def test_paper_toml_is_the_reproduce_scenario():
+    a, b = scenario.paper(), scenario.load(os.path.join(EXAMPLES, "paper.toml"))
+    assert (a.q0 == b.q0).all() and a.press_force == b.press_force and (a.slide == b.slide).all()
+
+
+def write(tmp_path, text):
+    p = tmp_path / "s.toml"
+    p.write_text(text)
+    return str(p)
+
+
+BASE = open(os.path.join(EXAMPLES, "paper.toml")).read()
+
+
+@pytest.mark.parametrize("edit,message", [
+    (("[plane]", "[plane]\ncolour = 1"), r"unknown key plane\.colour"),
+    (("stiffness = 1000.0", "stiffness = \"stiff\""), r"plane\.stiffness must be a number >= 0"),
+    (('feet = ["E", "F"]', 'feet = ["E", "G"]'), r"frame 'G' .* is not in the model"),
+    (("q0 = [0.0, ", "q0 = ["), r"robot\.q0 has 8 entries, expected nq = 9"),
+    (("[limits]", "[limitz]"), r"unknown section \[limitz\]"),
+    (("rate = 200.0", "rate = -5.0"), r"control\.rate must be a number > 0"),
+    (("slide = [-0.025, 0.04330127018922193]", "slide = [0.05, 0.0]"), r"task\.slide must lie in the plane"),
+])
+def test_bad_scenarios_rejected_naming_the_field(tmp_path, edit, message, capsys):
+    path = write(tmp_path, BASE.replace(*edit, 1))
+    with pytest.raises(scenario.ScenarioError, match=message):
+        scenario.load(path)
+    assert cli.main(["run", path, "--quiet"]) == 2
+    assert "legstiff: error:" in capsys.readouterr().err
+
+
+def test_urdf_path_relative_to_the_file(tmp_path, b1_z1_path):
+    text = open(os.path.join(EXAMPLES, "b1_z1_wall.toml")).read()
+    text = text.replace('urdf_package = "example-robot-data"\n', "")
+    text = text.replace('urdf = "robots/b1_description/urdf/b1-z1.urdf"', 'urdf = "robot/b1-z1.urdf"')
+    (tmp_path / "robot").mkdir()
+    (tmp_path / "robot" / "b1-z1.urdf").write_text(open(b1_z1_path).read())
+    sc = scenario.load(write(tmp_path, text))
+    assert sc.model.nq == 26
+    with pytest.raises(scenario.ScenarioError, match="robot.urdf 'robot/missing.urdf' not found"):
+        scenario.load(write(tmp_path, text.replace("robot/b1-z1.urdf", "robot/missing.urdf")))
+
+
+def test_help_and_version():
+    run = lambda *a: subprocess.run([sys.executable, "-m", "legstiff.cli", *a], capture_output=True, text=True)  # noqa
+    h = run("--help")
+    assert h.returncode == 0 and "reproduce" in h.stdout and "run FILE" in h.stdout and "exit" in h.stdout
+    assert "--out" in run("run", "--help").stdout
+    v = run("--version")
+    assert v.returncode == 0 and v.stdout.startswith("legstiff ")
