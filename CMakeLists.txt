@@ -22,11 +22,10 @@ find_package(tinyxml2 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED ipopt)
 find_library(IPOPT_LIBRARY ipopt HINTS ${IPOPT_LIBRARY_DIRS} REQUIRED)
-add_library(legstiff_ipopt INTERFACE)
-target_include_directories(legstiff_ipopt SYSTEM INTERFACE ${IPOPT_INCLUDE_DIRS})
-target_compile_definitions(legstiff_ipopt INTERFACE HAVE_CSTDDEF)
-target_link_libraries(legstiff_ipopt INTERFACE ${IPOPT_LIBRARY})
 find_package(NLopt REQUIRED)
+# Linked by file so that an installed legstiff never resolves them to the copies inside a cmeel prefix.
+get_target_property(LEGSTIFF_TINYXML2_LIBRARY tinyxml2::tinyxml2 LOCATION)
+get_target_property(LEGSTIFF_NLOPT_LIBRARY NLopt::nlopt_cxx LOCATION)
 
 # eiquadprog comes as a cmeel wheel from PyPI; ask the Python that builds us where its prefix is.
 if(LEGSTIFF_BUILD_PYTHON)
@@ -52,7 +51,11 @@ target_include_directories(legstiff PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(legstiff PUBLIC Eigen3::Eigen eiquadprog::eiquadprog
-                               PRIVATE tinyxml2::tinyxml2 $<BUILD_INTERFACE:legstiff_ipopt> NLopt::nlopt_cxx)
+                               PRIVATE ${LEGSTIFF_TINYXML2_LIBRARY} ${IPOPT_LIBRARY} ${LEGSTIFF_NLOPT_LIBRARY})
+target_include_directories(legstiff SYSTEM PRIVATE $<TARGET_PROPERTY:tinyxml2::tinyxml2,INTERFACE_INCLUDE_DIRECTORIES>
+                                                  $<TARGET_PROPERTY:NLopt::nlopt_cxx,INTERFACE_INCLUDE_DIRECTORIES>)
+target_include_directories(legstiff SYSTEM PRIVATE ${IPOPT_INCLUDE_DIRS})
+target_compile_definitions(legstiff PRIVATE HAVE_CSTDDEF)
 target_compile_options(legstiff PRIVATE -Wall -Wextra)
 
 if(LEGSTIFF_BUILD_PYTHON)

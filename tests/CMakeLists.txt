@@ -20,3 +20,10 @@ gtest_discover_tests(legstiff_tests DISCOVERY_TIMEOUT 60)
 # The Python tests run against the installed package, from outside the source tree.
 add_test(NAME pytest COMMAND "${Python_EXECUTABLE}" -m pytest -q -p no:cacheprovider "${CMAKE_CURRENT_SOURCE_DIR}/python"
          WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+
+# The C++ library installed and consumed on its own through find_package, as an embedding user would.
+add_test(NAME cpp_standalone_example
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/standalone
+                 -DCMEEL_PREFIX=${LEGSTIFF_CMEEL_PREFIX} -DGENERATOR=${CMAKE_GENERATOR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/standalone_example.cmake)
+set_tests_properties(cpp_standalone_example PROPERTIES TIMEOUT 900)
