@@ -1,0 +1,70 @@
+#include <gtest/gtest.h>
+
+#include "legstiff/error.hpp"
+#include "legstiff/kinematics.hpp"
+#include "legstiff/planner.hpp"
+#include "legstiff/sample_models.hpp"
+
+using namespace legstiff;
+
+namespace {
+
+struct PaperProblem {
+  Model model = paper_quadruped();
+  VectorX q0 = paper_quadruped_q0();
+  Stance stance = Stance::at_configuration(model, q0, {"E", "F"});
+  Vector3 n = Vector3(-std::cos(M_PI / 6), -std::sin(M_PI / 6), 0.0);
+  Vector3 D0 = Vector3(0.07464, 0.55531, 0.0);
+  std::optional<CompliantPlane> plane;
+  PlannerTarget target;
+  PlannerSettings settings;
+  PaperProblem() {
+    Data d(model);
+    forward_kinematics(model, d, q0);
+    D0 = get_frame_placement(model, d, model.frame_id("D")).p;
+    plane.emplace(model, "D", D0, n, 1000.0);
+    target.position = D0 + 0.05 * Vector3(-0.5, std::sqrt(3.0) / 2, 0.0) - 0.01 * n;
+    settings.stability_margin = 2 * 0.2 / 3;
+  }
+};
+
+}  // namespace
+
+TEST(Planner, PaperExampleBothBackends) {
+  double cost[2];
+  for (int b = 0; b < 2; ++b) {
+    PaperProblem p;
+    p.settings.backend = b == 0 ? PlannerBackend::Ipopt : PlannerBackend::NloptSlsqp;
+    const PlannerResult r = plan_final_configuration(p.model, p.stance, p.plane, "D", p.target, p.q0, p.settings);
+    ASSERT_EQ(r.status, PlannerStatus::Solved) << r.message;
+    for (const auto& kv : r.residuals) EXPECT_LE(kv.second, 1e-8) << kv.first;
+    EXPECT_LT((r.end_effector - p.target.position).norm(), 1e-6);
+    EXPECT_LE(std::abs(r.center_of_mass.x()), 0.2 / 3 + 1e-9);
+    EXPECT_LE(r.tau.cwiseAbs().maxCoeff(), 10.0 + 1e-9);
+    cost[b] = r.cost;
+  }
+  EXPECT_NEAR(cost[0], cost[1], 0.01 * cost[0]);
+}
+
+TEST(Planner, RejectsBadInput) {
+  PaperProblem p;
+  PlannerTarget bad = p.target;
+  bad.position.x() = std::nan("");
+  EXPECT_THROW(plan_final_configuration(p.model, p.stance, p.plane, "D", bad, p.q0, p.settings), Error);
+  bad = p.target;
+  bad.orientation = Matrix3::Identity();
+  EXPECT_THROW(plan_final_configuration(p.model, p.stance, p.plane, "D", bad, p.q0, p.settings), Error);
+  PlannerSettings s = p.settings;
+  s.q_min = VectorX::Constant(9, 1.0);
+  s.q_max = VectorX::Constant(9, -1.0);
+  EXPECT_THROW(plan_final_configuration(p.model, p.stance, p.plane, "D", p.target, p.q0, s), Error);
+}
+
+TEST(Planner, UnreachableTargetIsInfeasibleNotAnException) {
+  PaperProblem p;
+  PlannerTarget far = p.target;
+  far.position.y() += 1.0;
+  const PlannerResult r = plan_final_configuration(p.model, p.stance, p.plane, "D", far, p.q0, p.settings);
+  EXPECT_EQ(r.status, PlannerStatus::Infeasible);
+  EXPECT_FALSE(r.violated.empty());
+}

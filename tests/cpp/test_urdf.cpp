@@ -1,0 +1,50 @@
+#include <gtest/gtest.h>
+
+#include "legstiff/error.hpp"
+#include "legstiff/urdf.hpp"
+
+using namespace legstiff;
+
+namespace {
+const char* kArm = R"(<robot name="arm">
+  <link name="base"><inertial><mass value="2"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+  <link name="l1"><inertial><origin xyz="0 0 0.1"/><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <link name="tool"><inertial><mass value="0.5"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="0 0 0.2" rpy="0 0 0.5"/>
+    <axis xyz="0 1 0"/><limit lower="-1" upper="2" effort="30" velocity="3"/></joint>
+  <joint name="fix" type="fixed"><parent link="l1"/><child link="tool"/><origin xyz="0 0 0.3"/></joint>
+</robot>)";
+}
+
+TEST(Urdf, ReadsJointsLimitsInertiasAndFrames) {
+  const Model m = model_from_urdf_string(kArm, FloatingBase::Fixed);
+  EXPECT_EQ(m.nq(), 1);
+  EXPECT_EQ(m.nbodies(), 2);  // the fixed tool merged into l1
+  EXPECT_DOUBLE_EQ(m.total_mass(), 3.5);
+  EXPECT_DOUBLE_EQ(m.lower_position_limit()[0], -1.0);
+  EXPECT_DOUBLE_EQ(m.effort_limit()[0], 30.0);
+  EXPECT_TRUE(m.has_frame("tool"));
+  EXPECT_NEAR(m.bodies()[1].inertia.mass, 1.5, 1e-15);
+  const Model f = model_from_urdf_string(kArm, FloatingBase::Spatial);
+  EXPECT_EQ(f.nq(), 8);
+  EXPECT_EQ(f.nv(), 7);
+}
+
+TEST(Urdf, NamesWhatIsWrong) {
+  auto message = [](const std::string& xml) {
+    try {
+      model_from_urdf_string(xml, FloatingBase::Fixed);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(message("<robot><link name='a'>").find("malformed URDF"), std::string::npos);
+  std::string bad = kArm;
+  bad.replace(bad.find("effort=\"30\""), 11, "effort=\"x\"");
+  EXPECT_NE(message(bad).find("effort"), std::string::npos);
+  bad = kArm;
+  bad.replace(bad.find("type=\"revolute\""), 15, "type=\"planar\"");
+  EXPECT_NE(message(bad).find("only revolute, continuous, prismatic and fixed"), std::string::npos);
+  EXPECT_THROW(model_from_urdf("/does/not/exist.urdf", FloatingBase::Fixed), Error);
+}
