@@ -16,8 +16,7 @@ struct PaperScene {
   Model model = paper_quadruped();
   VectorX q0 = paper_quadruped_q0();
   Stance stance = Stance::at_configuration(model, q0, {"E", "F"});
-  CompliantPlane plane{model, "D", Vector3(0.07464, 0.55531, 0.0), Vector3(-std::cos(M_PI / 6), -std::sin(M_PI / 6), 0),
-                       1000.0};
+  CompliantPlane plane = paper_plane(model, q0);
 };
 
 class ConstantTorque : public TorqueController {

@@ -12,13 +12,6 @@ using namespace legstiff_test;
 
 namespace {
 
-CompliantPlane paper_plane(const Model& m, const VectorX& q0, double depth) {
-  Data d(m);
-  forward_kinematics(m, d, q0);
-  const Vector3 n(-std::cos(M_PI / 6), -std::sin(M_PI / 6), 0.0);
-  return CompliantPlane(m, "D", get_frame_placement(m, d, m.frame_id("D")).p + depth * n, n, 1000.0);
-}
-
 struct Case {
   Model model;
   VectorX q0;

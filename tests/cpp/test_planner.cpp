@@ -4,6 +4,7 @@
 #include "legstiff/kinematics.hpp"
 #include "legstiff/planner.hpp"
 #include "legstiff/sample_models.hpp"
+#include "test_support.hpp"
 
 using namespace legstiff;
 
@@ -13,17 +14,12 @@ struct PaperProblem {
   Model model = paper_quadruped();
   VectorX q0 = paper_quadruped_q0();
   Stance stance = Stance::at_configuration(model, q0, {"E", "F"});
-  Vector3 n = Vector3(-std::cos(M_PI / 6), -std::sin(M_PI / 6), 0.0);
-  Vector3 D0 = Vector3(0.07464, 0.55531, 0.0);
-  std::optional<CompliantPlane> plane;
+  std::optional<CompliantPlane> plane = legstiff_test::paper_plane(model, q0);
   PlannerTarget target;
   PlannerSettings settings;
   PaperProblem() {
-    Data d(model);
-    forward_kinematics(model, d, q0);
-    D0 = get_frame_placement(model, d, model.frame_id("D")).p;
-    plane.emplace(model, "D", D0, n, 1000.0);
-    target.position = D0 + 0.05 * Vector3(-0.5, std::sqrt(3.0) / 2, 0.0) - 0.01 * n;
+    // MODEL.md: 5 cm up the plane along t = (-0.5, 0.866), 0.01 m into it.
+    target.position = plane->point() + 0.05 * Vector3(-0.5, std::sqrt(3.0) / 2, 0.0) - 0.01 * plane->normal();
     settings.stability_margin = 2 * 0.2 / 3;
   }
 };

@@ -1,5 +1,7 @@
 #include "test_support.hpp"
 
+#include "legstiff/kinematics.hpp"
+
 namespace legstiff_test {
 
 void random_state(const Model& model, std::mt19937& rng, const VectorX& q_ref, VectorX& q, VectorX& v,
@@ -33,6 +35,14 @@ MatrixX finite_difference(const Model& model, const std::function<VectorX(const 
     out.col(k) = (f(qp) - f(qm)) / (2.0 * eps);
   }
   return out;
+}
+
+legstiff::CompliantPlane paper_plane(const Model& model, const VectorX& q0, double depth) {
+  legstiff::Data d(model);
+  legstiff::forward_kinematics(model, d, q0);
+  const legstiff::Vector3 n(-std::cos(M_PI / 6), -std::sin(M_PI / 6), 0.0);
+  const legstiff::Vector3 D0 = legstiff::get_frame_placement(model, d, model.frame_id("D")).p;
+  return legstiff::CompliantPlane(model, "D", D0 + depth * n, n, 1000.0);
 }
 
 std::string b1_z1_urdf() {

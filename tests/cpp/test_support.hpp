@@ -5,6 +5,7 @@
 #include <random>
 #include <string>
 
+#include "legstiff/compliant_plane.hpp"
 #include "legstiff/configuration.hpp"
 #include "legstiff/model.hpp"
 
@@ -21,6 +22,9 @@ void random_state(const Model& model, std::mt19937& rng, const VectorX& q_ref, V
 // Central differences of f along the tangent directions of the configuration space at q: (rows, nv).
 MatrixX finite_difference(const Model& model, const std::function<VectorX(const VectorX&)>& f, const VectorX& q,
                           double eps = 1e-6);
+
+// The paper's plane (normal (-cos pi/6, -sin pi/6)) through D at q0, shifted `depth` into the environment.
+legstiff::CompliantPlane paper_plane(const Model& model, const VectorX& q0, double depth = 0.0);
 
 // Path of b1-z1.urdf from the example-robot-data wheel, found at configure time; empty if absent.
 std::string b1_z1_urdf();
