@@ -63,15 +63,18 @@ void run(benchmark::State& st, const Scene& sc, ControllerMode mode) {
   in.q_des = sc.q0;
   in.q_des.tail(2).array() += 0.01;
   for (int k = 0; k < sc.model.nv(); ++k) in.v[k] = 0.01 * std::cos(k);
-  std::vector<double> times;
-  times.reserve(1 << 20);
+  // Written before the loop so that page faults on first touch do not land in the timings.
+  std::vector<double> times(1 << 20, 0.0);
+  std::size_t n = 0;
+  ctrl.update(in, out);
   for (auto _ : st) {
     const auto t0 = std::chrono::steady_clock::now();
     ctrl.update(in, out);
     const auto t1 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(out.tau.data());
-    if (times.size() < times.capacity()) times.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    if (n < times.size()) times[n++] = std::chrono::duration<double, std::micro>(t1 - t0).count();
   }
+  times.resize(n);
   std::sort(times.begin(), times.end());
   st.counters["median_us"] = times[times.size() / 2];
   st.counters["p99_us"] = times[static_cast<std::size_t>(0.99 * (times.size() - 1))];
