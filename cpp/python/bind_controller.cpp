@@ -5,6 +5,7 @@
 
 #include "legstiff/controller.hpp"
 #include "legstiff/error.hpp"
+#include "legstiff/path_check.hpp"
 
 namespace py = pybind11;
 using namespace legstiff;
@@ -138,4 +139,21 @@ void bind_controller(py::module_& m) {
       .def_property_readonly("min_normal_force", &Controller::min_normal_force)
       .def_property_readonly("friction_ratio", &Controller::friction_ratio)
       .def_property_readonly("last_output", &Controller::last_output, py::return_value_policy::copy);
+
+  py::class_<PathSample>(m, "PathSample")
+      .def_readonly("t", &PathSample::t, "s")
+      .def_readonly("status", &PathSample::status)
+      .def_readonly("slack_norm", &PathSample::slack_norm)
+      .def_property_readonly("binding_family",
+                             [](const PathSample& s) { return constraint_family_name(s.binding_family); })
+      .def_readonly("min_normal_force", &PathSample::min_normal_force, "N");
+  py::class_<PathReport>(m, "PathReport", "Where along a path the QP (26) needs relaxed tracking.")
+      .def_readonly("samples", &PathReport::samples)
+      .def_readonly("relaxed", &PathReport::relaxed)
+      .def_readonly("failed", &PathReport::failed)
+      .def_readonly("worst_slack", &PathReport::worst_slack)
+      .def_readonly("relaxed_intervals", &PathReport::relaxed_intervals, "[(t_start, t_end)], s")
+      .def_property_readonly("feasible", &PathReport::feasible);
+  m.def("check_path", &check_path, py::arg("controller"), py::arg("reference"), py::arg("t0"), py::arg("t1"),
+        py::arg("n"), "Evaluate the controller's QP at n reference states of [t0, t1] (perfect tracking assumed).");
 }

@@ -14,6 +14,8 @@ from .scenario import Scenario
 # Numerical slack on the claims: the logged forces come from the simulated dynamics, not the QP.
 FORCE_TOL = 1e-6
 RATIO_TOL = 1e-6
+# Reference states at which the path check evaluates the QP before the run.
+PATH_SAMPLES = 121
 
 
 @dataclass
@@ -34,6 +36,7 @@ class RunResult:
     plan: object
     trajectory: object
     logs: Dict[str, object]
+    path: object
     desired_ee: np.ndarray
     metrics: Dict[str, dict]
     claims: List[Claim] = field(default_factory=list)
@@ -106,6 +109,9 @@ def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -
 
     kind = _core.TrajectoryKind.Quartic if sc.trajectory == "quartic" else _core.TrajectoryKind.Quintic
     traj = _core.PolynomialTrajectory(m, sc.q0, plan.q, sc.trajectory_duration, kind)
+    # Before running: is (26) feasible all along the path, assuming perfect tracking?
+    checker = _core.Controller(m, stance, plane, controller_settings(sc, _core.ControllerMode.Qp))
+    path = _core.check_path(checker, traj, 0.0, sc.trajectory_duration, PATH_SAMPLES)
     sim_settings = _core.SimulationSettings(duration=sc.sim_duration, time_step=sc.sim_step, control_rate=sc.rate)
     logs = {}
     for label, mode in (("controller", _core.ControllerMode.Qp), ("baseline", _core.ControllerMode.Baseline)):
@@ -121,7 +127,7 @@ def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -
     t = logs["controller"].t
     desired = np.array([m.frame_position(traj.sample(tk, m)[0], sc.end_effector) for tk in t])
     metrics = {label: _metrics(sc, log, target, plane) for label, log in logs.items()}
-    result = RunResult(sc, stance, plane, r0, target, plan, traj, logs, desired, metrics, timing=timing)
+    result = RunResult(sc, stance, plane, r0, target, plan, traj, logs, path, desired, metrics, timing=timing)
     result.claims = claims(result)
     return result
 
@@ -184,6 +190,15 @@ def summary(r: RunResult) -> dict:
             "simulation_wall_s": float(r.timing["simulation_controller_s"]),
             "baseline_simulation_wall_s": float(r.timing["simulation_baseline_s"]),
             "planner_wall_s": float(r.timing["planner_s"]),
+        },
+        "path_check": {
+            "samples": len(r.path.samples),
+            "feasible": bool(r.path.feasible),
+            "relaxed_samples": int(r.path.relaxed),
+            "failed_samples": int(r.path.failed),
+            "worst_slack": float(r.path.worst_slack),
+            "relaxed_intervals_s": [[float(a), float(b)] for a, b in r.path.relaxed_intervals],
+            "binding_families": sorted({s.binding_family for s in r.path.samples if s.binding_family != "none"}),
         },
         "target": {"r_D0": [float(x) for x in r.r_D0], "r_Df": [float(x) for x in r.target],
                    "press_force_N": float(r.scenario.press_force)},

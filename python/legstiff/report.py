@@ -156,6 +156,12 @@ def write_report(r: RunResult, out: str) -> dict:
               f"- Baseline (24): {mb['status_counts']}; max |f/N| {max(mb['max_abs_friction_ratio'].values()):.3f}, "
               f"min N {min(mb['min_normal_force_N'].values()):.2f} N, "
               f"{mb['contact_violation_samples']} samples flagged for slip or lift-off.",
+              f"- Path check before the run ({len(r.path.samples)} reference states over the trajectory): "
+              + ("(26) is feasible everywhere." if r.path.feasible else
+                 f"{r.path.relaxed} states need relaxed tracking (worst slack {r.path.worst_slack:.3g}) in "
+                 + ", ".join(f"[{a:.3f}, {b:.3f}] s" for a, b in r.path.relaxed_intervals)
+                 + "; binding: " + ", ".join(sorted({p.binding_family for p in r.path.samples
+                                                      if p.binding_family != "none"})) + "."),
               f"- Simulation: {r.scenario.sim_duration:g} s, RK4 step {r.scenario.sim_step:g} s, control "
               f"{r.scenario.rate:g} Hz, wall {s['timing']['simulation_wall_s'] * 1e3:.1f} ms.",
               "", "## Figures", ""]

@@ -39,6 +39,7 @@ def test_reproduce_passes_every_claim(reproduced):
     assert max(s["baseline"]["max_abs_friction_ratio"].values()) > 0.2
     assert s["planner"]["status"] == "SOLVED" and s["planner"]["max_constraint_violation"] < 1e-8
     assert 0.38 < s["planner"]["q_f"][1] < 0.41
+    assert s["path_check"]["feasible"] and s["path_check"]["samples"] == 121
 
 
 def test_summary_keys_golden(reproduced):

@@ -230,3 +230,21 @@ def test_trajectory_rejects_bad_input():
     q0 = legstiff.models.paper_quadruped_q0()
     with pytest.raises(ValueError, match="duration must be positive"):
         legstiff.PolynomialTrajectory(m, q0, q0, 0.0)
+
+
+def test_path_check_names_where_relaxed_tracking_is_needed():
+    sc = paper_scene()
+    c = legstiff.Controller(sc.model, sc.stance, sc.plane, legstiff.ControllerSettings())
+    qf = sc.q0.copy()
+    qf[7:] += [0.2, -0.3]
+    slow = legstiff.check_path(c, legstiff.PolynomialTrajectory(sc.model, sc.q0, qf, 0.6), 0.0, 0.6, 61)
+    assert slow.feasible and slow.worst_slack == 0.0 and len(slow.samples) == 61
+    fast = legstiff.check_path(c, legstiff.PolynomialTrajectory(sc.model, sc.q0, qf, 0.05), 0.0, 0.05, 61)
+    assert not fast.feasible and fast.relaxed > 0 and fast.worst_slack > 0
+    relaxed = [s for s in fast.samples if s.status == legstiff.Status.RELAXED]
+    assert all(s.slack_norm > 0 and s.binding_family in ("normal_force", "friction", "torque_limit") for s in relaxed)
+    # Each reported interval starts and ends on relaxed samples.
+    times = {s.t for s in relaxed}
+    assert all(a in times and b in times for a, b in fast.relaxed_intervals)
+    with pytest.raises(ValueError, match="at least 2 samples"):
+        legstiff.check_path(c, legstiff.PolynomialTrajectory(sc.model, sc.q0, qf, 0.6), 0.0, 0.6, 1)
