@@ -29,7 +29,7 @@ enum class ControllerMode {
 // What the controller returns when it cannot solve: it never returns NaN or last-loop torques.
 enum class Fallback {
   StaticHold,  // B^+ h^_k at the measured state (hold still, ignoring contact limits), clipped to the torque
-               // limits; zero torques when the state itself is invalid
+               // limits; zero torques when the state is invalid or the contacts are singular (no projection)
   Zero,        // zero torques
 };
 
