@@ -30,20 +30,25 @@ class Progress:
         self.lock = threading.Lock()
 
     def __call__(self, stage, fraction):
+        """fraction in [0, 1], or None while a stage runs without telling how far it is."""
         with self.lock:
             now = time.perf_counter()
             if stage != self.stage:
                 if self.shown:
                     self.stream.write("\n")
                 self.stage, self.start, self.shown = stage, now, False
-            if now - self.start < self.delay and fraction < 1.0:
-                return
-            if now - self.start < self.delay and not self.shown:
+            if now - self.start < self.delay:
                 return
             width = 30
-            filled = int(round(width * fraction))
-            self.stream.write(f"\r{stage:<24} [{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f}% "
-                              f"{now - self.start:5.1f} s")
+            if fraction is None:
+                pos = int((now - self.start) * 10) % width
+                bar = "." * pos + "#" + "." * (width - pos - 1)
+                pct = "  ...  "
+            else:
+                filled = int(round(width * fraction))
+                bar = "#" * filled + "." * (width - filled)
+                pct = f"{100 * fraction:5.1f}% "
+            self.stream.write(f"\r{stage:<24} [{bar}] {pct}{now - self.start:5.1f} s")
             self.stream.flush()
             self.shown = True
 

@@ -2,6 +2,7 @@
 (26) and with the unconstrained baseline (24), then the claims checked on the logs."""
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Callable, Dict, List, Optional
@@ -103,7 +104,17 @@ def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -
     t0 = time.perf_counter()
     progress("planner", 0.0)
     plan_target = _core.PlannerTarget(target, sc.orientation, sc.orientation_frame)
-    plan = _core.plan_final_configuration(m, stance, plane, sc.end_effector, plan_target, sc.q0, planner_settings(sc))
+    # The solver reports no fraction while it runs (it releases the GIL): tick an indeterminate bar meanwhile.
+    done = threading.Event()
+    ticker = threading.Thread(target=lambda: [progress("planner", None) for _ in iter(lambda: done.wait(0.2), True)],
+                              daemon=True)
+    ticker.start()
+    try:
+        plan = _core.plan_final_configuration(m, stance, plane, sc.end_effector, plan_target, sc.q0,
+                                              planner_settings(sc))
+    finally:
+        done.set()
+        ticker.join()
     progress("planner", 1.0)
     timing["planner_s"] = time.perf_counter() - t0
 

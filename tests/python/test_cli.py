@@ -125,3 +125,24 @@ def test_help_and_version():
     assert "--out" in run("run", "--help").stdout
     v = run("--version")
     assert v.returncode == 0 and v.stdout.startswith("legstiff ")
+
+
+def test_progress_bar_only_after_its_delay():
+    import io
+    import time
+
+    quick = io.StringIO()
+    p = cli.Progress(quick, delay=10.0)
+    p("simulation", 0.5)
+    p("simulation", 1.0)
+    p.close()
+    assert quick.getvalue() == ""
+    slow = io.StringIO()
+    p = cli.Progress(slow, delay=0.01)
+    p("planner", 0.0)
+    time.sleep(0.03)
+    p("planner", None)
+    p("planner", 1.0)
+    p.close()
+    out = slow.getvalue()
+    assert "planner" in out and "100.0%" in out and "..." in out and out.endswith("\n")
