@@ -11,7 +11,8 @@ ContactData::ContactData(const Model& model, const Stance& stance)
       c1(VectorX::Zero(stance.rows())),
       h_k(VectorX::Zero(model.nv())),
       J_D(Matrix3X::Zero(3, model.nv())),
-      M_llt(model.nv()),
+      M_factor(model),
+      Y(MatrixX::Zero(model.nv(), stance.rows())),
       Minv_At(MatrixX::Zero(model.nv(), stance.rows())),
       AMinvAt(MatrixX::Zero(stance.rows(), stance.rows())),
       AMinvAt_llt(stance.rows()),
@@ -33,11 +34,14 @@ namespace {
 
 // Cholesky of M and of the operational-space inverse A M^-1 A^T, with M^-1 A^T kept.
 bool factorize_constraints(const Data& data, ContactData& cd) {
-  cd.M_llt.compute(data.M);
-  if (cd.M_llt.info() != Eigen::Success) return false;
-  cd.Minv_At = cd.A.transpose();
-  cd.M_llt.solveInPlace(cd.Minv_At);
-  cd.AMinvAt.noalias() = cd.A * cd.Minv_At;
+  // With M = L^T L: Y = L^-T A^T keeps each foot's column on that foot's ancestors, A M^-1 A^T = Y^T Y and
+  // M^-1 A^T = L^-1 Y.
+  if (!cd.M_factor.compute(data.M)) return false;
+  cd.Y = cd.A.transpose();
+  for (Eigen::Index c = 0; c < cd.Y.cols(); ++c) cd.M_factor.solve_lt(cd.Y.col(c));
+  cd.AMinvAt.noalias() = cd.Y.transpose() * cd.Y;
+  cd.Minv_At = cd.Y;
+  for (Eigen::Index c = 0; c < cd.Minv_At.cols(); ++c) cd.M_factor.solve_l(cd.Minv_At.col(c));
   cd.AMinvAt_llt.compute(cd.AMinvAt);
   if (cd.AMinvAt_llt.info() != Eigen::Success) return false;
   return true;
@@ -112,7 +116,7 @@ bool forward_dynamics_unchecked(const Model& model, Data& data, const Stance& st
   const int na = model.na();
   cd.rhs_v = -cd.h_k;
   cd.rhs_v.tail(na) += Eigen::Map<const VectorX>(tau, na);
-  cd.M_llt.solveInPlace(cd.rhs_v);
+  cd.M_factor.solve_in_place(cd.rhs_v);
   cd.rhs = -cd.dA_v;
   if (baumgarte.enabled) {
     cd.rhs.noalias() -= baumgarte.kd * (cd.A * Eigen::Map<const VectorX>(v, model.nv()));

@@ -6,6 +6,7 @@
 #include "legstiff/compliant_plane.hpp"
 #include "legstiff/data.hpp"
 #include "legstiff/kinematics.hpp"
+#include "legstiff/mass_factorization.hpp"
 #include "legstiff/stance.hpp"
 
 namespace legstiff {
@@ -30,7 +31,8 @@ struct ContactData {
   double penetration = 0.0;       // s = n^T (r_D - r*) (m)
   double plane_force = 0.0;       // force on the plane (N)
 
-  Eigen::LLT<MatrixX> M_llt;       // Cholesky of M
+  MassFactorization M_factor;      // tree-sparse M = L^T L
+  MatrixX Y;                       // L^-T A^T (nv x d*s): A M^-1 A^T = Y^T Y
   MatrixX Minv_At;                 // M^-1 A^T (nv x d*s)
   MatrixX AMinvAt;                 // A M^-1 A^T (d*s x d*s)
   Eigen::LLT<MatrixX> AMinvAt_llt;

@@ -1,0 +1,46 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+
+#include "alloc_counter.hpp"
+#include "legstiff/dynamics.hpp"
+#include "legstiff/mass_factorization.hpp"
+#include "legstiff/sample_models.hpp"
+#include "legstiff/urdf.hpp"
+#include "test_support.hpp"
+
+using namespace legstiff;
+using namespace legstiff_test;
+
+TEST(MassFactorization, SolvesLikeDenseCholeskyWithoutAllocating) {
+  std::vector<std::pair<Model, VectorX>> robots{{paper_quadruped(), paper_quadruped_q0()}};
+  if (!b1_z1_urdf().empty()) {
+    const Model b1 = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);
+    robots.emplace_back(b1, b1.neutral());
+  }
+  std::mt19937 rng(11);
+  for (const auto& [model, q_ref] : robots) {
+    Data d(model);
+    MassFactorization f(model);
+    VectorX q, v;
+    for (int i = 0; i < 10; ++i) {
+      random_state(model, rng, q_ref, q, v);
+      const MatrixX M = crba(model, d, q);
+      MatrixX X = MatrixX::Random(model.nv(), 5);
+      const MatrixX ref = M.llt().solve(X);
+      AllocationGuard guard;
+      ASSERT_TRUE(f.compute(M));
+      f.solve_in_place(X);
+      EXPECT_EQ(guard.count(), 0u);
+      EXPECT_LT((X - ref).norm(), 1e-10 * std::max(1.0, ref.norm())) << model.name();
+      const MatrixX L = MatrixX(f.factor()).triangularView<Eigen::Lower>();
+      EXPECT_LT((L.transpose() * L - M).norm(), 1e-10 * M.norm());
+    }
+  }
+}
+
+TEST(MassFactorization, RejectsIndefinite) {
+  const Model m = paper_quadruped();
+  MassFactorization f(m);
+  EXPECT_FALSE(f.compute(-MatrixX::Identity(m.nv(), m.nv())));
+}
