@@ -106,7 +106,22 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
     qp_relaxed_.CI(row, j) = sg;
     qp_relaxed_.ci0[row] = qp_.ci0[row];
   }
-  solver_->reserve(na, dof_, n_in);
+  // The tracking equality is eliminated before the solver sees the QP: tau = tau_p + Z z with B^ Z = 0.
+  nz_ = na - dof_;
+  if (nz_ > 0) {
+    qp_reduced_.resize(nz_, 0, n_in);
+    bqr_ = Eigen::HouseholderQR<MatrixX>(na, dof_);
+    Bt_.setZero(na, dof_);
+    Z_.setZero(na, nz_);
+    Q_.setZero(na, na);
+    WZ_.setZero(na, nz_);
+    tau_p_.setZero(na);
+    z_.setZero(nz_);
+    bqr_work_.setZero(na);
+    solver_->reserve(nz_, 0, n_in);
+  } else {
+    solver_->reserve(na, dof_, n_in);
+  }
   solver_relaxed_ = make_eiquadprog_solver();
   solver_relaxed_->reserve(na + dof_, dof_, n_in);
   x_.setZero(na);
@@ -207,10 +222,10 @@ void Controller::fill_inequalities(DenseQP& qp) const noexcept {
   }
 }
 
-int Controller::families_of_active(const DenseQPSolver& s, int* binding) const noexcept {
+int Controller::families_of_active(const DenseQPSolver& s, int n_eq, int* binding) const noexcept {
   double weight[3] = {0.0, 0.0, 0.0};
   int families = kNoFamily;
-  const int n_active = s.active_set_size() - dof_;
+  const int n_active = s.active_set_size() - n_eq;
   for (int k = 0; k < n_active; ++k) {
     const int idx = s.active_inequality(k);
     const double mult = std::abs(s.active_multiplier(k));
@@ -225,6 +240,30 @@ int Controller::families_of_active(const DenseQPSolver& s, int* binding) const n
     *binding = best < 0 ? kNoFamily : 1 << best;
   }
   return families;
+}
+
+bool Controller::reduce_equality() noexcept {
+  // B^T = Q R: tau_p = Q [R^-T rhs; 0] solves B^ tau = rhs with least norm; Z = Q [0; I] spans its null space.
+  Bt_ = Bhat_.transpose();
+  bqr_.compute(Bt_);
+  const auto& R = bqr_.matrixQR();
+  const double scale = std::max(1.0, R.diagonal().cwiseAbs().maxCoeff());
+  for (int i = 0; i < dof_; ++i)
+    if (!(std::abs(R(i, i)) > 1e-10 * scale)) return false;  // B^ lost rank: go to the relaxed problem
+  // Q is formed once as a matrix: applying Householder reflections to a vector makes Eigen allocate.
+  Q_.setIdentity();
+  bqr_.householderQ().applyThisOnTheLeft(Q_, bqr_work_);
+  y_.head(dof_) = rhs_;
+  R.topLeftCorner(dof_, dof_).triangularView<Eigen::Upper>().transpose().solveInPlace(y_.head(dof_));
+  tau_p_.noalias() = Q_.leftCols(dof_) * y_.head(dof_);
+  Z_ = Q_.rightCols(nz_);
+  WZ_ = weight_.asDiagonal() * Z_;
+  qp_reduced_.H.noalias() = Z_.transpose() * WZ_;
+  qp_reduced_.g.noalias() = WZ_.transpose() * tau_p_;
+  qp_reduced_.CI.noalias() = qp_.CI * Z_;
+  qp_reduced_.ci0 = qp_.ci0;
+  qp_reduced_.ci0.noalias() += qp_.CI * tau_p_;
+  return qp_reduced_.H.allFinite() && qp_reduced_.CI.allFinite() && qp_reduced_.ci0.allFinite();
 }
 
 void Controller::predict_forces(const VectorX& tau, ControllerOutput& out) const noexcept {
@@ -262,12 +301,23 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
   qp_.CE = Bhat_;
   qp_.ce0 = -rhs_;
   fill_inequalities(qp_);
-  QPStatus st = solver_->solve(qp_, x_);
+  QPStatus st = QPStatus::Error;
+  int n_eq = dof_;
+  if (nz_ > 0) {
+    if (reduce_equality()) {
+      st = solver_->solve(qp_reduced_, z_);
+      x_ = tau_p_;
+      x_.noalias() += Z_ * z_;
+      n_eq = 0;
+    }
+  } else {
+    st = solver_->solve(qp_, x_);
+  }
   dg.qp_iterations = solver_->iterations();
-  dg.active_set_size = solver_->active_set_size();
+  dg.active_set_size = solver_->active_set_size() + (n_eq == 0 ? dof_ : 0);
   if (st == QPStatus::Optimal && x_.allFinite()) {
     out.tau = x_;
-    dg.active_families = families_of_active(*solver_, nullptr);
+    dg.active_families = families_of_active(*solver_, n_eq, nullptr);
     predict_forces(out.tau, out);
     return Status::Optimal;
   }
@@ -283,7 +333,7 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
   if (st == QPStatus::Optimal && x_relaxed_.allFinite()) {
     out.tau = x_relaxed_.head(model_.na());
     dg.slack_norm = x_relaxed_.tail(dof_).norm();
-    dg.active_families = families_of_active(*solver_relaxed_, &dg.binding_family);
+    dg.active_families = families_of_active(*solver_relaxed_, dof_, &dg.binding_family);
     predict_forces(out.tau, out);
     return Status::Relaxed;
   }

@@ -140,7 +140,10 @@ const SimulationLog& Simulator::run(const VectorX& q0, const VectorX& v0, Torque
       ok = ok && accelerations(qs_, vs_, tau_, a4_);
       vsum_ += vs_;
       if (!ok) {
-        log_.status = SimulationStatus::Singular;
+        // A stage state that overflowed is divergence; a finite one that cannot be solved is a singular stance.
+        const bool finite = qs_.allFinite() && vs_.allFinite() && a1_.allFinite() && a2_.allFinite() && a3_.allFinite();
+        log_.status = finite ? SimulationStatus::Singular : SimulationStatus::Diverged;
+        log_.stop_time = t + sub * h;
         return log_;
       }
       detail::integrate_unchecked(model_, q_.data(), (dq_ = (h / 6.0) * vsum_).data(), q_.data());

@@ -5,6 +5,8 @@
 //   2. projection: C spans the null space of A (QR), M^ = C^T M, h^_k = C^T h_k, B^ = C^T B (16)-(20);
 //   3. QP (26): min tau^T W tau s.t. B^ tau = M^ u + h^_k, N_i >= N_L, |f_i| <= zeta N_i, tau limits,
 //      relaxed with a penalised tracking slack when infeasible. Or the unconstrained baseline (24).
+//      The solver receives (26) with its equality eliminated, tau = tau_p + Z z (B^ tau_p = rhs, B^ Z = 0), so it
+//      works on na - (nv - m) variables; last_qp() and last_qp_solution() still report (26) as posed.
 #pragma once
 
 #include <chrono>
@@ -133,7 +135,8 @@ class Controller : public TorqueController {
   bool solve_min_norm(const MatrixX& Bhat, const VectorX& rhs, VectorX& tau) noexcept;
   void safe_output(ControllerOutput& out, bool state_valid) noexcept;
   void predict_forces(const VectorX& tau, ControllerOutput& out) const noexcept;
-  int families_of_active(const DenseQPSolver& s, int* binding) const noexcept;
+  int families_of_active(const DenseQPSolver& s, int n_eq, int* binding) const noexcept;
+  bool reduce_equality() noexcept;
 
   Model model_;
   Stance stance_;
@@ -163,7 +166,11 @@ class Controller : public TorqueController {
   MatrixX BBt_;
   Eigen::LLT<MatrixX> BBt_llt_;
   VectorX y_;
-  DenseQP qp_, qp_relaxed_;
+  DenseQP qp_, qp_relaxed_, qp_reduced_;
+  int nz_ = 0;  // na - (nv - m): directions of tau left free by B^ tau = rhs
+  Eigen::HouseholderQR<MatrixX> bqr_;
+  MatrixX Bt_, Q_, Z_, WZ_;
+  VectorX tau_p_, z_, bqr_work_;
   VectorX x_, x_relaxed_;
   bool last_relaxed_ = false;
 
