@@ -12,13 +12,6 @@ using namespace legstiff_test;
 
 namespace {
 
-struct PaperScene {
-  Model model = paper_quadruped();
-  VectorX q0 = paper_quadruped_q0();
-  Stance stance = Stance::at_configuration(model, q0, {"E", "F"});
-  CompliantPlane plane = paper_plane(model, q0);
-};
-
 class ConstantTorque : public TorqueController {
  public:
   explicit ConstantTorque(const VectorX& tau) : tau_(tau) {}

@@ -10,16 +10,12 @@ using namespace legstiff;
 
 namespace {
 
-struct PaperProblem {
-  Model model = paper_quadruped();
-  VectorX q0 = paper_quadruped_q0();
-  Stance stance = Stance::at_configuration(model, q0, {"E", "F"});
-  std::optional<CompliantPlane> plane = legstiff_test::paper_plane(model, q0);
+struct PaperProblem : legstiff_test::PaperScene {
   PlannerTarget target;
   PlannerSettings settings;
   PaperProblem() {
     // MODEL.md: 5 cm up the plane along t = (-0.5, 0.866), 0.01 m into it.
-    target.position = plane->point() + 0.05 * Vector3(-0.5, std::sqrt(3.0) / 2, 0.0) - 0.01 * plane->normal();
+    target.position = plane.point() + 0.05 * Vector3(-0.5, std::sqrt(3.0) / 2, 0.0) - 0.01 * plane.normal();
     settings.stability_margin = 2 * 0.2 / 3;
   }
 };

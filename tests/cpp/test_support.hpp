@@ -7,6 +7,8 @@
 
 #include "legstiff/compliant_plane.hpp"
 #include "legstiff/configuration.hpp"
+#include "legstiff/sample_models.hpp"
+#include "legstiff/stance.hpp"
 #include "legstiff/model.hpp"
 
 namespace legstiff_test {
@@ -25,6 +27,14 @@ MatrixX finite_difference(const Model& model, const std::function<VectorX(const 
 
 // The paper's plane (normal (-cos pi/6, -sin pi/6)) through D at q0, shifted `depth` into the environment.
 legstiff::CompliantPlane paper_plane(const Model& model, const VectorX& q0, double depth = 0.0);
+
+// The paper's robot standing on E and F at q0, with its plane through D.
+struct PaperScene {
+  Model model = legstiff::paper_quadruped();
+  VectorX q0 = legstiff::paper_quadruped_q0();
+  legstiff::Stance stance = legstiff::Stance::at_configuration(model, q0, {"E", "F"});
+  legstiff::CompliantPlane plane = paper_plane(model, q0);
+};
 
 // Path of b1-z1.urdf from the example-robot-data wheel, found at configure time; empty if absent.
 std::string b1_z1_urdf();
