@@ -22,6 +22,9 @@ Vector3 as_vector3(const Eigen::VectorXd& x, const char* what) {
   throw Error(std::string(what) + " must have 2 (planar) or 3 entries, got " + std::to_string(x.size()));
 }
 
+// An omitted (empty) normal means the model's default up, which Stance encodes as zero.
+Vector3 optional_normal(const Eigen::VectorXd& x) { return x.size() == 0 ? Vector3(Vector3::Zero()) : as_vector3(x, "normal"); }
+
 // Wraps a Python callable f(t, q, v) -> tau or (tau, Status) as a TorqueController.
 class PyCallbackController : public TorqueController {
  public:
@@ -70,7 +73,7 @@ void bind_contact(py::module_& m) {
              Foot f;
              f.frame = frame;
              f.anchor = as_vector3(anchor, "anchor");
-             f.normal = normal.size() == 0 ? Vector3(Vector3::Zero()) : as_vector3(normal, "normal");
+             f.normal = optional_normal(normal);
              f.friction = friction;
              return f;
            }),
@@ -96,7 +99,7 @@ void bind_contact(py::module_& m) {
           [](const Model& model, const VectorX& q, const std::vector<std::string>& frames,
              const Eigen::VectorXd& normal, double friction) {
             return Stance::at_configuration(model, q, frames,
-                                            normal.size() == 0 ? Vector3(Vector3::Zero()) : as_vector3(normal, "normal"),
+                                            optional_normal(normal),
                                             friction);
           },
           py::arg("model"), py::arg("q"), py::arg("frames"), py::arg("normal") = Eigen::VectorXd(),

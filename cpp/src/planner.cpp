@@ -116,7 +116,6 @@ class Problem {
     gm_.setZero(nv_);
     T_.setZero(nv_, nq_);
     qwork_.setZero(nq_);
-    c_work_.setZero(nc_);
   }
 
   int nx() const { return nx_; }
@@ -346,7 +345,7 @@ class Problem {
   VectorX stab_b_;
   std::vector<Family> families_;
   VectorX lo_, hi_, xlo_, xhi_;
-  VectorX qn_, gen_, gp_, gm_, qwork_, c_work_;
+  VectorX qn_, gen_, gp_, gm_, qwork_;
   MatrixX T_;
 };
 

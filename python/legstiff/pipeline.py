@@ -72,7 +72,7 @@ def controller_settings(sc: Scenario, mode) -> _core.ControllerSettings:
     return s
 
 
-def _metrics(sc: Scenario, log, target, plane) -> dict:
+def _metrics(sc: Scenario, log, target) -> dict:
     feet = sc.feet
     status_names = {int(s): s.name for s in _core.Status.__members__.values()}
     codes, counts = np.unique(log.controller_status, return_counts=True)
@@ -137,7 +137,7 @@ def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -
     # The desired end-effector path: forward kinematics of the desired trajectory at the control samples.
     t = logs["controller"].t
     desired = np.array([m.frame_position(traj.sample(tk, m)[0], sc.end_effector) for tk in t])
-    metrics = {label: _metrics(sc, log, target, plane) for label, log in logs.items()}
+    metrics = {label: _metrics(sc, log, target) for label, log in logs.items()}
     result = RunResult(sc, stance, plane, r0, target, plan, traj, logs, path, desired, metrics, timing=timing)
     result.claims = claims(result)
     return result
