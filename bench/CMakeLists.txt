@@ -1,4 +1,5 @@
 find_package(benchmark REQUIRED)
+find_package(Python COMPONENTS Interpreter REQUIRED)
 
 execute_process(
   COMMAND "${Python_EXECUTABLE}" -c
@@ -16,7 +17,7 @@ endif()
 
 function(legstiff_benchmark name)
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE legstiff benchmark::benchmark)
+  target_link_libraries(${name} PRIVATE legstiff_planning benchmark::benchmark)
   target_compile_definitions(${name} PRIVATE LEGSTIFF_B1_Z1_URDF="${LEGSTIFF_B1_Z1_URDF}")
   if(pinocchio_FOUND)
     target_link_libraries(${name} PRIVATE pinocchio::pinocchio_parsers pinocchio::pinocchio_default)

@@ -1,3 +1,4 @@
+find_package(Python COMPONENTS Interpreter REQUIRED)
 find_package(GTest REQUIRED)
 
 execute_process(
@@ -8,12 +9,12 @@ execute_process(
 file(GLOB LEGSTIFF_CPP_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/test_*.cpp)
 list(FILTER LEGSTIFF_CPP_TESTS EXCLUDE REGEX "test_support\\.cpp$")
 add_executable(legstiff_tests ${LEGSTIFF_CPP_TESTS} cpp/test_support.cpp cpp/alloc_counter.cpp)
-target_link_libraries(legstiff_tests PRIVATE legstiff GTest::gtest_main)
-if(EXISTS "${LEGSTIFF_B1_Z1_URDF}")
-  target_compile_definitions(legstiff_tests PRIVATE LEGSTIFF_B1_Z1_URDF="${LEGSTIFF_B1_Z1_URDF}")
-else()
-  message(WARNING "example-robot-data not found: the C++ tests run on the paper model only")
+target_link_libraries(legstiff_tests PRIVATE legstiff_planning GTest::gtest_main)
+# The B1+Z1 tests are part of the suite: without example-robot-data the test build does not configure.
+if(NOT EXISTS "${LEGSTIFF_B1_Z1_URDF}")
+  message(FATAL_ERROR "example-robot-data not found in ${Python_EXECUTABLE}: pip install example-robot-data")
 endif()
+target_compile_definitions(legstiff_tests PRIVATE LEGSTIFF_B1_Z1_URDF="${LEGSTIFF_B1_Z1_URDF}")
 include(GoogleTest)
 gtest_discover_tests(legstiff_tests DISCOVERY_TIMEOUT 60)
 

@@ -17,12 +17,16 @@ void bind_controller(py::module_& m) {
   py::class_<Reference, std::shared_ptr<Reference>>(m, "Reference", "A desired (q, v, a) over time.")
       .def(
           "sample",
-          [](const Reference& r, double t, const Model& model) {
-            VectorX q(model.nq()), v(model.nv()), a(model.nv());
+          [](const Reference& r, double t, const Model* model) {
+            if (model) check_same_model(*model, r.model_tag(), "this reference");
+            if (!std::isfinite(t)) throw Error("t must be finite, got " + std::to_string(t));
+            VectorX q(r.nq()), v(r.nv()), a(r.nv());
             r.sample(t, q, v, a);
             return py::make_tuple(q, v, a);
           },
-          py::arg("t"), py::arg("model"), "(q (nq,), v (nv,), a (nv,)) at time t (s)");
+          py::arg("t"), py::arg("model") = nullptr,
+          "(q (nq,), v (nv,), a (nv,)) at time t (s); `model`, if given, must be the one it was built for")
+      .def_property_readonly("model_name", [](const Reference& r) { return r.model_tag().name; });
   py::class_<PolynomialTrajectory, Reference, std::shared_ptr<PolynomialTrajectory>>(
       m, "PolynomialTrajectory", "q0 (+) s(t/T) (q_f (-) q0): quartic (the paper's) or quintic, held after T.")
       .def(py::init<const Model&, const VectorX&, const VectorX&, double, TrajectoryKind>(), py::arg("model"),
@@ -40,7 +44,7 @@ void bind_controller(py::module_& m) {
           },
           py::arg("kind"), py::arg("x"), "(s, ds/dx, d2s/dx2) of the normalised profile at x in [0, 1]");
   py::class_<ConstantReference, Reference, std::shared_ptr<ConstantReference>>(m, "ConstantReference")
-      .def(py::init<const VectorX&>(), py::arg("q"));
+      .def(py::init<const Model&, const VectorX&>(), py::arg("model"), py::arg("q"), "Holds q (nq,) at rest.");
 
   py::class_<DenseQP>(m, "DenseQP", "min 1/2 x'Hx + g'x s.t. CE x + ce0 = 0, CI x + ci0 >= 0.")
       .def_readonly("H", &DenseQP::H)

@@ -7,7 +7,7 @@ namespace legstiff {
 
 CompliantPlane::CompliantPlane(const Model& model, const std::string& frame, const Vector3& point,
                                const Vector3& normal, double stiffness)
-    : frame_name_(frame), point_(point), normal_(unit_direction(model, normal, "plane normal")), stiffness_(stiffness) {
+    : model_tag_(model), frame_name_(frame), point_(point), normal_(unit_direction(model, normal, "plane normal")), stiffness_(stiffness) {
   if (!model.has_frame(frame)) throw Error("plane end-effector frame '" + frame + "' is not in model '" + model.name() + "'");
   frame_ = model.frame_id(frame);
   if (!point.allFinite()) throw Error("plane point is not finite");

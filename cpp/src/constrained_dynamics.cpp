@@ -6,7 +6,8 @@
 namespace legstiff {
 
 ContactData::ContactData(const Model& model, const Stance& stance)
-    : A(MatrixX::Zero(stance.rows(), model.nv())),
+    : model_tag((check_same_model(model, stance.model_tag(), "the stance"), model)),
+      A(MatrixX::Zero(stance.rows(), model.nv())),
       dA_v(VectorX::Zero(stance.rows())),
       c1(VectorX::Zero(stance.rows())),
       h_k(VectorX::Zero(model.nv())),

@@ -46,6 +46,7 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
                        const ControllerSettings& settings, std::unique_ptr<DenseQPSolver> solver)
     : model_(model), stance_(stance), plane_(std::move(plane)), settings_(settings), solver_(std::move(solver)),
       data_(model_), cd_(model_, stance_), in_(model_), out_(model_, stance_) {
+  if (plane_) check_same_model(model_, plane_->model_tag(), "the compliant plane");
   const int na = model_.na(), nv = model_.nv(), s = stance_.size(), d = stance_.dim();
   m_ = stance_.rows();
   dof_ = nv - m_;
@@ -146,7 +147,10 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   y_.setZero(std::max(dof_, na));
 }
 
-void Controller::set_reference(std::shared_ptr<const Reference> reference) { reference_ = std::move(reference); }
+void Controller::set_reference(std::shared_ptr<const Reference> reference) {
+  if (reference) check_same_model(model_, reference->model_tag(), "the reference");
+  reference_.publish(std::move(reference));
+}
 
 void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX& u) noexcept {
   const int na = model_.na(), np = model_.root_nv();
@@ -379,8 +383,8 @@ Status Controller::compute(double t, const VectorX& q, const VectorX& v, VectorX
   if (q.size() != model_.nq() || v.size() != model_.nv() || tau.size() != model_.na()) return Status::InvalidInput;
   in_.q = q;
   in_.v = v;
-  if (reference_) {
-    reference_->sample(t, in_.q_des, in_.v_des, in_.a_des);
+  if (const Reference* reference = reference_.current()) {
+    reference->sample(t, in_.q_des, in_.v_des, in_.a_des);
   } else {
     in_.q_des = q;
     in_.v_des.setZero();

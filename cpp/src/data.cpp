@@ -3,7 +3,8 @@
 namespace legstiff {
 
 Data::Data(const Model& model)
-    : liMi(model.nbodies()),
+    : model_tag(model),
+      liMi(model.nbodies()),
       oMi(model.nbodies()),
       v(model.nbodies(), Vector6::Zero()),
       a(model.nbodies(), Vector6::Zero()),

@@ -168,6 +168,58 @@ void ModelBuilder::set_gravity(const Vector3& g) {
   model_.gravity_ = g;
 }
 
+namespace {
+
+// FNV-1a over the bytes of everything that defines the model.
+class Hasher {
+ public:
+  void bytes(const void* p, std::size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i) h_ = (h_ ^ c[i]) * 1099511628211ull;
+  }
+  void text(const std::string& s) { bytes(s.data(), s.size()), integer(static_cast<long>(s.size())); }
+  void integer(long x) { bytes(&x, sizeof x); }
+  void real(double x) { bytes(&x, sizeof x); }
+  template <typename Derived>
+  void matrix(const Eigen::MatrixBase<Derived>& m) {
+    for (Eigen::Index i = 0; i < m.size(); ++i) real(m.derived().data()[i]);
+  }
+  void se3(const SE3& x) { matrix(x.R), matrix(x.p); }
+  std::uint64_t value() const { return h_; }
+
+ private:
+  std::uint64_t h_ = 14695981039346656037ull;
+};
+
+std::uint64_t model_signature(const Model& m) {
+  Hasher h;
+  h.text(m.name());
+  h.integer(static_cast<long>(m.floating_base()));
+  h.integer(m.nq()), h.integer(m.nv());
+  h.matrix(m.gravity());
+  for (const Body& b : m.bodies()) {
+    h.text(b.name), h.text(b.joint_name), h.integer(b.parent), h.integer(static_cast<long>(b.joint_type));
+    h.matrix(b.axis), h.se3(b.placement);
+    h.real(b.inertia.mass), h.matrix(b.inertia.com), h.matrix(b.inertia.rotational);
+  }
+  for (const Frame& f : m.frames()) h.text(f.name), h.integer(f.body), h.se3(f.placement);
+  h.matrix(m.lower_position_limit()), h.matrix(m.upper_position_limit());
+  h.matrix(m.velocity_limit()), h.matrix(m.effort_limit());
+  return h.value();
+}
+
+}  // namespace
+
+ModelTag::ModelTag(const Model& model) : name(model.name()), signature(model.signature()) {}
+
+void check_same_model(const Model& model, const ModelTag& tag, const std::string& what) {
+  if (tag.signature == model.signature() && tag.name == model.name()) return;
+  const bool same_name = tag.name == model.name();
+  throw Error(what + " was built for model '" + tag.name + "'" +
+              (same_name ? " (a different tree of the same name)" : "") + ", not for model '" + model.name() +
+              "'");
+}
+
 Model ModelBuilder::build() const {
   Model m = model_;
   const int nb = m.nbodies();
@@ -195,6 +247,7 @@ Model ModelBuilder::build() const {
       sub_rot[0] == 0.0)
     throw Error("a spatial floating base needs rotational inertia somewhere in the tree");
   m.total_mass_ = sub_mass[0];
+  m.signature_ = model_signature(m);
   return m;
 }
 

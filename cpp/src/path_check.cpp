@@ -8,6 +8,7 @@ PathReport check_path(Controller& controller, const Reference& reference, double
   if (n < 2) throw Error("check_path needs at least 2 samples, got " + std::to_string(n));
   if (!(t1 > t0) || !std::isfinite(t0) || !std::isfinite(t1)) throw Error("check_path needs finite t0 < t1");
   const Model& model = controller.model();
+  check_same_model(model, reference.model_tag(), "the reference");
   ControllerInput in(model);
   ControllerOutput out(model, controller.stance());
   PathReport report;

@@ -510,6 +510,8 @@ PlannerResult plan_final_configuration(const Model& model, const Stance& stance,
                                        const PlannerSettings& s) {
   // Input validation: every problem here is the caller's and is named.
   if (stance.size() == 0) throw Error("planner: the stance has no feet");
+  check_same_model(model, stance.model_tag(), "planner: the stance");
+  if (plane) check_same_model(model, plane->model_tag(), "planner: the compliant plane");
   if (!model.has_frame(end_effector)) throw Error("planner: end-effector frame '" + end_effector + "' is not in the model");
   if (!target.position.allFinite()) throw Error("planner: target position contains NaN or inf");
   check_configuration(model, q_initial, "q_initial");

@@ -22,6 +22,7 @@ Simulator::Simulator(const Model& model, const Stance& stance, std::optional<Com
                      const SimulationSettings& settings)
     : model_(model), stance_(stance), plane_(std::move(plane)), settings_(settings), data_(model_),
       cd_(model_, stance_) {
+  if (plane_) check_same_model(model_, plane_->model_tag(), "the compliant plane");
   if (!(settings.control_rate > 0.0) || !std::isfinite(settings.control_rate))
     throw Error("control_rate must be positive and finite, got " + std::to_string(settings.control_rate) + " Hz");
   if (!(settings.duration > 0.0) || !std::isfinite(settings.duration))
@@ -98,10 +99,7 @@ void Simulator::record(int k, double t, Status status, double compute_time) {
 
 const SimulationLog& Simulator::run(const VectorX& q0, const VectorX& v0, TorqueController& controller,
                                     const std::function<void(double)>& progress) {
-  check_configuration(model_, q0, "q0");
-  check_velocity(model_, v0, "v0");
-  q_ = q0;
-  v_ = v0;
+  reset(q0, v0);
   log_.samples = 0;
   log_.steps = 0;
   log_.status = SimulationStatus::Completed;
@@ -122,42 +120,65 @@ const SimulationLog& Simulator::run(const VectorX& q0, const VectorX& v0, Torque
     record(k, t, st, controller.last_compute_seconds());
     if (progress && (k % std::max(1, K / 100) == 0 || k == K - 1)) progress(static_cast<double>(k + 1) / K);
     if (k == K - 1) break;
-    for (int sub = 0; sub < substeps_; ++sub) {
-      const double h = h_;
-      // The sample's own evaluation serves as the first stage of the first step.
-      bool ok = sub == 0 || accelerations(q_, v_, tau_, a1_);
-      vs_ = v_ + 0.5 * h * a1_;
-      detail::integrate_unchecked(model_, q_.data(), (dq_ = 0.5 * h * v_).data(), qs_.data());
-      vsum_ = v_;
-      ok = ok && accelerations(qs_, vs_, tau_, a2_);
-      vsum_ += 2.0 * vs_;
-      detail::integrate_unchecked(model_, q_.data(), (dq_ = 0.5 * h * vs_).data(), qs_.data());
-      vs_ = v_ + 0.5 * h * a2_;
-      ok = ok && accelerations(qs_, vs_, tau_, a3_);
-      vsum_ += 2.0 * vs_;
-      detail::integrate_unchecked(model_, q_.data(), (dq_ = h * vs_).data(), qs_.data());
-      vs_ = v_ + h * a3_;
-      ok = ok && accelerations(qs_, vs_, tau_, a4_);
-      vsum_ += vs_;
-      if (!ok) {
-        // A stage state that overflowed is divergence; a finite one that cannot be solved is a singular stance.
-        const bool finite = qs_.allFinite() && vs_.allFinite() && a1_.allFinite() && a2_.allFinite() && a3_.allFinite();
-        log_.status = finite ? SimulationStatus::Singular : SimulationStatus::Diverged;
-        log_.stop_time = t + sub * h;
-        return log_;
-      }
-      detail::integrate_unchecked(model_, q_.data(), (dq_ = (h / 6.0) * vsum_).data(), q_.data());
-      v_ += (h / 6.0) * (a1_ + 2.0 * a2_ + 2.0 * a3_ + a4_);
-      ++log_.steps;
-      if (!q_.allFinite() || !v_.allFinite()) {
-        log_.status = SimulationStatus::Diverged;
-        log_.stop_time = t + (sub + 1) * h;
-        return log_;
-      }
-      if (model_.floating_base() == FloatingBase::Spatial) q_.segment<4>(3).normalize();
+    int sub = 0;
+    const SimulationStatus period_status = integrate_period(sub);
+    log_.steps += sub;
+    if (period_status != SimulationStatus::Completed) {
+      log_.status = period_status;
+      log_.stop_time = t + sub * h_;
+      return log_;
     }
   }
   return log_;
+}
+
+SimulationStatus Simulator::integrate_period(int& sub) noexcept {
+  for (sub = 0; sub < substeps_; ++sub) {
+    const double h = h_;
+    // The sample's own evaluation serves as the first stage of the first step.
+    bool ok = sub == 0 || accelerations(q_, v_, tau_, a1_);
+    vs_ = v_ + 0.5 * h * a1_;
+    detail::integrate_unchecked(model_, q_.data(), (dq_ = 0.5 * h * v_).data(), qs_.data());
+    vsum_ = v_;
+    ok = ok && accelerations(qs_, vs_, tau_, a2_);
+    vsum_ += 2.0 * vs_;
+    detail::integrate_unchecked(model_, q_.data(), (dq_ = 0.5 * h * vs_).data(), qs_.data());
+    vs_ = v_ + 0.5 * h * a2_;
+    ok = ok && accelerations(qs_, vs_, tau_, a3_);
+    vsum_ += 2.0 * vs_;
+    detail::integrate_unchecked(model_, q_.data(), (dq_ = h * vs_).data(), qs_.data());
+    vs_ = v_ + h * a3_;
+    ok = ok && accelerations(qs_, vs_, tau_, a4_);
+    vsum_ += vs_;
+    if (!ok) {
+      // A stage state that overflowed is divergence; a finite one that cannot be solved is a singular stance.
+      const bool finite = qs_.allFinite() && vs_.allFinite() && a1_.allFinite() && a2_.allFinite() && a3_.allFinite();
+      return finite ? SimulationStatus::Singular : SimulationStatus::Diverged;
+    }
+    detail::integrate_unchecked(model_, q_.data(), (dq_ = (h / 6.0) * vsum_).data(), q_.data());
+    v_ += (h / 6.0) * (a1_ + 2.0 * a2_ + 2.0 * a3_ + a4_);
+    if (!q_.allFinite() || !v_.allFinite()) {
+      ++sub;
+      return SimulationStatus::Diverged;
+    }
+    if (model_.floating_base() == FloatingBase::Spatial) q_.segment<4>(3).normalize();
+  }
+  return SimulationStatus::Completed;
+}
+
+void Simulator::reset(const VectorX& q0, const VectorX& v0) {
+  check_configuration(model_, q0, "q0");
+  check_velocity(model_, v0, "v0");
+  q_ = q0;
+  v_ = v0;
+}
+
+SimulationStatus Simulator::advance(const VectorX& tau) noexcept {
+  if (tau.size() != model_.na() || !tau.allFinite()) return SimulationStatus::ControllerNonFinite;
+  tau_ = tau;
+  if (!accelerations(q_, v_, tau_, a1_)) return SimulationStatus::Singular;
+  int sub = 0;
+  return integrate_period(sub);
 }
 
 }  // namespace legstiff

@@ -20,7 +20,7 @@ Vector3 unit_direction(const Model& model, const Vector3& n, const std::string& 
   return n / norm;
 }
 
-Stance::Stance(const Model& model, const std::vector<Foot>& feet) : dim_(contact_dim(model)) {
+Stance::Stance(const Model& model, const std::vector<Foot>& feet) : model_tag_(model), dim_(contact_dim(model)) {
   if (feet.empty()) throw Error("stance has no feet");
   for (std::size_t i = 0; i < feet.size(); ++i) {
     const Foot& f = feet[i];

@@ -9,13 +9,17 @@ namespace legstiff {
 
 PolynomialTrajectory::PolynomialTrajectory(const Model& model, const VectorX& q0, const VectorX& qf, double duration,
                                            TrajectoryKind kind)
-    : model_(model), q0_(q0), qf_(qf), delta_(VectorX::Zero(model.nv())), T_(duration), kind_(kind),
+    : Reference(model), model_(model), q0_(q0), qf_(qf), delta_(VectorX::Zero(model.nv())), T_(duration), kind_(kind),
       step_(VectorX::Zero(model.nv())) {
   check_configuration(model, q0, "q0");
   check_configuration(model, qf, "q_f");
   if (!(duration > 0.0) || !std::isfinite(duration))
     throw Error("trajectory duration must be positive and finite, got " + std::to_string(duration) + " s");
   difference(model, q0, qf, delta_);
+}
+
+ConstantReference::ConstantReference(const Model& model, const VectorX& q) : Reference(model), q_(q) {
+  check_configuration(model, q, "q");
 }
 
 void PolynomialTrajectory::profile(TrajectoryKind kind, double x, double& s, double& ds, double& dds) noexcept {

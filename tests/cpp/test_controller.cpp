@@ -24,7 +24,7 @@ std::vector<Case> cases() {
   const Model paper = paper_quadruped();
   const VectorX q0 = paper_quadruped_q0();
   out.push_back({paper, q0, Stance::at_configuration(paper, q0, {"E", "F"}), paper_plane(paper, q0, 0.01)});
-  if (!b1_z1_urdf().empty()) {
+  {  // B1+Z1 is always part of the suite (the test build requires example-robot-data)
     const Model b1 = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);
     VectorX q = b1.neutral();
     q[2] = 0.5;

@@ -22,7 +22,7 @@ struct Robot {
 
 std::vector<Robot> robots() {
   std::vector<Robot> out{{paper_quadruped(), paper_quadruped_q0()}};
-  if (!b1_z1_urdf().empty()) {
+  {  // B1+Z1 is always part of the suite (the test build requires example-robot-data)
     Model m = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);
     out.push_back({m, m.neutral()});
   }

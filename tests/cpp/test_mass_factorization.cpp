@@ -14,7 +14,7 @@ using namespace legstiff_test;
 
 TEST(MassFactorization, SolvesLikeDenseCholeskyWithoutAllocating) {
   std::vector<std::pair<Model, VectorX>> robots{{paper_quadruped(), paper_quadruped_q0()}};
-  if (!b1_z1_urdf().empty()) {
+  {  // B1+Z1 is always part of the suite (the test build requires example-robot-data)
     const Model b1 = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);
     robots.emplace_back(b1, b1.neutral());
   }

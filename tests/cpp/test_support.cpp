@@ -45,12 +45,6 @@ legstiff::CompliantPlane paper_plane(const Model& model, const VectorX& q0, doub
   return legstiff::CompliantPlane(model, "D", D0 + depth * n, n, 1000.0);
 }
 
-std::string b1_z1_urdf() {
-#ifdef LEGSTIFF_B1_Z1_URDF
-  return LEGSTIFF_B1_Z1_URDF;
-#else
-  return "";
-#endif
-}
+std::string b1_z1_urdf() { return LEGSTIFF_B1_Z1_URDF; }
 
 }  // namespace legstiff_test

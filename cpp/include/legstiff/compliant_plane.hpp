@@ -27,8 +27,10 @@ class CompliantPlane {
   const Vector3& point() const { return point_; }
   const Vector3& normal() const { return normal_; }
   double stiffness() const { return stiffness_; }
+  const ModelTag& model_tag() const { return model_tag_; }  // the model the frame indexes into
 
  private:
+  ModelTag model_tag_;
   int frame_;
   std::string frame_name_;
   Vector3 point_, normal_;

@@ -20,7 +20,9 @@ struct Baumgarte {
 
 // Workspaces for the constrained terms of one Model and Stance.
 struct ContactData {
+  // Throws Error when the stance was built for another model.
   ContactData(const Model& model, const Stance& stance);
+  ModelTag model_tag;  // the model these workspaces are sized for
 
   MatrixX A;          // contact Jacobian d*s x nv, world rows of each foot, stacked in stance order
   VectorX dA_v;       // dA/dt v (d*s)

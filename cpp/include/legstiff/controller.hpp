@@ -18,6 +18,7 @@
 
 #include "legstiff/constrained_dynamics.hpp"
 #include "legstiff/qp_solver.hpp"
+#include "legstiff/reference_mailbox.hpp"
 #include "legstiff/torque_controller.hpp"
 #include "legstiff/trajectory.hpp"
 
@@ -98,7 +99,8 @@ class Controller : public TorqueController {
   // The simulator's hook: samples the reference at t, then update().
   Status compute(double t, const VectorX& q, const VectorX& v, VectorX& tau) noexcept override;
   double last_compute_seconds() const noexcept override { return out_.diagnostics.solve_time; }
-  // Without a reference, compute() holds the measured configuration at rest.
+  // Without a reference, compute() holds the measured configuration at rest. Thread-safe against a running
+  // compute(), which takes the new reference on its next call; throws Error for another model's reference.
   void set_reference(std::shared_ptr<const Reference> reference);
   const ControllerOutput& last_output() const { return out_; }
 
@@ -143,7 +145,7 @@ class Controller : public TorqueController {
   std::optional<CompliantPlane> plane_;
   ControllerSettings settings_;
   std::unique_ptr<DenseQPSolver> solver_, solver_relaxed_;
-  std::shared_ptr<const Reference> reference_;
+  ReferenceMailbox reference_;
 
   Data data_;
   ContactData cd_;

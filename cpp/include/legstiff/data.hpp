@@ -9,6 +9,7 @@ namespace legstiff {
 
 struct Data {
   explicit Data(const Model& model);
+  ModelTag model_tag;  // the model these workspaces are sized for
 
   // Per body, filled by forward kinematics.
   std::vector<SE3> liMi;     // body in its parent's frame

@@ -1,6 +1,7 @@
 // The immutable description of a robot: a kinematic tree of rigid bodies, its joints and named frames.
 #pragma once
 
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
@@ -49,6 +50,20 @@ struct Frame {
 };
 
 class ModelBuilder;
+class Model;
+
+// Which model an object was built for: objects built on a model keep this and are checked against it.
+struct ModelTag {
+  std::string name;            // the model's name, for messages
+  std::uint64_t signature = 0;  // hash of the tree, joints, inertias, limits and frames
+  ModelTag() = default;
+  explicit ModelTag(const Model& model);
+  bool operator==(const ModelTag& o) const { return signature == o.signature && name == o.name; }
+  bool operator!=(const ModelTag& o) const { return !(*this == o); }
+};
+
+// Throws Error when `what` (built for `tag`) is used with another model, naming both.
+void check_same_model(const Model& model, const ModelTag& tag, const std::string& what);
 
 class Model {
  public:
@@ -64,6 +79,8 @@ class Model {
   const std::vector<Frame>& frames() const { return frames_; }
   const Vector3& gravity() const { return gravity_; }
   const std::string& name() const { return name_; }
+  // Equal for two models built from the same description; differs when anything that changes dynamics differs.
+  std::uint64_t signature() const { return signature_; }
 
   // Throws std::invalid_argument naming the frame when it does not exist.
   int frame_id(const std::string& name) const;
@@ -96,6 +113,7 @@ class Model {
   Vector3 gravity_ = Vector3(0.0, 0.0, -9.81);
   VectorX lower_, upper_, velocity_limit_, effort_limit_;
   double total_mass_ = 0.0;
+  std::uint64_t signature_ = 0;
 };
 
 // Assembles a Model body by body. Bodies must be added parent first.

@@ -54,6 +54,14 @@ class Simulator {
   const SimulationLog& run(const VectorX& q0, const VectorX& v0, TorqueController& controller,
                            const std::function<void(double)>& progress = nullptr);
   const SimulationLog& log() const { return log_; }
+
+  // Stepping by hand, for a plant in a real-time loop: reset() sets the state (validated, throws on bad input);
+  // advance() holds tau for one control period of RK4 steps, without logging or allocating.
+  void reset(const VectorX& q0, const VectorX& v0);
+  SimulationStatus advance(const VectorX& tau) noexcept;
+  const VectorX& q() const { return q_; }  // current configuration (nq)
+  const VectorX& v() const { return v_; }  // current velocity (nv)
+  const ContactData& contact_data() const { return cd_; }  // constrained terms at the last evaluated stage
   const SimulationSettings& settings() const { return settings_; }
   // Control period split into this many RK4 steps.
   int substeps() const { return substeps_; }
@@ -61,6 +69,9 @@ class Simulator {
  private:
   bool accelerations(const VectorX& q, const VectorX& v, const VectorX& tau, VectorX& a);
   void record(int k, double t, Status status, double compute_time);
+  // One control period from (q_, v_) under tau_; a1_ must hold the accelerations at (q_, v_). Returns the failure
+  // and the substep it happened in.
+  SimulationStatus integrate_period(int& failed_substep) noexcept;
 
   Model model_;
   Stance stance_;

@@ -39,8 +39,10 @@ class Stance {
   int dim() const { return dim_; }                              // 2 for planar models, 3 for spatial or fixed
   int rows() const { return dim_ * size(); }                    // rows of the contact Jacobian
   const std::vector<StanceFoot>& feet() const { return feet_; }
+  const ModelTag& model_tag() const { return model_tag_; }  // the model the frames index into
 
  private:
+  ModelTag model_tag_;
   int dim_ = 3;
   std::vector<StanceFoot> feet_;
 };

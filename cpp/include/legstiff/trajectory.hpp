@@ -14,8 +14,18 @@ enum class TrajectoryKind {
 class Reference {
  public:
   virtual ~Reference() = default;
-  // q (nq), v and a (nv). Must not allocate or throw.
+  // q (nq), v and a (nv), already sized. Must not allocate or throw.
   virtual void sample(double t, VectorX& q, VectorX& v, VectorX& a) const noexcept = 0;
+  const ModelTag& model_tag() const { return model_tag_; }  // the model whose coordinates it produces
+  int nq() const { return nq_; }
+  int nv() const { return nv_; }
+
+ protected:
+  explicit Reference(const Model& model) : model_tag_(model), nq_(model.nq()), nv_(model.nv()) {}
+
+ private:
+  ModelTag model_tag_;
+  int nq_ = 0, nv_ = 0;
 };
 
 // q(t) = q0 (+) s(t/T) (q_f (-) q0), held at q_f after T and at q0 before 0. On a free-flyer base this is the
@@ -44,7 +54,7 @@ class PolynomialTrajectory final : public Reference {
 // Holds one configuration, at rest.
 class ConstantReference final : public Reference {
  public:
-  explicit ConstantReference(const VectorX& q) : q_(q) {}
+  ConstantReference(const Model& model, const VectorX& q);
   void sample(double, VectorX& q, VectorX& v, VectorX& a) const noexcept override {
     q = q_;
     v.setZero();
