@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # Builds and runs the C++ benchmarks (needs scripts/install.sh first). Pinocchio, from the pin wheel, is
-# measured in the same run as the reference.
+# measured in the same binary and run as the reference.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cmake -S . -B build/bench -G Ninja -DLEGSTIFF_BUILD_BENCHMARKS=ON -DPython_EXECUTABLE="$PWD/.venv/bin/python" >/dev/null
+py="$PWD/.venv/bin/python"
+eiquadprog_dir=$("$py" -c "import importlib.metadata as m; print(m.distribution('eiquadprog').locate_file('cmeel.prefix/lib/cmake/eiquadprog'))")
+cmake -S . -B build/bench -G Ninja -DLEGSTIFF_BUILD_BENCHMARKS=ON -DPython_EXECUTABLE="$py" \
+  -Deiquadprog_DIR="$eiquadprog_dir" >/dev/null
 cmake --build build/bench -j"$(nproc)"
 for b in build/bench/bench/bench_*; do
   echo "== $b"

@@ -3,6 +3,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install.sh
-cmake -S . -B build/tests -G Ninja -DLEGSTIFF_BUILD_TESTS=ON -DPython_EXECUTABLE="$PWD/.venv/bin/python" >/dev/null
+py="$PWD/.venv/bin/python"
+# The tests link the eiquadprog that the Python package itself was built against.
+eiquadprog_dir=$("$py" -c "import importlib.metadata as m; print(m.distribution('eiquadprog').locate_file('cmeel.prefix/lib/cmake/eiquadprog'))")
+cmake -S . -B build/tests -G Ninja -DLEGSTIFF_BUILD_TESTS=ON -DPython_EXECUTABLE="$py" \
+  -Deiquadprog_DIR="$eiquadprog_dir" >/dev/null
 cmake --build build/tests -j"$(nproc)"
 ctest --test-dir build/tests --output-on-failure

@@ -25,6 +25,6 @@ add_test(NAME pytest COMMAND "${Python_EXECUTABLE}" -m pytest -q -p no:cacheprov
 # The C++ library installed and consumed on its own through find_package, as an embedding user would.
 add_test(NAME cpp_standalone_example
          COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/standalone
-                 -DCMEEL_PREFIX=${LEGSTIFF_CMEEL_PREFIX} -DGENERATOR=${CMAKE_GENERATOR}
+                 -DPIP_PYTHON=${Python_EXECUTABLE} -DGENERATOR=${CMAKE_GENERATOR} -DB1_Z1_URDF=${LEGSTIFF_B1_Z1_URDF}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/standalone_example.cmake)
 set_tests_properties(cpp_standalone_example PROPERTIES TIMEOUT 900)

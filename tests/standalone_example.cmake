@@ -1,4 +1,6 @@
-# Installs legstiff into a scratch prefix, builds examples/cpp against it and runs the control loop.
+# The C++-only install, as an embedding user does it, with no Python at configure, build or run time:
+# eiquadprog into a prefix (pip only unpacks its wheel), legstiff built and installed into the same prefix,
+# the prefix moved elsewhere (it must be relocatable), then examples/cpp built with CMAKE_PREFIX_PATH alone and run.
 file(REMOVE_RECURSE ${WORK_DIR})
 function(run)
   execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
@@ -7,10 +9,16 @@ function(run)
   endif()
   message(STATUS "${out}")
 endfunction()
-run(${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${WORK_DIR}/lib -G ${GENERATOR} -DCMAKE_INSTALL_PREFIX=${WORK_DIR}/prefix)
+set(no_python -DCMAKE_DISABLE_FIND_PACKAGE_Python=ON -DCMAKE_DISABLE_FIND_PACKAGE_Python3=ON
+              -DCMAKE_DISABLE_FIND_PACKAGE_PythonInterp=ON)
+run(${CMAKE_COMMAND} -E env PYTHON=${PIP_PYTHON} bash ${SOURCE_DIR}/scripts/install_cpp_deps.sh ${WORK_DIR}/prefix)
+run(${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${WORK_DIR}/lib -G ${GENERATOR} ${no_python}
+    -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix -DCMAKE_INSTALL_PREFIX=${WORK_DIR}/prefix)
 run(${CMAKE_COMMAND} --build ${WORK_DIR}/lib --target install -j2)
-run(${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/cpp -B ${WORK_DIR}/example -G ${GENERATOR}
-    -Dlegstiff_DIR=${WORK_DIR}/prefix/lib/cmake/legstiff -DCMAKE_PREFIX_PATH=${CMEEL_PREFIX}
-    -DCMAKE_BUILD_RPATH=${CMEEL_PREFIX}/lib)
+file(RENAME ${WORK_DIR}/prefix ${WORK_DIR}/moved)
+run(${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/cpp -B ${WORK_DIR}/example -G ${GENERATOR} ${no_python}
+    -DCMAKE_PREFIX_PATH=${WORK_DIR}/moved)
 run(${CMAKE_COMMAND} --build ${WORK_DIR}/example)
 run(${WORK_DIR}/example/control_loop)
+run(${WORK_DIR}/example/realtime_loop --duration 2)
+run(${WORK_DIR}/example/urdf_info ${B1_Z1_URDF})

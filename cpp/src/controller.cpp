@@ -5,6 +5,7 @@
 #include "legstiff/dynamics.hpp"
 #include "legstiff/error.hpp"
 #include "legstiff/friction_cone.hpp"
+#include "legstiff/householder.hpp"
 
 namespace legstiff {
 
@@ -111,14 +112,14 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   nz_ = na - dof_;
   if (nz_ > 0) {
     qp_reduced_.resize(nz_, 0, n_in);
-    bqr_ = Eigen::HouseholderQR<MatrixX>(na, dof_);
     Bt_.setZero(na, dof_);
+    bqr_coeffs_.setZero(dof_);
     Z_.setZero(na, nz_);
     Q_.setZero(na, na);
     WZ_.setZero(na, nz_);
     tau_p_.setZero(na);
     z_.setZero(nz_);
-    bqr_work_.setZero(na);
+    bqr_work_.setZero(std::max(na, dof_));
     solver_->reserve(nz_, 0, n_in);
   } else {
     solver_->reserve(na, dof_, n_in);
@@ -135,8 +136,8 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   rhs_o_.setZero(m_);
   u_o_.setZero(np);
   At_.setZero(nv, m_);
-  qr_ = Eigen::HouseholderQR<MatrixX>(nv, m_);
-  qr_work_.setZero(nv);
+  qr_coeffs_.setZero(m_);
+  qr_work_.setZero(std::max(nv, m_));
   C_.setZero(nv, dof_);
   Bhat_.setZero(dof_, na);
   Mu_.setZero(nv);
@@ -172,15 +173,12 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
 bool Controller::stage_projection(const VectorX& u) noexcept {
   const int na = model_.na();
   At_ = cd_.A.transpose();
-  qr_.compute(At_);
-  const auto& R = qr_.matrixQR();
-  const double scale = std::max(1.0, R.diagonal().cwiseAbs().maxCoeff());
-  for (int i = 0; i < m_; ++i)
-    if (!(std::abs(R(i, i)) > 1e-10 * scale)) return false;  // redundant or singular contacts
+  householder_qr_in_place(At_, qr_coeffs_, qr_work_);
+  if (!householder_full_rank(At_, m_, 1e-10)) return false;  // redundant or singular contacts
   // C = Q [0; I]: the last nv - m columns of Q span the null space of A.
   C_.setZero();
   C_.bottomRows(dof_).setIdentity();
-  qr_.householderQ().applyThisOnTheLeft(C_, qr_work_);
+  apply_householder_q(At_, qr_coeffs_, C_, qr_work_);
   Bhat_ = C_.bottomRows(na).transpose();
   Mu_ = cd_.h_k;
   Mu_.noalias() += data_.M * u;
@@ -249,14 +247,12 @@ int Controller::families_of_active(const DenseQPSolver& s, int n_eq, int* bindin
 bool Controller::reduce_equality() noexcept {
   // B^T = Q R: tau_p = Q [R^-T rhs; 0] solves B^ tau = rhs with least norm; Z = Q [0; I] spans its null space.
   Bt_ = Bhat_.transpose();
-  bqr_.compute(Bt_);
-  const auto& R = bqr_.matrixQR();
-  const double scale = std::max(1.0, R.diagonal().cwiseAbs().maxCoeff());
-  for (int i = 0; i < dof_; ++i)
-    if (!(std::abs(R(i, i)) > 1e-10 * scale)) return false;  // B^ lost rank: go to the relaxed problem
-  // Q is formed once as a matrix: applying Householder reflections to a vector makes Eigen allocate.
+  householder_qr_in_place(Bt_, bqr_coeffs_, bqr_work_);
+  if (!householder_full_rank(Bt_, dof_, 1e-10)) return false;  // B^ lost rank: go to the relaxed problem
+  const auto& R = Bt_;
+  // Q is formed once as a matrix, so that tau_p and Z are two products.
   Q_.setIdentity();
-  bqr_.householderQ().applyThisOnTheLeft(Q_, bqr_work_);
+  apply_householder_q(Bt_, bqr_coeffs_, Q_, bqr_work_);
   y_.head(dof_) = rhs_;
   R.topLeftCorner(dof_, dof_).triangularView<Eigen::Upper>().transpose().solveInPlace(y_.head(dof_));
   tau_p_.noalias() = Q_.leftCols(dof_) * y_.head(dof_);

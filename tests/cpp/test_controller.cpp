@@ -86,6 +86,98 @@ TEST(Controller, UpdateMakesNoHeapAllocationOnEveryPath) {
   }
 }
 
+// Every other status path and mode, each warmed up once, then run under the malloc guard.
+TEST(Controller, NoHeapAllocationOnFailedBaselineSingularAndReferencePaths) {
+  for (const Case& c : cases()) {
+    ControllerInput in(c.model);
+    ControllerOutput out(c.model, c.stance);
+    in.q = c.q0;
+    in.q_des = c.q0;
+    auto twice = [&](Controller& ctrl, Status expected, const char* what) {
+      const Status warm = ctrl.update(in, out);
+      AllocationGuard guard;
+      const Status s = ctrl.update(in, out);
+      EXPECT_EQ(guard.count(), 0u) << c.model.name() << ": " << what;
+      EXPECT_EQ(warm, expected) << c.model.name() << ": " << what;
+      EXPECT_EQ(s, expected) << c.model.name() << ": " << what;
+      EXPECT_TRUE(out.tau.allFinite());
+    };
+    ControllerSettings base;
+    base.mode = ControllerMode::Baseline;
+    Controller baseline(c.model, c.stance, c.plane, base);
+    twice(baseline, Status::Baseline, "baseline");
+
+    // No torque within +-1e-3 can give every foot 1 kN: even the relaxed QP is infeasible.
+    ControllerSettings impossible;
+    impossible.min_normal_force = 1000.0;
+    impossible.tau_min = VectorX::Constant(c.model.na(), -1e-3);
+    impossible.tau_max = VectorX::Constant(c.model.na(), 1e-3);
+    Controller failed(c.model, c.stance, c.plane, impossible);
+    twice(failed, Status::Failed, "failed");
+
+    // compute() through a reference, as the simulator and a real-time loop call it.
+    Controller tracking(c.model, c.stance, c.plane);
+    VectorX qf = c.q0;
+    qf.tail(2).array() += 0.02;
+    tracking.set_reference(std::make_shared<PolynomialTrajectory>(c.model, c.q0, qf, 0.5));
+    VectorX tau(c.model.na());
+    const VectorX v = VectorX::Zero(c.model.nv());
+    tracking.compute(0.0, c.q0, v, tau);
+    AllocationGuard guard;
+    Status s = Status::Optimal;
+    for (int k = 1; k <= 10; ++k) s = std::max(s, tracking.compute(0.05 * k, c.q0, v, tau));
+    EXPECT_EQ(guard.count(), 0u) << c.model.name() << ": compute() with a reference";
+    EXPECT_EQ(s, Status::Optimal);
+  }
+}
+
+// A robot whose QRs exceed 48 reflectors, where Eigen's HouseholderQR would switch to its allocating blocked path.
+TEST(Controller, NoHeapAllocationOnALargeRobot) {
+  const LargeRobot r = large_legged_manipulator(25);
+  Controller ctrl(r.model, r.stance, std::nullopt);
+  const int dof = r.model.nv() - r.stance.rows();
+  ASSERT_GT(std::min(r.model.na(), dof), 48) << "the case must reach Eigen's blocked Householder path";
+  ControllerInput in(r.model);
+  ControllerOutput out(r.model, r.stance);
+  in.q = r.q0;
+  VectorX far = r.q0;
+  far.tail(r.model.na() - 12).array() += 1.0;
+  auto run_all = [&](std::vector<Status>& got) {
+    got.clear();
+    in.q_des = r.q0;
+    in.a_des.setZero();
+    got.push_back(ctrl.update(in, out));
+    in.q_des = far;
+    in.a_des.setConstant(1e4);
+    got.push_back(ctrl.update(in, out));
+    in.a_des.setZero();
+    in.q[0] = std::nan("");
+    got.push_back(ctrl.update(in, out));
+    in.q = r.q0;
+  };
+  std::vector<Status> warm, got;
+  warm.reserve(3), got.reserve(3);
+  run_all(warm);
+  AllocationGuard guard;
+  run_all(got);
+  EXPECT_EQ(guard.count(), 0u);
+  EXPECT_EQ(got[0], Status::Optimal);
+  EXPECT_EQ(got[1], Status::Relaxed);
+  EXPECT_EQ(got[2], Status::InvalidInput);
+
+  // Two frames at one point as two feet: A M^-1 A^T is singular, reported as FAILED with zero torques.
+  const Stance doubled = Stance::at_configuration(r.model, r.q0, {"fr_foot", "fr_foot_alias", "rr_foot", "rl_foot"});
+  Controller singular(r.model, doubled, std::nullopt);
+  ControllerOutput out2(r.model, doubled);
+  in.q_des = r.q0;
+  singular.update(in, out2);
+  AllocationGuard guard2;
+  const Status s = singular.update(in, out2);
+  EXPECT_EQ(guard2.count(), 0u) << "singular contacts";
+  EXPECT_EQ(s, Status::Failed);
+  EXPECT_TRUE(out2.tau.isZero(0.0));
+}
+
 TEST(Controller, RejectsBadConfiguration) {
   const Case c = cases()[0];
   auto make = [&](const ControllerSettings& s) { Controller(c.model, c.stance, c.plane, s); };

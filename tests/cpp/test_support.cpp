@@ -48,3 +48,49 @@ legstiff::CompliantPlane paper_plane(const Model& model, const VectorX& q0, doub
 std::string b1_z1_urdf() { return LEGSTIFF_B1_Z1_URDF; }
 
 }  // namespace legstiff_test
+
+namespace legstiff_test {
+
+LargeRobot large_legged_manipulator(int arm_joints) {
+  using namespace legstiff;
+  auto box = [](double m, double a) { return Inertia(m, Vector3::Zero(), Vector3::Constant(m * a * a / 6.0).asDiagonal()); };
+  auto at = [](double x, double y, double z) { return SE3(Matrix3::Identity(), Vector3(x, y, z)); };
+  ModelBuilder b("large_legged_manipulator", FloatingBase::Spatial, "trunk", box(30.0, 0.5));
+  JointLimits lim;
+  lim.effort = 200.0;
+  const char* legs[] = {"fr", "fl", "rr", "rl"};
+  const double sx[] = {0.3, 0.3, -0.3, -0.3}, sy[] = {-0.15, 0.15, -0.15, 0.15};
+  for (int i = 0; i < 4; ++i) {
+    const std::string L = legs[i];
+    b.add_joint(L + "_hip", JointType::Revolute, "trunk", at(sx[i], sy[i], 0), Vector3::UnitX(), L + "_hip_link",
+                box(1.0, 0.1), lim);
+    b.add_joint(L + "_thigh", JointType::Revolute, L + "_hip_link", at(0, 0, 0), Vector3::UnitY(), L + "_thigh_link",
+                Inertia(1.0, Vector3(0, 0, -0.15), Vector3::Constant(0.01).asDiagonal()), lim);
+    b.add_joint(L + "_calf", JointType::Revolute, L + "_thigh_link", at(0, 0, -0.3), Vector3::UnitY(),
+                L + "_calf_link", Inertia(0.5, Vector3(0, 0, -0.15), Vector3::Constant(0.005).asDiagonal()), lim);
+    b.add_frame(L + "_foot", L + "_calf_link", at(0, 0, -0.3));
+    b.add_frame(L + "_foot_alias", L + "_calf_link", at(0, 0, -0.3));  // the same point, for singular stances
+  }
+  for (int side = 0; side < 2; ++side) {
+    std::string parent = "trunk";
+    SE3 place = at(0.2, side ? 0.1 : -0.1, 0.1);
+    for (int j = 0; j < arm_joints; ++j) {
+      const std::string name = (side ? "left_arm_" : "right_arm_") + std::to_string(j);
+      const Vector3 axis = j % 3 == 0 ? Vector3::UnitZ() : j % 3 == 1 ? Vector3::UnitY() : Vector3::UnitX();
+      b.add_joint(name, JointType::Revolute, parent, place, axis, name + "_link",
+                  Inertia(0.1, Vector3(0.02, 0, 0), Vector3::Constant(1e-4).asDiagonal()), lim);
+      parent = name + "_link";
+      place = at(0.04, 0, 0);
+    }
+    b.add_frame(side ? "left_hand" : "right_hand", parent, at(0.04, 0, 0));
+  }
+  Model m = b.build();
+  VectorX q = m.neutral();
+  q[2] = 0.5;
+  for (int i = 0; i < 4; ++i) q[7 + 3 * i + 1] = 0.6, q[7 + 3 * i + 2] = -1.2;
+  for (int k = 7 + 12; k < m.nq(); ++k) q[k] = 0.05 * std::sin(k);
+  Stance st = Stance::at_configuration(m, q, {"fr_foot", "fl_foot", "rr_foot", "rl_foot"});
+  return {m, q, st};
+}
+
+}  // namespace legstiff_test

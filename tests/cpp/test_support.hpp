@@ -40,3 +40,16 @@ struct PaperScene {
 std::string b1_z1_urdf();
 
 }  // namespace legstiff_test
+
+namespace legstiff_test {
+
+// A spatial quadruped (3 joints a leg) carrying two arms of `arm_joints` revolute joints each: large enough, with
+// arm_joints = 25, that its QRs have more than 48 reflectors (Eigen's blocked Householder path).
+struct LargeRobot {
+  Model model;
+  VectorX q0;
+  legstiff::Stance stance;
+};
+LargeRobot large_legged_manipulator(int arm_joints);
+
+}  // namespace legstiff_test

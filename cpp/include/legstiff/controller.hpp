@@ -14,7 +14,6 @@
 #include <optional>
 
 #include <Eigen/Cholesky>
-#include <Eigen/QR>
 
 #include "legstiff/constrained_dynamics.hpp"
 #include "legstiff/qp_solver.hpp"
@@ -160,9 +159,8 @@ class Controller : public TorqueController {
   Eigen::LLT<MatrixX> AoTAo_llt_;
   MatrixX AoTAo_;
   VectorX rhs_o_, u_o_;
-  Eigen::HouseholderQR<MatrixX> qr_;
-  MatrixX At_;
-  VectorX qr_work_;
+  MatrixX At_;          // A^T, factorised in place (householder.hpp)
+  VectorX qr_coeffs_, qr_work_;
   MatrixX C_, Bhat_;
   VectorX Mu_, rhs_;
   MatrixX BBt_;
@@ -170,9 +168,8 @@ class Controller : public TorqueController {
   VectorX y_;
   DenseQP qp_, qp_relaxed_, qp_reduced_;
   int nz_ = 0;  // na - (nv - m): directions of tau left free by B^ tau = rhs
-  Eigen::HouseholderQR<MatrixX> bqr_;
-  MatrixX Bt_, Q_, Z_, WZ_;
-  VectorX tau_p_, z_, bqr_work_;
+  MatrixX Bt_, Q_, Z_, WZ_;  // Bt_: B^T factorised in place
+  VectorX tau_p_, z_, bqr_coeffs_, bqr_work_;
   VectorX x_, x_relaxed_;
   bool last_relaxed_ = false;
 

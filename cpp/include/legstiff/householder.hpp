@@ -1,0 +1,33 @@
+// Householder QR that never allocates, for the control loop. Eigen's HouseholderQR switches to a blocked
+// algorithm past 48 reflectors, and applying a long Householder sequence is blocked too; both allocate.
+#pragma once
+
+#include <Eigen/Householder>
+#include <Eigen/QR>
+
+#include "legstiff/spatial.hpp"
+
+namespace legstiff {
+
+// Factorises a (rows x cols, rows >= cols) in place: R in the upper triangle, the reflectors' essential parts
+// below it, their coefficients in `coeffs` (cols). `work` holds at least cols entries.
+inline void householder_qr_in_place(MatrixX& a, VectorX& coeffs, VectorX& work) noexcept {
+  Eigen::internal::householder_qr_inplace_unblocked(a, coeffs, work.data());
+}
+
+// x <- Q x, with Q = H_0 H_1 ... H_{k-1} from householder_qr_in_place. `work` holds at least x.cols() entries.
+inline void apply_householder_q(const MatrixX& qr, const VectorX& coeffs, MatrixX& x, VectorX& work) noexcept {
+  const Eigen::Index rows = qr.rows();
+  for (Eigen::Index k = coeffs.size() - 1; k >= 0; --k)
+    x.bottomRows(rows - k).applyHouseholderOnTheLeft(qr.col(k).tail(rows - k - 1), coeffs[k], work.data());
+}
+
+// Whether every diagonal entry of R is above tol times the largest: full column rank.
+inline bool householder_full_rank(const MatrixX& qr, Eigen::Index k, double tol) noexcept {
+  const double scale = std::max(1.0, qr.diagonal().head(k).cwiseAbs().maxCoeff());
+  for (Eigen::Index i = 0; i < k; ++i)
+    if (!(std::abs(qr(i, i)) > tol * scale)) return false;
+  return true;
+}
+
+}  // namespace legstiff

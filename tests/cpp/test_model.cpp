@@ -1,0 +1,81 @@
+#include <gtest/gtest.h>
+
+#include "legstiff/controller.hpp"
+#include "legstiff/error.hpp"
+#include "legstiff/path_check.hpp"
+#include "legstiff/planner.hpp"
+#include "legstiff/simulator.hpp"
+#include "legstiff/urdf.hpp"
+#include "test_support.hpp"
+
+using namespace legstiff;
+using namespace legstiff_test;
+
+namespace {
+
+// Runs f and returns the Error's message; fails the test when nothing is thrown.
+template <typename F>
+std::string error_of(F f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no Error thrown";
+  return "";
+}
+
+struct B1Scene {
+  Model model = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);
+  VectorX q0 = model.neutral();
+  Stance stance = Stance::at_configuration(model, q0, {"FR_foot", "FL_foot", "RR_foot", "RL_foot"});
+  CompliantPlane plane{model, "gripperMover", Vector3(1.0, 0.0, 0.5), Vector3(-1.0, 0.0, 0.0), 1000.0};
+};
+
+}  // namespace
+
+TEST(Model, SignatureIdentifiesTheDescription) {
+  const Model a = paper_quadruped(), b = paper_quadruped();
+  EXPECT_EQ(a.signature(), b.signature());
+  EXPECT_NE(a.signature(), 0u);
+  PaperQuadrupedParameters p;
+  p.link_mass *= 1.01;  // same names and sizes, other dynamics
+  EXPECT_NE(paper_quadruped(p).signature(), a.signature());
+  EXPECT_EQ(model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial).signature(),
+            model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial).signature());
+  EXPECT_NE(model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial).signature(),
+            model_from_urdf(b1_z1_urdf(), FloatingBase::Fixed).signature());
+}
+
+// Objects built on one robot are rejected, at construction, by everything built on another: no abort from the
+// noexcept loop and no silent use of another robot's frame indices.
+TEST(Model, ObjectsOfAnotherModelAreRejectedNamingBoth) {
+  const PaperScene paper;
+  const B1Scene b1;
+  std::string msg = error_of([&] { Controller(paper.model, paper.stance, b1.plane); });
+  EXPECT_NE(msg.find("compliant plane"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("b1"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("paper_quadruped"), std::string::npos) << msg;
+  msg = error_of([&] { Controller(b1.model, paper.stance, b1.plane); });
+  EXPECT_NE(msg.find("stance was built for model 'paper_quadruped'"), std::string::npos) << msg;
+  error_of([&] { Simulator(paper.model, b1.stance, paper.plane); });
+  error_of([&] { Simulator(paper.model, paper.stance, b1.plane); });
+  error_of([&] { ContactData(paper.model, b1.stance); });
+
+  Controller ctrl(paper.model, paper.stance, paper.plane);
+  auto b1_ref = std::make_shared<ConstantReference>(b1.model, b1.q0);
+  msg = error_of([&] { ctrl.set_reference(b1_ref); });
+  EXPECT_NE(msg.find("reference"), std::string::npos) << msg;
+  error_of([&] { check_path(ctrl, *b1_ref, 0.0, 1.0, 3); });
+  PlannerTarget target;
+  target.position = Vector3(0.5, 0.3, 0.0);
+  error_of([&] {
+    plan_final_configuration(paper.model, b1.stance, paper.plane, "D", target, paper.q0, PlannerSettings());
+  });
+  // A model of the same name but other parameters is another model too.
+  PaperQuadrupedParameters p;
+  p.body_mass += 1.0;
+  const Model heavier = paper_quadruped(p);
+  msg = error_of([&] { Controller(heavier, paper.stance, std::nullopt); });
+  EXPECT_NE(msg.find("a different tree of the same name"), std::string::npos) << msg;
+}
