@@ -1,34 +1,42 @@
-// Full controller update (dynamics terms, projection, QP) on the paper model and on B1+Z1 with four
-// stance feet and the arm pressing a plane, against the unconstrained baseline (24) in the same run.
-// Reports median and p99 over many single updates.
-#include <benchmark/benchmark.h>
-
+// The controller update on every status path, measured interleaved with Pinocchio's per-loop dynamics set on
+// B1+Z1 in the same binary and run, so that the ratios hold on a noisy shared machine:
+//   bench_controller [--seconds S]
+// Each round times a batch of single updates of one case, then a batch of Pinocchio sets; rounds alternate over
+// all cases until the time is spent. It prints, per case, the status reached, median, p99 and p99.9 (us), and
+// ratio_to_pinocchio_set = median / median of Pinocchio's set; and per path the ratio to the OPTIMAL median.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include "legstiff/controller.hpp"
 #include "legstiff/sample_models.hpp"
 #include "legstiff/urdf.hpp"
+#include "pinocchio_set.hpp"
 
 namespace {
 
 using namespace legstiff;
+using Clock = std::chrono::steady_clock;
 
-struct Scene {
+struct Robot {
   Model model;
   VectorX q0;
   std::vector<std::string> feet;
   std::string ee;
   Vector3 normal;
-  double depth;
 };
 
-Scene paper() {
-  return {paper_quadruped(), paper_quadruped_q0(), {"E", "F"}, "D",
-          Vector3(-std::cos(M_PI / 6), -std::sin(M_PI / 6), 0.0), 0.01};
+Robot paper() {
+  return {paper_quadruped(), paper_quadruped_q0(), {"E", "F"}, "D", Vector3(-std::cos(M_PI / 6), -std::sin(M_PI / 6), 0.0)};
 }
 
-Scene b1() {
+Robot b1() {
   Model m = model_from_urdf(LEGSTIFF_B1_Z1_URDF, FloatingBase::Spatial);
   VectorX q = m.neutral();
   q[2] = 0.5;
@@ -42,55 +50,127 @@ Scene b1() {
   }
   set("joint2", 1.2);
   set("joint3", -1.0);
-  return {m, q, {"FR_foot", "FL_foot", "RR_foot", "RL_foot"}, "gripperMover", Vector3(-1.0, 0.2, 0.1).normalized(),
-          0.02};
+  return {m, q, {"FR_foot", "FL_foot", "RR_foot", "RL_foot"}, "gripperMover", Vector3(-1.0, 0.2, 0.1).normalized()};
 }
 
-void run(benchmark::State& st, const Scene& sc, ControllerMode mode) {
-  const Stance stance = Stance::at_configuration(sc.model, sc.q0, sc.feet);
-  Data d(sc.model);
-  forward_kinematics(sc.model, d, sc.q0);
-  const CompliantPlane plane(sc.model, sc.ee,
-                             get_frame_placement(sc.model, d, sc.model.frame_id(sc.ee)).p + sc.depth * sc.normal,
-                             sc.normal, 1000.0);
-  ControllerSettings s;
-  s.mode = mode;
-  s.friction_ratio = 0.5;
-  Controller ctrl(sc.model, stance, plane, s);
-  ControllerInput in(sc.model);
-  ControllerOutput out(sc.model, stance);
-  in.q = sc.q0;
-  in.q_des = sc.q0;
-  in.q_des.tail(2).array() += 0.01;
-  for (int k = 0; k < sc.model.nv(); ++k) in.v[k] = 0.01 * std::cos(k);
-  // Written before the loop so that page faults on first touch do not land in the timings.
-  std::vector<double> times(1 << 20, 0.0);
-  std::size_t n = 0;
-  ctrl.update(in, out);
-  for (auto _ : st) {
-    const auto t0 = std::chrono::steady_clock::now();
-    ctrl.update(in, out);
-    const auto t1 = std::chrono::steady_clock::now();
-    benchmark::DoNotOptimize(out.tau.data());
-    if (n < times.size()) times[n++] = std::chrono::duration<double, std::micro>(t1 - t0).count();
+enum class Path { Optimal, Relaxed, Failed, Baseline };
+const char* path_name(Path p) {
+  switch (p) {
+    case Path::Optimal: return "OPTIMAL";
+    case Path::Relaxed: return "RELAXED";
+    case Path::Failed: return "FAILED";
+    case Path::Baseline: return "BASELINE";
   }
-  times.resize(n);
-  std::sort(times.begin(), times.end());
-  st.counters["median_us"] = times[times.size() / 2];
-  st.counters["p99_us"] = times[static_cast<std::size_t>(0.99 * (times.size() - 1))];
-  st.counters["status"] = static_cast<double>(out.status);
-  st.counters["qp_iter"] = out.diagnostics.qp_iterations;
+  return "?";
 }
 
-void BM_paper_update_qp(benchmark::State& st) { run(st, paper(), ControllerMode::Qp); }
-void BM_paper_update_baseline(benchmark::State& st) { run(st, paper(), ControllerMode::Baseline); }
-void BM_b1_z1_update_qp(benchmark::State& st) { run(st, b1(), ControllerMode::Qp); }
-void BM_b1_z1_update_baseline(benchmark::State& st) { run(st, b1(), ControllerMode::Baseline); }
-BENCHMARK(BM_paper_update_qp)->MinTime(0.5);
-BENCHMARK(BM_paper_update_baseline)->MinTime(0.5);
-BENCHMARK(BM_b1_z1_update_qp)->MinTime(0.5);
-BENCHMARK(BM_b1_z1_update_baseline)->MinTime(0.5);
+// One controller and input that land on one status path.
+struct Case {
+  std::string robot;
+  Path path;
+  std::unique_ptr<Stance> stance;
+  std::unique_ptr<Controller> ctrl;
+  std::unique_ptr<ControllerInput> in;
+  std::unique_ptr<ControllerOutput> out;
+  std::vector<double> us;
+  Status status = Status::Failed;
+};
+
+Case make_case(const std::string& name, const Robot& r, Path path) {
+  Case c{name, path, nullptr, nullptr, nullptr, nullptr, {}, Status::Failed};
+  c.stance = std::make_unique<Stance>(Stance::at_configuration(r.model, r.q0, r.feet));
+  Data d(r.model);
+  forward_kinematics(r.model, d, r.q0);
+  const CompliantPlane plane(r.model, r.ee, get_frame_placement(r.model, d, r.model.frame_id(r.ee)).p + 0.01 * r.normal,
+                             r.normal, 1000.0);
+  ControllerSettings s;
+  s.friction_ratio = r.model.name() == "paper_quadruped" ? 0.2 : 0.5;
+  if (path == Path::Baseline) s.mode = ControllerMode::Baseline;
+  if (path == Path::Failed) {
+    // No torque within +-1e-3 gives every foot 1 kN: the relaxed QP is infeasible too.
+    s.min_normal_force = 1000.0;
+    s.tau_min = VectorX::Constant(r.model.na(), -1e-3);
+    s.tau_max = VectorX::Constant(r.model.na(), 1e-3);
+  }
+  c.ctrl = std::make_unique<Controller>(r.model, *c.stance, plane, s);
+  c.in = std::make_unique<ControllerInput>(r.model);
+  c.out = std::make_unique<ControllerOutput>(r.model, *c.stance);
+  c.in->q = r.q0;
+  c.in->q_des = r.q0;
+  c.in->q_des.tail(2).array() += 0.01;
+  for (int k = 0; k < r.model.nv(); ++k) c.in->v[k] = 0.01 * std::cos(k);
+  if (path == Path::Relaxed) c.in->a_des.tail(r.model.na()).setConstant(1e3);  // beyond what the limits allow
+  c.status = c.ctrl->update(*c.in, *c.out);
+  c.us.reserve(1 << 21);
+  return c;
+}
+
+double quantile(std::vector<double> x, double p) {
+  if (x.empty()) return NAN;
+  std::sort(x.begin(), x.end());
+  return x[static_cast<std::size_t>(p * (x.size() - 1))];
+}
+
+template <typename F>
+void time_batch(int n, std::vector<double>& us, F&& f) {
+  for (int i = 0; i < n; ++i) {
+    const auto t0 = Clock::now();
+    f();
+    const auto t1 = Clock::now();
+    us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+  }
+}
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  double seconds = 6.0;
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]) == "--seconds" && i + 1 < argc) seconds = std::atof(argv[++i]);
+  const Robot rp = paper(), rb = b1();
+  std::vector<Case> cases;
+  for (const auto& [name, robot] : {std::pair<std::string, const Robot*>{"paper", &rp}, {"b1_z1", &rb}})
+    for (Path p : {Path::Optimal, Path::Relaxed, Path::Failed, Path::Baseline}) cases.push_back(make_case(name, *robot, p));
+
+  std::vector<double> pin_us;
+  pin_us.reserve(1 << 21);
+#ifdef LEGSTIFF_WITH_PINOCCHIO
+  legstiff_bench::PinocchioSet pin(LEGSTIFF_B1_Z1_URDF);
+  const Eigen::VectorXd pq = rb.q0, pv = cases[4].in->v;
+  auto pin_batch = [&](int n) { time_batch(n, pin_us, [&] { pin.run(pq, pv); }); };
+#else
+  auto pin_batch = [&](int) {};
+#endif
+  const int batch = 200;
+  const auto end = Clock::now() + std::chrono::duration<double>(seconds);
+  for (Case& c : cases) c.ctrl->update(*c.in, *c.out);  // warm
+  while (Clock::now() < end) {
+    for (Case& c : cases) {
+      time_batch(batch, c.us, [&] { c.ctrl->update(*c.in, *c.out); });
+      pin_batch(batch);
+    }
+  }
+  const double pin_median = quantile(pin_us, 0.5);
+  std::printf("Pinocchio per-loop set (B1+Z1): median %.2f us, p99 %.2f us, p99.9 %.2f us over %zu calls\n\n",
+              pin_median, quantile(pin_us, 0.99), quantile(pin_us, 0.999), pin_us.size());
+  std::printf("%-7s %-9s %-14s %9s %9s %9s %10s %24s %17s\n", "robot", "path", "status", "median_us", "p99_us",
+              "p999_us", "p999/med", "ratio_to_pinocchio_set", "ratio_to_optimal");
+  double optimal_median = NAN;
+  for (const Case& c : cases) {
+    const double med = quantile(c.us, 0.5), p999 = quantile(c.us, 0.999);
+    if (c.path == Path::Optimal) optimal_median = med;
+    std::printf("%-7s %-9s %-14s %9.2f %9.2f %9.2f %10.2f %24.3f %17.2f\n", c.robot.c_str(), path_name(c.path),
+                to_string(c.status), med, quantile(c.us, 0.99), p999, p999 / med, med / pin_median,
+                med / optimal_median);
+  }
+  bool ok = true;
+  for (const Case& c : cases) {
+    const Status want = c.path == Path::Optimal ? Status::Optimal : c.path == Path::Relaxed ? Status::Relaxed
+                        : c.path == Path::Failed ? Status::Failed : Status::Baseline;
+    if (c.status != want) {
+      std::fprintf(stderr, "bench_controller: %s %s reached %s\n", c.robot.c_str(), path_name(c.path), to_string(c.status));
+      ok = false;
+    }
+  }
+  return ok ? 0 : 1;
+}

@@ -5,16 +5,7 @@
 #include "legstiff/dynamics.hpp"
 #include "legstiff/urdf.hpp"
 
-#ifdef LEGSTIFF_WITH_PINOCCHIO
-#include <pinocchio/algorithm/crba.hpp>
-#include <pinocchio/algorithm/frames.hpp>
-#include <pinocchio/algorithm/jacobian.hpp>
-#include <pinocchio/algorithm/joint-configuration.hpp>
-#include <pinocchio/algorithm/kinematics.hpp>
-#include <pinocchio/algorithm/rnea.hpp>
-#include <pinocchio/multibody/joint/joint-free-flyer.hpp>
-#include <pinocchio/parsers/urdf.hpp>
-#endif
+#include "pinocchio_set.hpp"
 
 namespace {
 
@@ -63,36 +54,11 @@ BENCHMARK(BM_legstiff_per_loop_set)->Repetitions(15)->ReportAggregatesOnly(true)
 
 #ifdef LEGSTIFF_WITH_PINOCCHIO
 void BM_pinocchio_per_loop_set(benchmark::State& st) {
-  pinocchio::Model model;
-  pinocchio::urdf::buildModel(LEGSTIFF_B1_Z1_URDF, pinocchio::JointModelFreeFlyer(), model);
-  pinocchio::Data data(model);
-  const Eigen::VectorXd q = state_q(model.nq), v = state_v(model.nv);
-  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.nv);
-  pinocchio::FrameIndex feet[4];
-  for (int i = 0; i < 4; ++i) feet[i] = model.getFrameId(kFeet[i]);
-  const auto ee = model.getFrameId(kEndEffector);
-  pinocchio::Data::Matrix6x J6 = pinocchio::Data::Matrix6x::Zero(6, model.nv);
-  Eigen::Matrix<double, 3, Eigen::Dynamic> Jf(3, model.nv);
-  Eigen::Vector3d acc = Eigen::Vector3d::Zero();
+  legstiff_bench::PinocchioSet set(LEGSTIFF_B1_Z1_URDF);
+  const Eigen::VectorXd q = state_q(set.nq()), v = state_v(set.nv());
   for (auto _ : st) {
-    pinocchio::forwardKinematics(model, data, q, v, zero);
-    pinocchio::computeJointJacobians(model, data);
-    pinocchio::crba(model, data, q, pinocchio::Convention::WORLD);
-    pinocchio::nonLinearEffects(model, data, q, v);
-    pinocchio::updateFramePlacements(model, data);
-    for (auto f : feet) {
-      J6.setZero();
-      pinocchio::getFrameJacobian(model, data, f, pinocchio::LOCAL_WORLD_ALIGNED, J6);
-      Jf = J6.topRows<3>();
-      acc += pinocchio::getFrameClassicalAcceleration(model, data, f, pinocchio::LOCAL_WORLD_ALIGNED).linear();
-    }
-    J6.setZero();
-    pinocchio::getFrameJacobian(model, data, ee, pinocchio::LOCAL_WORLD_ALIGNED, J6);
-    Jf = J6.topRows<3>();
-    benchmark::DoNotOptimize(Jf.data());
-    benchmark::DoNotOptimize(acc.data());
-    benchmark::DoNotOptimize(data.M.data());
-    benchmark::DoNotOptimize(data.nle.data());
+    set.run(q, v);
+    benchmark::DoNotOptimize(set.sink());
   }
 }
 BENCHMARK(BM_pinocchio_per_loop_set)->Repetitions(15)->ReportAggregatesOnly(true)->MinTime(0.2);

@@ -4,6 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 py="$PWD/.venv/bin/python"
+# Pinocchio's CMake package needs the urdfdom headers, which the pin wheel does not bring.
+"$py" -m pip install -q "cmeel-urdfdom-headers>=1"
 eiquadprog_dir=$("$py" -c "import importlib.metadata as m; print(m.distribution('eiquadprog').locate_file('cmeel.prefix/lib/cmake/eiquadprog'))")
 cmake -S . -B build/bench -G Ninja -DLEGSTIFF_BUILD_BENCHMARKS=ON -DPython_EXECUTABLE="$py" \
   -Deiquadprog_DIR="$eiquadprog_dir" >/dev/null

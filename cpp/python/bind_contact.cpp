@@ -66,6 +66,18 @@ std::vector<Foot> feet_from_python(const py::list& feet) {
 
 }  // namespace
 
+// The free functions index into every part by the model's frames and sizes: all must be built on that model.
+void check_parts(const Model& model, const Data& data, const Stance& stance, const CompliantPlane* plane,
+                 const ContactData& cd) {
+  check_same_model(model, data.model_tag, "data");
+  check_same_model(model, stance.model_tag(), "the stance");
+  if (plane) check_same_model(model, plane->model_tag(), "the compliant plane");
+  check_same_model(model, cd.model_tag, "the contact data");
+  if (cd.A.rows() != stance.rows())
+    throw Error("the contact data was built for a stance of " + std::to_string(cd.A.rows() / stance.dim()) +
+                " feet, not for this one of " + std::to_string(stance.size()));
+}
+
 void bind_contact(py::module_& m) {
   py::class_<Foot>(m, "Foot", "A point foot held at a fixed world point.")
       .def(py::init([](const std::string& frame, const Eigen::VectorXd& anchor, const Eigen::VectorXd& normal,
@@ -108,6 +120,8 @@ void bind_contact(py::module_& m) {
       .def_property_readonly("dim", &Stance::dim, "2 (planar) or 3")
       .def_property_readonly("rows", &Stance::rows, "dim * size")
       .def_property_readonly("feet", &Stance::feet)
+      .def_property_readonly("model_name", [](const Stance& s) { return s.model_tag().name; },
+                             "the model the stance was built for")
       .def("frame_names", [](const Stance& s) {
         std::vector<std::string> out;
         for (const auto& f : s.feet()) out.push_back(f.frame_name);
@@ -128,7 +142,9 @@ void bind_contact(py::module_& m) {
       .def_property_readonly("frame_name", &CompliantPlane::frame_name)
       .def_property_readonly("point", &CompliantPlane::point)
       .def_property_readonly("normal", &CompliantPlane::normal)
-      .def_property_readonly("stiffness", &CompliantPlane::stiffness);
+      .def_property_readonly("stiffness", &CompliantPlane::stiffness)
+      .def_property_readonly("model_name", [](const CompliantPlane& p) { return p.model_tag().name; },
+                             "the model the plane was built for");
 
   py::class_<Baumgarte>(m, "Baumgarte", "Closure stabilisation c'' + kd c' + kp c = 0.")
       .def(py::init([](bool enabled, double kp, double kd) { return Baumgarte{enabled, kp, kd}; }),
@@ -162,6 +178,7 @@ void bind_contact(py::module_& m) {
       "compute_constraint_terms",
       [](const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane, ContactData& cd,
          const VectorX& q, const VectorX& v) {
+        check_parts(model, data, stance, plane, cd);
         compute_all_terms(model, data, q, v);
         compute_constraint_terms(model, data, stance, plane, cd);
       },
@@ -171,6 +188,7 @@ void bind_contact(py::module_& m) {
       "compute_contact_maps",
       [](const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane, ContactData& cd,
          const VectorX& q, const VectorX& v) {
+        check_parts(model, data, stance, plane, cd);
         compute_all_terms(model, data, q, v);
         compute_constraint_terms(model, data, stance, plane, cd);
         if (!compute_contact_maps(model, data, stance, cd)) throw Error("singular constraint: A M^-1 A^T");
@@ -181,6 +199,7 @@ void bind_contact(py::module_& m) {
       "forward_dynamics",
       [](const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane, ContactData& cd,
          const VectorX& q, const VectorX& v, const VectorX& tau, const Baumgarte& b) {
+        check_parts(model, data, stance, plane, cd);
         if (!forward_dynamics(model, data, stance, plane, cd, q, v, tau, b)) throw Error("singular constraint");
         return VectorX(cd.ddq);
       },

@@ -128,7 +128,13 @@ void bind_controller(py::module_& m) {
           py::arg("q"), py::arg("v"), py::arg("q_des"), py::arg("v_des"), py::arg("a_des"),
           "Convenience: update() on fresh Input/Output objects; returns the ControllerOutput.")
       .def("set_reference", &Controller::set_reference, py::arg("reference"),
-           "The trajectory compute()/the simulator tracks.")
+           "The trajectory compute() and the simulator track; safe while another thread runs the loop. "
+           "Raises for a reference built on another model.")
+      .def("model", &Controller::model, py::return_value_policy::reference_internal)
+      .def("stance", &Controller::stance, py::return_value_policy::reference_internal)
+      .def("settings", &Controller::settings, py::return_value_policy::reference_internal)
+      .def("contact_data", &Controller::contact_data, py::return_value_policy::reference_internal,
+           "the constrained terms of the last update")
       .def("last_qp", &Controller::last_qp, py::return_value_policy::copy)
       .def_property_readonly("last_qp_relaxed", &Controller::last_qp_relaxed)
       .def("last_qp_solution", &Controller::last_qp_solution, py::return_value_policy::copy)

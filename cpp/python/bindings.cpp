@@ -123,6 +123,8 @@ void bind_all(py::module_& m) {
       .def_property_readonly("nv", &Model::nv, "velocity size")
       .def_property_readonly("na", &Model::na, "number of actuated coordinates (nv minus the floating base)")
       .def_property_readonly("name", &Model::name)
+      .def_property_readonly("signature", &Model::signature,
+                             "hash of the description; objects built on this model remember it and are checked")
       .def_property_readonly("floating_base", &Model::floating_base)
       .def_property_readonly("gravity", &Model::gravity, "(3,), m/s^2")
       .def_property_readonly("total_mass", &Model::total_mass, "kg")
