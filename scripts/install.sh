@@ -14,6 +14,5 @@ apt-get install -y -qq --no-install-recommends \
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
-.venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q ".[test]"
 echo "legstiff $(.venv/bin/python -c 'import legstiff; print(legstiff.__version__)') installed in .venv"

@@ -119,13 +119,15 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
     WZ_.setZero(na, nz_);
     tau_p_.setZero(na);
     z_.setZero(nz_);
-    bqr_work_.setZero(std::max(na, dof_));
     solver_->reserve(nz_, 0, n_in);
   } else {
     solver_->reserve(na, dof_, n_in);
   }
   solver_relaxed_ = make_eiquadprog_solver();
-  solver_relaxed_->reserve(na + dof_, dof_, n_in);
+  solver_relaxed_->reserve(na, 0, n_in);
+  qp_relaxed_reduced_.resize(na, 0, n_in);
+  BWinv_.setZero(dof_, na);
+  ineq_.setZero(n_in);
   x_.setZero(na);
   x_relaxed_.setZero(na + dof_);
 
@@ -137,7 +139,6 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   u_o_.setZero(np);
   At_.setZero(nv, m_);
   qr_coeffs_.setZero(m_);
-  qr_work_.setZero(std::max(nv, m_));
   C_.setZero(nv, dof_);
   Bhat_.setZero(dof_, na);
   Mu_.setZero(nv);
@@ -173,12 +174,12 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
 bool Controller::stage_projection(const VectorX& u) noexcept {
   const int na = model_.na();
   At_ = cd_.A.transpose();
-  householder_qr_in_place(At_, qr_coeffs_, qr_work_);
+  householder_qr_in_place(At_, qr_coeffs_);
   if (!householder_full_rank(At_, m_, 1e-10)) return false;  // redundant or singular contacts
   // C = Q [0; I]: the last nv - m columns of Q span the null space of A.
   C_.setZero();
   C_.bottomRows(dof_).setIdentity();
-  apply_householder_q(At_, qr_coeffs_, C_, qr_work_);
+  apply_householder_q(At_, qr_coeffs_, C_);
   Bhat_ = C_.bottomRows(na).transpose();
   Mu_ = cd_.h_k;
   Mu_.noalias() += data_.M * u;
@@ -247,12 +248,12 @@ int Controller::families_of_active(const DenseQPSolver& s, int n_eq, int* bindin
 bool Controller::reduce_equality() noexcept {
   // B^T = Q R: tau_p = Q [R^-T rhs; 0] solves B^ tau = rhs with least norm; Z = Q [0; I] spans its null space.
   Bt_ = Bhat_.transpose();
-  householder_qr_in_place(Bt_, bqr_coeffs_, bqr_work_);
+  householder_qr_in_place(Bt_, bqr_coeffs_);
   if (!householder_full_rank(Bt_, dof_, 1e-10)) return false;  // B^ lost rank: go to the relaxed problem
   const auto& R = Bt_;
   // Q is formed once as a matrix, so that tau_p and Z are two products.
   Q_.setIdentity();
-  apply_householder_q(Bt_, bqr_coeffs_, Q_, bqr_work_);
+  apply_householder_q(Bt_, bqr_coeffs_, Q_);
   y_.head(dof_) = rhs_;
   R.topLeftCorner(dof_, dof_).triangularView<Eigen::Upper>().transpose().solveInPlace(y_.head(dof_));
   tau_p_.noalias() = Q_.leftCols(dof_) * y_.head(dof_);
@@ -290,6 +291,53 @@ void Controller::safe_output(ControllerOutput& out, bool state_valid) noexcept {
   }
 }
 
+bool Controller::interior_solution() noexcept {
+  // tau = W^-1 B^T (B W^-1 B^T)^-1 rhs minimises tau^T W tau on B^ tau = rhs. If no inequality binds there,
+  // it is the solution of (26) (strictly convex, every multiplier zero).
+  if (dof_ > model_.na()) return false;
+  BWinv_ = Bhat_ * weight_.cwiseInverse().asDiagonal();
+  BBt_.noalias() = BWinv_ * Bhat_.transpose();
+  BBt_llt_.compute(BBt_);
+  if (BBt_llt_.info() != Eigen::Success) return false;
+  y_.head(dof_) = rhs_;
+  BBt_llt_.solveInPlace(y_.head(dof_));
+  x_.noalias() = BWinv_.transpose() * y_.head(dof_);
+  ineq_ = qp_.ci0;
+  ineq_.noalias() += qp_.CI * x_;
+  return x_.allFinite() && (ineq_.array() >= 0.0).all();
+}
+
+Status Controller::solve_relaxed(ControllerOutput& out) noexcept {
+  // Relaxed: B^ tau - sigma = rhs, with the contact and torque rows unchanged and sigma penalised. sigma is
+  // substituted: min 1/2 tau^T (W + w B^T B^) tau - w rhs^T B^ tau over the inequalities alone.
+  ControllerDiagnostics& dg = out.diagnostics;
+  const int na = model_.na();
+  last_relaxed_ = true;
+  qp_relaxed_.CE.leftCols(na) = Bhat_;
+  qp_relaxed_.ce0 = -rhs_;
+  qp_relaxed_.CI.topRows(n_normal_ + n_friction_).leftCols(na) = qp_.CI.topRows(n_normal_ + n_friction_);
+  qp_relaxed_.ci0.head(n_normal_ + n_friction_) = qp_.ci0.head(n_normal_ + n_friction_);
+  const double w = settings_.slack_weight;
+  DenseQP& r = qp_relaxed_reduced_;
+  r.H.noalias() = w * (Bhat_.transpose() * Bhat_);
+  r.H.diagonal() += weight_;
+  r.g.noalias() = -w * (Bhat_.transpose() * rhs_);
+  r.CI = qp_.CI;
+  r.ci0 = qp_.ci0;
+  const QPStatus st = solver_relaxed_->solve(r, x_);
+  dg.qp_iterations += solver_relaxed_->iterations();
+  dg.active_set_size = solver_relaxed_->active_set_size() + dof_;
+  if (st != QPStatus::Optimal || !x_.allFinite()) return Status::Failed;
+  x_relaxed_.head(na) = x_;
+  x_relaxed_.tail(dof_) = -rhs_;
+  x_relaxed_.tail(dof_).noalias() += Bhat_ * x_;
+  out.tau = x_relaxed_.head(na);
+  dg.slack_norm = x_relaxed_.tail(dof_).norm();
+  dg.active_families = families_of_active(*solver_relaxed_, 0, &dg.binding_family);
+  predict_forces(out.tau, out);
+  return Status::Relaxed;
+}
+
 Status Controller::stage_qp(ControllerOutput& out) noexcept {
   ControllerDiagnostics& dg = out.diagnostics;
   last_relaxed_ = false;
@@ -301,6 +349,12 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
   qp_.CE = Bhat_;
   qp_.ce0 = -rhs_;
   fill_inequalities(qp_);
+  if (interior_solution()) {
+    dg.active_set_size = dof_;
+    out.tau = x_;
+    predict_forces(out.tau, out);
+    return Status::Optimal;
+  }
   QPStatus st = QPStatus::Error;
   int n_eq = dof_;
   if (nz_ > 0) {
@@ -321,23 +375,7 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     predict_forces(out.tau, out);
     return Status::Optimal;
   }
-  // Relaxed: B^ tau - sigma = rhs, with the contact and torque rows unchanged and sigma penalised.
-  last_relaxed_ = true;
-  qp_relaxed_.CE.leftCols(model_.na()) = Bhat_;
-  qp_relaxed_.ce0 = -rhs_;
-  qp_relaxed_.CI.topRows(n_normal_ + n_friction_).leftCols(model_.na()) = qp_.CI.topRows(n_normal_ + n_friction_);
-  qp_relaxed_.ci0.head(n_normal_ + n_friction_) = qp_.ci0.head(n_normal_ + n_friction_);
-  st = solver_relaxed_->solve(qp_relaxed_, x_relaxed_);
-  dg.qp_iterations += solver_relaxed_->iterations();
-  dg.active_set_size = solver_relaxed_->active_set_size();
-  if (st == QPStatus::Optimal && x_relaxed_.allFinite()) {
-    out.tau = x_relaxed_.head(model_.na());
-    dg.slack_norm = x_relaxed_.tail(dof_).norm();
-    dg.active_families = families_of_active(*solver_relaxed_, dof_, &dg.binding_family);
-    predict_forces(out.tau, out);
-    return Status::Relaxed;
-  }
-  return Status::Failed;
+  return solve_relaxed(out);
 }
 
 Status Controller::update(const ControllerInput& in, ControllerOutput& out) noexcept {

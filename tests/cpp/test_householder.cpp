@@ -14,10 +14,10 @@ TEST(Householder, MatchesEigenQrWithoutAllocating) {
   for (const auto& [rows, cols] : {std::pair<int, int>{12, 5}, {70, 56}, {120, 100}}) {
     MatrixX a = MatrixX::NullaryExpr(rows, cols, [&] { return g(rng); });
     MatrixX qr = a, q = MatrixX::Identity(rows, rows);
-    VectorX coeffs(cols), work(rows);
+    VectorX coeffs(cols);
     legstiff_test::AllocationGuard guard;
-    householder_qr_in_place(qr, coeffs, work);
-    apply_householder_q(qr, coeffs, q, work);
+    householder_qr_in_place(qr, coeffs);
+    apply_householder_q(qr, coeffs, q);
     EXPECT_EQ(guard.count(), 0u) << rows << "x" << cols;
     const Eigen::HouseholderQR<MatrixX> ref(a);
     const MatrixX q_ref = ref.householderQ();
@@ -28,7 +28,7 @@ TEST(Householder, MatchesEigenQrWithoutAllocating) {
     EXPECT_TRUE(householder_full_rank(qr, cols, 1e-10));
     a.col(cols - 1) = a.col(0);  // dependent columns are seen
     qr = a;
-    householder_qr_in_place(qr, coeffs, work);
+    householder_qr_in_place(qr, coeffs);
     EXPECT_FALSE(householder_full_rank(qr, cols, 1e-10));
   }
 }

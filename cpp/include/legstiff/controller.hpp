@@ -5,8 +5,11 @@
 //   2. projection: C spans the null space of A (QR), M^ = C^T M, h^_k = C^T h_k, B^ = C^T B (16)-(20);
 //   3. QP (26): min tau^T W tau s.t. B^ tau = M^ u + h^_k, N_i >= N_L, |f_i| <= zeta N_i, tau limits,
 //      relaxed with a penalised tracking slack when infeasible. Or the unconstrained baseline (24).
-//      The solver receives (26) with its equality eliminated, tau = tau_p + Z z (B^ tau_p = rhs, B^ Z = 0), so it
-//      works on na - (nv - m) variables; last_qp() and last_qp_solution() still report (26) as posed.
+//      First the W-weighted minimum-norm solution of B^ tau = rhs is tried: when it satisfies every inequality it
+//      is the QP's unique solution, with no active set (most ticks). Otherwise the solver receives (26) with its
+//      equality eliminated, tau = tau_p + Z z (B^ tau_p = rhs, B^ Z = 0), on na - (nv - m) variables; and the
+//      relaxed QP with sigma = B^ tau - rhs substituted, on na variables and no equality. last_qp() and
+//      last_qp_solution() still report (26) and its relaxation as posed.
 #pragma once
 
 #include <chrono>
@@ -138,6 +141,8 @@ class Controller : public TorqueController {
   void predict_forces(const VectorX& tau, ControllerOutput& out) const noexcept;
   int families_of_active(const DenseQPSolver& s, int n_eq, int* binding) const noexcept;
   bool reduce_equality() noexcept;
+  bool interior_solution() noexcept;
+  Status solve_relaxed(ControllerOutput& out) noexcept;
 
   Model model_;
   Stance stance_;
@@ -160,16 +165,18 @@ class Controller : public TorqueController {
   MatrixX AoTAo_;
   VectorX rhs_o_, u_o_;
   MatrixX At_;          // A^T, factorised in place (householder.hpp)
-  VectorX qr_coeffs_, qr_work_;
+  VectorX qr_coeffs_;
   MatrixX C_, Bhat_;
   VectorX Mu_, rhs_;
   MatrixX BBt_;
   Eigen::LLT<MatrixX> BBt_llt_;
   VectorX y_;
-  DenseQP qp_, qp_relaxed_, qp_reduced_;
+  DenseQP qp_, qp_relaxed_, qp_reduced_, qp_relaxed_reduced_;
+  MatrixX BWinv_;  // B^ W^-1 (nv-m x na), for the weighted minimum-norm solution
+  VectorX ineq_;   // CI tau + ci0 of the interior candidate
   int nz_ = 0;  // na - (nv - m): directions of tau left free by B^ tau = rhs
   MatrixX Bt_, Q_, Z_, WZ_;  // Bt_: B^T factorised in place
-  VectorX tau_p_, z_, bqr_coeffs_, bqr_work_;
+  VectorX tau_p_, z_, bqr_coeffs_;
   VectorX x_, x_relaxed_;
   bool last_relaxed_ = false;
 

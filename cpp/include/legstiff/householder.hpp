@@ -2,25 +2,20 @@
 // algorithm past 48 reflectors, and applying a long Householder sequence is blocked too; both allocate.
 #pragma once
 
-#include <Eigen/Householder>
-#include <Eigen/QR>
+#include <algorithm>
+#include <cmath>
 
 #include "legstiff/spatial.hpp"
 
 namespace legstiff {
 
 // Factorises a (rows x cols, rows >= cols) in place: R in the upper triangle, the reflectors' essential parts
-// below it, their coefficients in `coeffs` (cols). `work` holds at least cols entries.
-inline void householder_qr_in_place(MatrixX& a, VectorX& coeffs, VectorX& work) noexcept {
-  Eigen::internal::householder_qr_inplace_unblocked(a, coeffs, work.data());
-}
+// below it, their coefficients in `coeffs` (cols). The same reflectors as Eigen's HouseholderQR, in plain loops
+// over contiguous columns, which at these sizes run several times faster than Eigen's dynamic-block kernels.
+void householder_qr_in_place(MatrixX& a, VectorX& coeffs) noexcept;
 
-// x <- Q x, with Q = H_0 H_1 ... H_{k-1} from householder_qr_in_place. `work` holds at least x.cols() entries.
-inline void apply_householder_q(const MatrixX& qr, const VectorX& coeffs, MatrixX& x, VectorX& work) noexcept {
-  const Eigen::Index rows = qr.rows();
-  for (Eigen::Index k = coeffs.size() - 1; k >= 0; --k)
-    x.bottomRows(rows - k).applyHouseholderOnTheLeft(qr.col(k).tail(rows - k - 1), coeffs[k], work.data());
-}
+// x <- Q x, with Q = H_0 H_1 ... H_{k-1} from householder_qr_in_place.
+void apply_householder_q(const MatrixX& qr, const VectorX& coeffs, MatrixX& x) noexcept;
 
 // Whether every diagonal entry of R is above tol times the largest: full column rank.
 inline bool householder_full_rank(const MatrixX& qr, Eigen::Index k, double tol) noexcept {

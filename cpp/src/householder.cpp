@@ -1,0 +1,58 @@
+#include "legstiff/householder.hpp"
+
+#include <limits>
+
+namespace legstiff {
+
+void householder_qr_in_place(MatrixX& a, VectorX& coeffs) noexcept {
+  const Eigen::Index rows = a.rows(), cols = a.cols();
+  for (Eigen::Index k = 0; k < cols; ++k) {
+    double* v = a.col(k).data() + k;  // v[0] = c0, v[1..] the tail
+    const Eigen::Index len = rows - k;
+    double tail = 0.0;
+    for (Eigen::Index i = 1; i < len; ++i) tail += v[i] * v[i];
+    const double c0 = v[0];
+    double tau = 0.0, beta = c0;
+    // As Eigen's makeHouseholder: beta = -sign(c0) |v|, essential = tail / (c0 - beta), tau = (beta - c0) / beta.
+    if (tail > std::numeric_limits<double>::min()) {
+      beta = std::sqrt(c0 * c0 + tail);
+      if (c0 >= 0.0) beta = -beta;
+      const double inv = 1.0 / (c0 - beta);
+      for (Eigen::Index i = 1; i < len; ++i) v[i] *= inv;
+      tau = (beta - c0) / beta;
+    } else {
+      for (Eigen::Index i = 1; i < len; ++i) v[i] = 0.0;
+    }
+    v[0] = beta;
+    coeffs[k] = tau;
+    if (tau == 0.0) continue;
+    for (Eigen::Index j = k + 1; j < cols; ++j) {
+      double* x = a.col(j).data() + k;
+      double s = x[0];
+      for (Eigen::Index i = 1; i < len; ++i) s += v[i] * x[i];
+      s *= tau;
+      x[0] -= s;
+      for (Eigen::Index i = 1; i < len; ++i) x[i] -= s * v[i];
+    }
+  }
+}
+
+void apply_householder_q(const MatrixX& qr, const VectorX& coeffs, MatrixX& x) noexcept {
+  const Eigen::Index rows = qr.rows();
+  for (Eigen::Index k = coeffs.size() - 1; k >= 0; --k) {
+    const double tau = coeffs[k];
+    if (tau == 0.0) continue;
+    const double* v = qr.col(k).data() + k;
+    const Eigen::Index len = rows - k;
+    for (Eigen::Index j = 0; j < x.cols(); ++j) {
+      double* y = x.col(j).data() + k;
+      double s = y[0];
+      for (Eigen::Index i = 1; i < len; ++i) s += v[i] * y[i];
+      s *= tau;
+      y[0] -= s;
+      for (Eigen::Index i = 1; i < len; ++i) y[i] -= s * v[i];
+    }
+  }
+}
+
+}  // namespace legstiff
