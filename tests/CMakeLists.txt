@@ -28,3 +28,15 @@ add_test(NAME cpp_standalone_example
                  -DPIP_PYTHON=${Python_EXECUTABLE} -DGENERATOR=${CMAKE_GENERATOR} -DB1_Z1_URDF=${LEGSTIFF_B1_Z1_URDF}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/standalone_example.cmake)
 set_tests_properties(cpp_standalone_example PROPERTIES TIMEOUT 900)
+
+# The control sources again, with Eigen's run-time allocation check and assertions on (see the test's header).
+get_target_property(LEGSTIFF_CONTROL_SRCS legstiff_control SOURCES)
+add_executable(legstiff_no_malloc_tests cpp/test_controller_no_malloc.cpp cpp/test_support.cpp
+               ${LEGSTIFF_CONTROL_SRCS} ${PROJECT_SOURCE_DIR}/cpp/src/urdf.cpp)
+target_include_directories(legstiff_no_malloc_tests PRIVATE ${PROJECT_SOURCE_DIR}/cpp/include)
+target_compile_definitions(legstiff_no_malloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC
+                           LEGSTIFF_B1_Z1_URDF="${LEGSTIFF_B1_Z1_URDF}")
+target_compile_options(legstiff_no_malloc_tests PRIVATE -UNDEBUG)
+target_link_libraries(legstiff_no_malloc_tests PRIVATE Eigen3::Eigen eiquadprog::eiquadprog tinyxml2::tinyxml2
+                      Threads::Threads GTest::gtest_main)
+gtest_discover_tests(legstiff_no_malloc_tests DISCOVERY_TIMEOUT 60)

@@ -1,4 +1,5 @@
 #include "test_support.hpp"
+#include <algorithm>
 
 #include "legstiff/kinematics.hpp"
 
@@ -91,6 +92,26 @@ LargeRobot large_legged_manipulator(int arm_joints) {
   for (int k = 7 + 12; k < m.nq(); ++k) q[k] = 0.05 * std::sin(k);
   Stance st = Stance::at_configuration(m, q, {"fr_foot", "fl_foot", "rr_foot", "rl_foot"});
   return {m, q, st};
+}
+
+}  // namespace legstiff_test
+
+namespace legstiff_test {
+
+VectorX b1_stand_q(const Model& b1) {
+  VectorX q = b1.neutral();
+  q[2] = 0.5;
+  const auto names = b1.joint_names();
+  auto set = [&](const std::string& j, double x) {
+    q[7 + std::find(names.begin(), names.end(), j) - names.begin() - 1] = x;
+  };
+  for (const char* leg : {"FR", "FL", "RR", "RL"}) {
+    set(std::string(leg) + "_thigh_joint", 0.8);
+    set(std::string(leg) + "_calf_joint", -1.5);
+  }
+  set("joint2", 1.2);
+  set("joint3", -1.0);
+  return q;
 }
 
 }  // namespace legstiff_test

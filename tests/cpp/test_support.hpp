@@ -53,3 +53,8 @@ struct LargeRobot {
 LargeRobot large_legged_manipulator(int arm_joints);
 
 }  // namespace legstiff_test
+
+namespace legstiff_test {
+// B1+Z1 standing on bent legs, base at 0.5 m, the arm raised (the pose of the B1+Z1 tests and benchmarks).
+VectorX b1_stand_q(const Model& b1);
+}  // namespace legstiff_test

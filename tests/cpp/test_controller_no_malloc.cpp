@@ -1,0 +1,79 @@
+// Built into its own executable with EIGEN_RUNTIME_NO_MALLOC and assertions on, over its own build of the control
+// sources: with Eigen's allocations forbidden around each update(), any allocation inside Eigen aborts the test.
+// A second witness beside the malloc-counting guard of test_controller.cpp.
+#include <gtest/gtest.h>
+
+#include "legstiff/controller.hpp"
+#include "legstiff/urdf.hpp"
+#include "test_support.hpp"
+
+using namespace legstiff;
+using namespace legstiff_test;
+
+namespace {
+
+struct Forbid {
+  Forbid() { Eigen::internal::set_is_malloc_allowed(false); }
+  ~Forbid() { Eigen::internal::set_is_malloc_allowed(true); }
+};
+
+void every_path(const Model& model, const VectorX& q0, const Stance& stance, const std::optional<CompliantPlane>& plane) {
+  ControllerSettings impossible;
+  impossible.min_normal_force = 1000.0;
+  impossible.tau_min = VectorX::Constant(model.na(), -1e-3);
+  impossible.tau_max = VectorX::Constant(model.na(), 1e-3);
+  ControllerSettings baseline;
+  baseline.mode = ControllerMode::Baseline;
+  Controller qp(model, stance, plane), failed(model, stance, plane, impossible), base(model, stance, plane, baseline);
+  VectorX qf = q0;
+  qf.tail(2).array() += 0.02;
+  qp.set_reference(std::make_shared<PolynomialTrajectory>(model, q0, qf, 0.5));
+  ControllerInput in(model);
+  ControllerOutput out(model, stance);
+  in.q = q0;
+  in.q_des = q0;
+  VectorX tau(model.na());
+  const VectorX v = VectorX::Zero(model.nv());
+  std::vector<Status> seen;
+  seen.reserve(8);
+  {
+    Forbid forbid;
+    seen.push_back(qp.update(in, out));
+    in.a_des.setConstant(1e4);
+    seen.push_back(qp.update(in, out));
+    in.a_des.setZero();
+    seen.push_back(failed.update(in, out));
+    seen.push_back(base.update(in, out));
+    in.q[0] = std::nan("");
+    seen.push_back(qp.update(in, out));
+    in.q = q0;
+    seen.push_back(qp.compute(0.1, q0, v, tau));
+  }
+  const std::vector<Status> expected{Status::Optimal, Status::Relaxed, Status::Failed,
+                                     Status::Baseline, Status::InvalidInput, Status::Optimal};
+  EXPECT_EQ(seen, expected) << model.name();
+}
+
+}  // namespace
+
+TEST(ControllerNoMalloc, EveryPathUnderEigenRuntimeNoMalloc) {
+  ASSERT_FALSE([] {
+    Forbid forbid;
+    return Eigen::internal::is_malloc_allowed();
+  }()) << "EIGEN_RUNTIME_NO_MALLOC must be on in this build";
+  // ... and an Eigen allocation while forbidden must abort, or this test could not fail.
+  EXPECT_DEATH(
+      {
+        Forbid forbid;
+        MatrixX m(40, 40);
+        m.setZero();
+      },
+      "");
+  const PaperScene paper;
+  every_path(paper.model, paper.q0, paper.stance, paper_plane(paper.model, paper.q0, 0.01));
+  const Model b1 = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);
+  const VectorX q = b1_stand_q(b1);
+  every_path(b1, q, Stance::at_configuration(b1, q, {"FR_foot", "FL_foot", "RR_foot", "RL_foot"}), std::nullopt);
+  const LargeRobot big = large_legged_manipulator(25);
+  every_path(big.model, big.q0, big.stance, std::nullopt);
+}
