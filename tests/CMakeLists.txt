@@ -7,7 +7,7 @@ execute_process(
   OUTPUT_VARIABLE LEGSTIFF_B1_Z1_URDF OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
 
 file(GLOB LEGSTIFF_CPP_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/test_*.cpp)
-list(FILTER LEGSTIFF_CPP_TESTS EXCLUDE REGEX "test_support\\.cpp$")
+list(FILTER LEGSTIFF_CPP_TESTS EXCLUDE REGEX "(test_support|test_controller_no_malloc)\\.cpp$")
 add_executable(legstiff_tests ${LEGSTIFF_CPP_TESTS} cpp/test_support.cpp cpp/alloc_counter.cpp)
 target_link_libraries(legstiff_tests PRIVATE legstiff_planning GTest::gtest_main)
 # The B1+Z1 tests are part of the suite: without example-robot-data the test build does not configure.

@@ -211,7 +211,8 @@ void bind_contact(py::module_& m) {
       .value("COMPLETED", SimulationStatus::Completed)
       .value("DIVERGED", SimulationStatus::Diverged)
       .value("SINGULAR", SimulationStatus::Singular)
-      .value("CONTROLLER_NON_FINITE", SimulationStatus::ControllerNonFinite);
+      .value("CONTROLLER_NON_FINITE", SimulationStatus::ControllerNonFinite)
+      .value("CONTACT_LOST", SimulationStatus::ContactLost);
   py::class_<SimulationSettings>(m, "SimulationSettings")
       .def(py::init([](double duration, double time_step, double control_rate, const Baumgarte& b) {
              return SimulationSettings{duration, time_step, control_rate, b};
@@ -221,7 +222,9 @@ void bind_contact(py::module_& m) {
       .def_readwrite("duration", &SimulationSettings::duration, "s")
       .def_readwrite("time_step", &SimulationSettings::time_step, "RK4 step, s")
       .def_readwrite("control_rate", &SimulationSettings::control_rate, "Hz")
-      .def_readwrite("baumgarte", &SimulationSettings::baumgarte);
+      .def_readwrite("baumgarte", &SimulationSettings::baumgarte)
+      .def_readwrite("stop_on_contact_loss", &SimulationSettings::stop_on_contact_loss,
+                     "end with CONTACT_LOST once a foot pulls (N < 0) or slips (|f| > mu N)");
 
 #define LOG_FIELD(name, doc) \
   .def_property_readonly(#name, [](const SimulationLog& L) { return L.name.topRows(L.samples).eval(); }, doc)
@@ -242,6 +245,8 @@ void bind_contact(py::module_& m) {
       LOG_FIELD(controller_time, "(K,) wall time of each controller call, s")
       LOG_FIELD(lift_off, "(K, s) 1 where N < 0")
       LOG_FIELD(slip, "(K, s) 1 where |f| > mu N")
+      LOG_FIELD(min_normal_force_step, "(K, s) min N over every RK4 step from t_k to t_k+1, N")
+      LOG_FIELD(max_friction_ratio_step, "(K, s) max |f|/N over every RK4 step from t_k to t_k+1")
       .def_readonly("samples", &SimulationLog::samples)
       .def_readonly("status", &SimulationLog::status)
       .def_readonly("stop_time", &SimulationLog::stop_time, "s")

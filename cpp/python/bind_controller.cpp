@@ -6,6 +6,7 @@
 #include "legstiff/controller.hpp"
 #include "legstiff/error.hpp"
 #include "legstiff/path_check.hpp"
+#include "legstiff/task_space_reference.hpp"
 
 namespace py = pybind11;
 using namespace legstiff;
@@ -46,6 +47,49 @@ void bind_controller(py::module_& m) {
   py::class_<ConstantReference, Reference, std::shared_ptr<ConstantReference>>(m, "ConstantReference")
       .def(py::init<const Model&, const VectorX&>(), py::arg("model"), py::arg("q"), "Holds q (nq,) at rest.");
 
+  py::class_<TaskSpaceReferenceSettings>(m, "TaskSpaceReferenceSettings", "See task_space_reference.hpp.")
+      .def(py::init<>())
+      .def_readwrite("duration", &TaskSpaceReferenceSettings::duration, "T, s")
+      .def_readwrite("press_end", &TaskSpaceReferenceSettings::press_end,
+                     "fraction of T at which the press reaches full depth")
+      .def_readwrite("slide_start", &TaskSpaceReferenceSettings::slide_start,
+                     "fraction of T at which the slide starts (it ends at T)")
+      .def_readwrite("time_step", &TaskSpaceReferenceSettings::time_step, "integration and storage step, s")
+      .def_readwrite("task_kp", &TaskSpaceReferenceSettings::task_kp, "end-effector path feedback, 1/s^2")
+      .def_readwrite("task_kd", &TaskSpaceReferenceSettings::task_kd, "1/s")
+      .def_readwrite("posture_kp", &TaskSpaceReferenceSettings::posture_kp, "posture feedback, 1/s^2")
+      .def_readwrite("posture_kd", &TaskSpaceReferenceSettings::posture_kd, "1/s");
+  py::class_<TaskSpaceReference, Reference, std::shared_ptr<TaskSpaceReference>>(
+      m, "TaskSpaceReference",
+      "A reference on the stance manifold: feet on their anchors at every instant, the end-effector on a "
+      "press-then-slide Cartesian path that never presses past the target, the redundancy toward q_f.")
+      .def(py::init([](const Model& model, const Stance& stance, const std::string& ee, const VectorX& q0,
+                       const VectorX& q_f, const Eigen::VectorXd& target, const Eigen::VectorXd& normal,
+                       const TaskSpaceReferenceSettings& s) {
+             if (target.size() != 3 || normal.size() != 3) throw Error("target and normal must have 3 entries");
+             return std::make_shared<TaskSpaceReference>(model, stance, ee, q0, q_f, Vector3(target), Vector3(normal), s);
+           }),
+           py::arg("model"), py::arg("stance"), py::arg("end_effector"), py::arg("q0"), py::arg("q_f"),
+           py::arg("target"), py::arg("normal"), py::arg("settings") = TaskSpaceReferenceSettings(),
+           "target: r_Df (3,), m; normal: the plane's outward normal (3,); q0 (nq,) on the stance; q_f (nq,) planned")
+      .def_property_readonly("duration", &TaskSpaceReference::duration, "s")
+      .def_property_readonly("samples", &TaskSpaceReference::samples)
+      .def_property_readonly("time_step", &TaskSpaceReference::time_step, "s")
+      .def_property_readonly("max_foot_drift", &TaskSpaceReference::max_foot_drift, "m, over the stored samples")
+      .def_property_readonly("max_closure_velocity", &TaskSpaceReference::max_closure_velocity, "|A v|, m/s")
+      .def_property_readonly("max_closure_acceleration", &TaskSpaceReference::max_closure_acceleration,
+                             "|A a + dA v|, m/s^2")
+      .def_property_readonly("max_path_error", &TaskSpaceReference::max_path_error,
+                             "end-effector distance from the planned path, m")
+      .def(
+          "end_effector_path",
+          [](const TaskSpaceReference& r, double t) {
+            Vector3 p, dp, ddp;
+            r.path().sample(t, p, dp, ddp);
+            return py::make_tuple(VectorX(p), VectorX(dp), VectorX(ddp));
+          },
+          py::arg("t"), "planned (p (3,), dp (3,), ddp (3,)) of the end-effector at t, m");
+
   py::class_<DenseQP>(m, "DenseQP", "min 1/2 x'Hx + g'x s.t. CE x + ce0 = 0, CI x + ci0 >= 0.")
       .def_readonly("H", &DenseQP::H)
       .def_readonly("g", &DenseQP::g)
@@ -70,6 +114,8 @@ void bind_controller(py::module_& m) {
       .def_readwrite("friction_ratio", &ControllerSettings::friction_ratio, "zeta")
       .def_readwrite("friction_ratio_foot", &ControllerSettings::friction_ratio_foot, "(s,) per foot, or empty")
       .def_readwrite("friction_facets", &ControllerSettings::friction_facets, "3-D inscribed pyramid facets")
+      .def_readwrite("bound_margin", &ControllerSettings::bound_margin,
+                     "relative margin inside N_L and zeta that the QP keeps, so they hold between samples")
       .def_readwrite("tau_min", &ControllerSettings::tau_min, "(na,), N m; empty: -model effort limits")
       .def_readwrite("tau_max", &ControllerSettings::tau_max, "(na,), N m; empty: +model effort limits")
       .def_readwrite("torque_weight", &ControllerSettings::torque_weight, "(na,) diagonal W, or empty")
@@ -148,6 +194,8 @@ void bind_controller(py::module_& m) {
       .def_property_readonly("tau_max", &Controller::tau_max)
       .def_property_readonly("min_normal_force", &Controller::min_normal_force)
       .def_property_readonly("friction_ratio", &Controller::friction_ratio)
+      .def_property_readonly("qp_min_normal_force", &Controller::qp_min_normal_force, "(s,) N_L (1 + margin), N")
+      .def_property_readonly("qp_friction_ratio", &Controller::qp_friction_ratio, "(s,) zeta (1 - margin)")
       .def_property_readonly("last_output", &Controller::last_output, py::return_value_policy::copy);
 
   py::class_<PathSample>(m, "PathSample")

@@ -63,6 +63,10 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   zeta_ = per_item(settings.friction_ratio_foot, settings.friction_ratio, s,
                    settings.friction_ratio_foot.size() ? "friction_ratio_foot" : "friction_ratio", false);
   weight_ = per_item(settings.torque_weight, 1.0, na, "torque_weight", false);
+  if (!(settings.bound_margin >= 0.0 && settings.bound_margin < 1.0))
+    throw Error("bound_margin must be in [0, 1), got " + std::to_string(settings.bound_margin));
+  n_min_qp_ = (1.0 + settings.bound_margin) * n_min_;
+  zeta_qp_ = (1.0 - settings.bound_margin) * zeta_;
   if (!(settings.slack_weight > 0.0) || !std::isfinite(settings.slack_weight))
     throw Error("slack_weight must be finite and > 0");
   if (d == 3 && settings.friction_facets < 3)
@@ -85,7 +89,8 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   n_friction_ = per * s;
   friction_G_.setZero(n_friction_, d);
   for (int i = 0; i < s; ++i)
-    friction_cone_rows(stance_.feet()[i], d, zeta_[i], settings.friction_facets, friction_G_.middleRows(per * i, per));
+    friction_cone_rows(stance_.feet()[i], d, zeta_qp_[i], settings.friction_facets,
+                       friction_G_.middleRows(per * i, per));
   for (int j = 0; j < na; ++j) {
     if (std::isfinite(tau_min_[j])) torque_row_index_.push_back(j), torque_row_sign_.push_back(1.0);
     if (std::isfinite(tau_max_[j])) torque_row_index_.push_back(j), torque_row_sign_.push_back(-1.0);
@@ -212,7 +217,7 @@ void Controller::fill_inequalities(DenseQP& qp) const noexcept {
   const int na = model_.na(), d = stance_.dim();
   for (int i = 0; i < stance_.size(); ++i) {
     qp.CI.row(i).head(na) = cd_.normal_map.row(i);
-    qp.ci0[i] = cd_.normal_offset[i] - n_min_[i];
+    qp.ci0[i] = cd_.normal_offset[i] - n_min_qp_[i];
   }
   // Friction rows G lambda_i >= 0 with lambda_i = B1_i tau + B2_i.
   int row = n_normal_;

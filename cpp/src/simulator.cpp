@@ -14,6 +14,7 @@ const char* to_string(SimulationStatus s) {
     case SimulationStatus::Diverged: return "DIVERGED";
     case SimulationStatus::Singular: return "SINGULAR";
     case SimulationStatus::ControllerNonFinite: return "CONTROLLER_NON_FINITE";
+    case SimulationStatus::ContactLost: return "CONTACT_LOST";
   }
   return "UNKNOWN";
 }
@@ -56,6 +57,8 @@ Simulator::Simulator(const Model& model, const Stance& stance, std::optional<Com
   log_.controller_time = VectorX::Zero(K);
   log_.lift_off = Eigen::MatrixXi::Zero(K, s);
   log_.slip = Eigen::MatrixXi::Zero(K, s);
+  log_.min_normal_force_step = MatrixX::Zero(K, s);
+  log_.max_friction_ratio_step = MatrixX::Zero(K, s);
   for (VectorX* x : {&q_, &qs_}) x->setZero(nq);
   for (VectorX* x : {&v_, &a1_, &a2_, &a3_, &a4_, &vs_, &vsum_, &dq_}) x->setZero(nv);
   tau_.setZero(na);
@@ -86,6 +89,8 @@ void Simulator::record(int k, double t, Status status, double compute_time) {
     L.friction_ratio(k, i) = N != 0.0 ? ft / N : std::copysign(INFINITY, ft);
     L.lift_off(k, i) = N < 0.0;
     L.slip(k, i) = std::abs(ft) > stance_.feet()[i].friction * N;
+    L.min_normal_force_step(k, i) = N;
+    L.max_friction_ratio_step(k, i) = std::abs(L.friction_ratio(k, i));
   }
   L.end_effector.row(k) = cd_.r_D.transpose();
   L.penetration[k] = cd_.penetration;
@@ -118,10 +123,14 @@ const SimulationLog& Simulator::run(const VectorX& q0, const VectorX& v0, Torque
       return log_;
     }
     record(k, t, st, controller.last_compute_seconds());
+    if (settings_.stop_on_contact_loss && (log_.lift_off.row(k).any() || log_.slip.row(k).any())) {
+      log_.status = SimulationStatus::ContactLost;
+      return log_;
+    }
     if (progress && (k % std::max(1, K / 100) == 0 || k == K - 1)) progress(static_cast<double>(k + 1) / K);
     if (k == K - 1) break;
     int sub = 0;
-    const SimulationStatus period_status = integrate_period(sub);
+    const SimulationStatus period_status = integrate_period(sub, k);
     log_.steps += sub;
     if (period_status != SimulationStatus::Completed) {
       log_.status = period_status;
@@ -132,11 +141,28 @@ const SimulationLog& Simulator::run(const VectorX& q0, const VectorX& v0, Torque
   return log_;
 }
 
-SimulationStatus Simulator::integrate_period(int& sub) noexcept {
+bool Simulator::track_step_forces(int k) noexcept {
+  const int s = stance_.size(), d = stance_.dim();
+  bool held = true;
+  for (int i = 0; i < s; ++i) {
+    const double N = cd_.N[i];
+    const auto fi = cd_.f.segment((d - 1) * i, d - 1);
+    const double ft = d == 2 ? std::abs(fi[0]) : fi.norm();
+    const double ratio = N > 0.0 ? ft / N : INFINITY;
+    log_.min_normal_force_step(k, i) = std::min(log_.min_normal_force_step(k, i), N);
+    log_.max_friction_ratio_step(k, i) = std::max(log_.max_friction_ratio_step(k, i), ratio);
+    held = held && N >= 0.0 && ft <= stance_.feet()[i].friction * N;
+  }
+  return held;
+}
+
+SimulationStatus Simulator::integrate_period(int& sub, int k) noexcept {
   for (sub = 0; sub < substeps_; ++sub) {
     const double h = h_;
     // The sample's own evaluation serves as the first stage of the first step.
     bool ok = sub == 0 || accelerations(q_, v_, tau_, a1_);
+    if (ok && sub > 0 && k >= 0 && !track_step_forces(k) && settings_.stop_on_contact_loss)
+      return SimulationStatus::ContactLost;
     vs_ = v_ + 0.5 * h * a1_;
     detail::integrate_unchecked(model_, q_.data(), (dq_ = 0.5 * h * v_).data(), qs_.data());
     vsum_ = v_;

@@ -17,6 +17,10 @@ FORCE_TOL = 1e-6
 RATIO_TOL = 1e-6
 # Reference states at which the path check evaluates the QP before the run.
 PATH_SAMPLES = 121
+# Largest storage step of the task-space reference; the step used divides the control period exactly.
+REFERENCE_STEP = 2.5e-4
+# Peak plane force allowed over the target with the task-space reference, whose press never passes the target.
+FORCE_OVERSHOOT = 1.05
 
 
 @dataclass
@@ -39,6 +43,7 @@ class RunResult:
     logs: Dict[str, object]
     path: object
     desired_ee: np.ndarray
+    reference: Dict[str, object]
     metrics: Dict[str, dict]
     claims: List[Claim] = field(default_factory=list)
     timing: Dict[str, float] = field(default_factory=dict)
@@ -72,6 +77,36 @@ def controller_settings(sc: Scenario, mode) -> _core.ControllerSettings:
     return s
 
 
+def make_reference(sc: Scenario, stance, plane, q_f, target, kind: Optional[str] = None):
+    """The reference `run` tracks: on the stance manifold in task space, or the joint-space polynomial."""
+    kind = kind or sc.trajectory
+    m = sc.model
+    if kind == "task_space":
+        s = _core.TaskSpaceReferenceSettings()
+        s.duration = sc.trajectory_duration
+        period = 1.0 / sc.rate
+        s.time_step = period / int(np.ceil(period / REFERENCE_STEP - 1e-9))
+        return _core.TaskSpaceReference(m, stance, sc.end_effector, sc.q0, q_f, target, plane.normal, s)
+    poly = _core.TrajectoryKind.Quartic if kind == "quartic" else _core.TrajectoryKind.Quintic
+    return _core.PolynomialTrajectory(m, sc.q0, q_f, sc.trajectory_duration, poly)
+
+
+def reference_metrics(sc: Scenario, stance, ref, times) -> dict:
+    """How far the reference leaves the stance, measured by the constrained-dynamics code at each time."""
+    m = sc.model
+    data, cd = _core.Data(m), _core.ContactData(m, stance)
+    drift = cv = ca = 0.0
+    for t in times:
+        q, v, a = ref.sample(float(t))
+        _core.compute_constraint_terms(m, data, stance, None, cd, q, v)
+        drift = max(drift, float(np.abs(cd.c1).max()))
+        cv = max(cv, float(np.abs(cd.A @ v).max()))
+        ca = max(ca, float(np.abs(cd.A @ a + cd.dA_v).max()))
+    return {"kind": "task_space" if isinstance(ref, _core.TaskSpaceReference) else sc.trajectory,
+            "duration_s": float(sc.trajectory_duration), "max_foot_drift_m": drift,
+            "max_closure_velocity": cv, "max_closure_acceleration": ca}
+
+
 def _metrics(sc: Scenario, log, target) -> dict:
     feet = sc.feet
     status_names = {int(s): s.name for s in _core.Status.__members__.values()}
@@ -81,6 +116,7 @@ def _metrics(sc: Scenario, log, target) -> dict:
     return {
         "final_position_error_m": float(np.linalg.norm(final_ee - target)),
         "plane_force_final_N": float(log.plane_force[-1]),
+        "plane_force_max_N": float(log.plane_force.max()),
         "min_normal_force_N": {f: float(log.normal_force[:, i].min()) for i, f in enumerate(feet)},
         "max_abs_friction_ratio": {f: float(np.abs(log.friction_ratio[:, i]).max()) for i, f in enumerate(feet)},
         "max_abs_torque_Nm": float(np.abs(log.tau).max()),
@@ -118,16 +154,22 @@ def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -
     progress("planner", 1.0)
     timing["planner_s"] = time.perf_counter() - t0
 
-    kind = _core.TrajectoryKind.Quartic if sc.trajectory == "quartic" else _core.TrajectoryKind.Quintic
-    traj = _core.PolynomialTrajectory(m, sc.q0, plan.q, sc.trajectory_duration, kind)
-    # Before running: is (26) feasible all along the path, assuming perfect tracking?
+    t0 = time.perf_counter()
+    traj = make_reference(sc, stance, plane, plan.q, target)
+    timing["reference_s"] = time.perf_counter() - t0
+    # Before running: is (26) feasible all along the path, at the reference's states?
     checker = _core.Controller(m, stance, plane, controller_settings(sc, _core.ControllerMode.Qp))
     path = _core.check_path(checker, traj, 0.0, sc.trajectory_duration, PATH_SAMPLES)
     sim_settings = _core.SimulationSettings(duration=sc.sim_duration, time_step=sc.sim_step, control_rate=sc.rate)
     logs = {}
-    for label, mode in (("controller", _core.ControllerMode.Qp), ("baseline", _core.ControllerMode.Baseline)):
+    runs = [("controller", _core.ControllerMode.Qp, traj), ("baseline", _core.ControllerMode.Baseline, traj)]
+    if sc.trajectory != "task_space":
+        # The stance-consistent task-space reference on the same plan, beside the joint-space one.
+        runs.append(("task_space", _core.ControllerMode.Qp, make_reference(sc, stance, plane, plan.q, target,
+                                                                           "task_space")))
+    for label, mode, ref in runs:
         ctrl = _core.Controller(m, stance, plane, controller_settings(sc, mode))
-        ctrl.set_reference(traj)
+        ctrl.set_reference(ref)
         sim = _core.Simulator(m, stance, plane, sim_settings)
         t0 = time.perf_counter()
         log = sim.run(sc.q0, np.zeros(m.nv), ctrl, lambda f, label=label: progress("simulation " + label, f))
@@ -138,7 +180,9 @@ def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -
     t = logs["controller"].t
     desired = np.array([m.frame_position(traj.sample(tk, m)[0], sc.end_effector) for tk in t])
     metrics = {label: _metrics(sc, log, target) for label, log in logs.items()}
-    result = RunResult(sc, stance, plane, r0, target, plan, traj, logs, path, desired, metrics, timing=timing)
+    reference = reference_metrics(sc, stance, traj, t[t <= sc.trajectory_duration + 1e-12])
+    result = RunResult(sc, stance, plane, r0, target, plan, traj, logs, path, desired, reference, metrics,
+                       timing=timing)
     result.claims = claims(result)
     return result
 
@@ -167,6 +211,10 @@ def claims(r: RunResult) -> List[Claim]:
               ", ".join(f"max |f/N|_{f} = {v:.4f}" for f, v in mc["max_abs_friction_ratio"].items())
               + f" (zeta = {sc.friction_ratio:g})", "fig11_friction_ratio.png"),
     ]
+    if sc.trajectory == "task_space":
+        peak = mc["plane_force_max_N"]
+        out.append(Claim(f"plane force never above {FORCE_OVERSHOOT:g} x the target", peak <= FORCE_OVERSHOOT *
+                         sc.press_force, f"peak {peak:.4f} N for {sc.press_force:.4g} N", "fig13_plane_force.png"))
     if sc.expect_baseline_slip:
         out.append(Claim("baseline (24) leaves the friction band (the paper: a foot would slip at once)",
                          max(mb["max_abs_friction_ratio"].values()) > sc.friction_ratio,
@@ -183,6 +231,8 @@ def summary(r: RunResult) -> dict:
         "scenario": r.scenario.name,
         "controller": r.metrics["controller"],
         "baseline": r.metrics["baseline"],
+        **({"task_space": r.metrics["task_space"]} if "task_space" in r.metrics else {}),
+        "reference": r.reference,
         "planner": {
             "status": plan.status.name,
             "cost": float(plan.cost),

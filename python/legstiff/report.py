@@ -128,6 +128,23 @@ def figures(r: RunResult, out: str) -> list:
     ratio_plot(axs[0], log, "QP controller (26)")
     ratio_plot(axs[1], base, "Baseline: eq. (24) alone")
     save(fig, "fig12_baseline_friction_ratio.png")
+
+    # The plane force against its target; beside it, when the run tracked a joint-space reference, the same plan
+    # tracked through the stance-consistent task-space reference.
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    ax.plot(t, log.plane_force, label=f"{r.reference['kind']} reference "
+            f"(foot drift {r.reference['max_foot_drift_m'] * 1e3:.3g} mm)")
+    if "task_space" in r.logs:
+        ts = r.logs["task_space"]
+        ax.plot(ts.t, ts.plane_force, label="task-space reference (feet on their anchors)")
+    ax.axhline(sc.press_force, color="k", ls=":", label="target")
+    ax.axhline(1.05 * sc.press_force, color="r", ls=":", lw=0.8, label="1.05 x target")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("plane force (N)")
+    ax.set_title("Force on the compliant plane")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    save(fig, "fig13_plane_force.png")
     return written
 
 
@@ -162,6 +179,11 @@ def write_report(r: RunResult, out: str) -> dict:
                  + ", ".join(f"[{a:.3f}, {b:.3f}] s" for a, b in r.path.relaxed_intervals)
                  + "; binding: " + ", ".join(sorted({p.binding_family for p in r.path.samples
                                                       if p.binding_family != "none"})) + "."),
+              f"- Reference: {r.reference['kind']} over {r.reference['duration_s']:g} s; feet leave their anchors by "
+              f"up to {r.reference['max_foot_drift_m']:.3g} m along it; peak plane force "
+              f"{mc['plane_force_max_N']:.4g} N for a {r.scenario.press_force:.4g} N target."
+              + (f" The task-space reference on the same plan peaks at "
+                 f"{r.metrics['task_space']['plane_force_max_N']:.4g} N (fig13)." if "task_space" in r.metrics else ""),
               f"- Simulation: {r.scenario.sim_duration:g} s, RK4 step {r.scenario.sim_step:g} s, control "
               f"{r.scenario.rate:g} Hz, wall {s['timing']['simulation_wall_s'] * 1e3:.1f} ms.",
               "", "## Figures", ""]

@@ -76,7 +76,7 @@ _SCHEMA: Dict[str, Dict[str, tuple]] = {
         "kp": ("a number >= 0 (1/s^2)", lambda x: _is_num(x) and x >= 0),
         "kd": ("a number >= 0 (1/s)", lambda x: _is_num(x) and x >= 0),
         "rate": ("a number > 0 (Hz)", lambda x: _is_num(x) and x > 0),
-        "trajectory": ("'quartic' or 'quintic'", lambda x: x in ("quartic", "quintic")),
+        "trajectory": ("'task_space', 'quartic' or 'quintic'", lambda x: x in ("task_space", "quartic", "quintic")),
         "duration": ("a number > 0 (s)", lambda x: _is_num(x) and x > 0),
     },
     "simulation": {
@@ -120,7 +120,7 @@ class Scenario:
     kp: float = 300.0
     kd: float = 120.0
     rate: float = 200.0
-    trajectory: str = "quartic"
+    trajectory: str = "task_space"  # on the stance manifold; 'quartic' (the paper's) and 'quintic' are joint space
     trajectory_duration: float = 0.6
     sim_duration: float = 2.0
     sim_step: float = 1e-3

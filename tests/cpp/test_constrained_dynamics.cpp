@@ -63,6 +63,7 @@ TEST(Simulator, RunMakesNoHeapAllocation) {
   PaperScene s;
   SimulationSettings set;
   set.duration = 0.1;
+  set.stop_on_contact_loss = false;  // unpowered, the feet slide at once; the run goes on to count allocations
   Simulator sim(s.model, s.stance, s.plane, set);
   ConstantTorque c(VectorX::Zero(6));
   const VectorX v0 = VectorX::Zero(9);
@@ -71,6 +72,40 @@ TEST(Simulator, RunMakesNoHeapAllocation) {
   const SimulationLog& log = sim.run(s.q0, v0, c);
   EXPECT_EQ(guard.count(), 0u);
   EXPECT_EQ(log.samples, 21);
+}
+
+// An unpowered robot's feet slide at once: the run says CONTACT_LOST there, not COMPLETED.
+TEST(Simulator, ReportsContactLossInsteadOfCompleting) {
+  PaperScene s;
+  Simulator sim(s.model, s.stance, s.plane);
+  ConstantTorque c(VectorX::Zero(6));
+  const SimulationLog& log = sim.run(s.q0, VectorX::Zero(9), c);
+  EXPECT_EQ(log.status, SimulationStatus::ContactLost);
+  ASSERT_GE(log.samples, 1);
+  EXPECT_TRUE(log.slip.row(log.samples - 1).any() || log.lift_off.row(log.samples - 1).any());
+  EXPECT_LT(log.samples, 5);
+}
+
+// Between control samples the forces are tracked at every RK4 step, and they differ from the samples' values.
+TEST(Simulator, TracksForcesAtEveryStep) {
+  PaperScene s;
+  SimulationSettings set;
+  set.duration = 0.1;
+  set.control_rate = 50.0;  // 20 ms held: the forces drift between samples
+  set.stop_on_contact_loss = false;
+  Simulator sim(s.model, s.stance, s.plane, set);
+  ConstantTorque c(VectorX::Zero(6));
+  const SimulationLog& log = sim.run(s.q0, VectorX::Zero(9), c);
+  ASSERT_EQ(log.samples, 6);
+  ASSERT_GT(sim.substeps(), 1);
+  bool differs = false;
+  for (int k = 0; k < log.samples; ++k)
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_LE(log.min_normal_force_step(k, i), log.normal_force(k, i));
+      EXPECT_GE(log.max_friction_ratio_step(k, i), std::abs(log.friction_ratio(k, i)));
+      differs |= log.min_normal_force_step(k, i) < log.normal_force(k, i) - 1e-6;
+    }
+  EXPECT_TRUE(differs);
 }
 
 TEST(Simulator, RejectsBadSettings) {

@@ -52,6 +52,8 @@ struct ControllerSettings {
   double friction_ratio = 0.2;       // zeta for every foot, |f| <= zeta N
   VectorX friction_ratio_foot;       // per-foot zeta (s); empty means friction_ratio
   int friction_facets = 4;           // 3-D: facets of the inscribed pyramid (>= 3); never outside the true cone
+  double bound_margin = 0.02;        // the QP asks N >= (1 + m) N_L and |f| <= (1 - m) zeta N, so that N_L and zeta
+                                     // still hold between samples, under zero-order hold (in [0, 1))
   VectorX tau_min;                   // per-actuator lower torque bound (na); empty means -effort limit of the model
   VectorX tau_max;                   // per-actuator upper torque bound (na); empty means +effort limit
   VectorX torque_weight;             // diagonal W of the effort cost (na, > 0); empty means identity
@@ -126,8 +128,11 @@ class Controller : public TorqueController {
   const ControllerSettings& settings() const { return settings_; }
   const VectorX& tau_min() const { return tau_min_; }
   const VectorX& tau_max() const { return tau_max_; }
-  const VectorX& min_normal_force() const { return n_min_; }
-  const VectorX& friction_ratio() const { return zeta_; }
+  const VectorX& min_normal_force() const { return n_min_; }  // N_L per foot, as set
+  const VectorX& friction_ratio() const { return zeta_; }     // zeta per foot, as set
+  // What the QP enforces: N_L and zeta with bound_margin applied.
+  const VectorX& qp_min_normal_force() const { return n_min_qp_; }
+  const VectorX& qp_friction_ratio() const { return zeta_qp_; }
 
   // Stages 1-3, exposed so that each can be tested and extended on its own.
   void stage_desired_accelerations(const ControllerInput& in, VectorX& u) noexcept;
@@ -153,7 +158,7 @@ class Controller : public TorqueController {
 
   Data data_;
   ContactData cd_;
-  VectorX kp_, kd_, n_min_, zeta_, tau_min_, tau_max_, weight_;
+  VectorX kp_, kd_, n_min_, zeta_, n_min_qp_, zeta_qp_, tau_min_, tau_max_, weight_;
   int m_ = 0, dof_ = 0, n_normal_ = 0, n_friction_ = 0, n_torque_ = 0;
   MatrixX friction_G_;  // friction rows acting on each foot's reaction, stacked per foot
   std::vector<int> torque_row_index_;  // actuator of each torque row

@@ -15,9 +15,11 @@ struct SimulationSettings {
   double time_step = 1e-3;      // RK4 step (s); shrunk so a whole number of steps spans each control period
   double control_rate = 200.0;  // controller sampling rate (Hz); torques are held between samples
   Baumgarte baumgarte;          // foot-closure stabilisation
+  bool stop_on_contact_loss = true;  // end with CONTACT_LOST once a foot pulls (N < 0) or slips (|f| > mu N)
 };
 
-enum class SimulationStatus { Completed, Diverged, Singular, ControllerNonFinite };
+// CONTACT_LOST: the point-foot model no longer holds (a foot would lift or slide), so the run stops there.
+enum class SimulationStatus { Completed, Diverged, Singular, ControllerNonFinite, ContactLost };
 const char* to_string(SimulationStatus s);
 
 // One row per control sample k, at t_k = k / control_rate, including t = duration.
@@ -37,6 +39,9 @@ struct SimulationLog {
   VectorX controller_time;   // (K) wall time of each controller call (s), 0 if not measured
   Eigen::MatrixXi lift_off;  // (K, s) 1 where N_i < 0
   Eigen::MatrixXi slip;      // (K, s) 1 where |f_i| > mu_i N_i
+  // Over every RK4 step from t_k up to t_{k+1} (each step's start state), not only at the sample:
+  MatrixX min_normal_force_step;     // (K, s) min N_i (N)
+  MatrixX max_friction_ratio_step;   // (K, s) max |f_i|/N_i
   int samples = 0;           // rows filled (fewer than allocated if the run stopped early)
   SimulationStatus status = SimulationStatus::Completed;
   double stop_time = 0.0;    // simulated time reached (s)
@@ -69,9 +74,11 @@ class Simulator {
  private:
   bool accelerations(const VectorX& q, const VectorX& v, const VectorX& tau, VectorX& a);
   void record(int k, double t, Status status, double compute_time);
+  // Folds the forces of the last evaluated state into row k's step extremes; false when a foot pulls or slips.
+  bool track_step_forces(int k) noexcept;
   // One control period from (q_, v_) under tau_; a1_ must hold the accelerations at (q_, v_). Returns the failure
   // and the substep it happened in.
-  SimulationStatus integrate_period(int& failed_substep) noexcept;
+  SimulationStatus integrate_period(int& failed_substep, int k = -1) noexcept;
 
   Model model_;
   Stance stance_;
