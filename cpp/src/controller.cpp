@@ -129,8 +129,7 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
     solver_->reserve(na, dof_, n_in);
   }
   solver_relaxed_ = make_eiquadprog_solver();
-  solver_relaxed_->reserve(na, 0, n_in);
-  qp_relaxed_reduced_.resize(na, 0, n_in);
+  solver_relaxed_->reserve(na + dof_, dof_, n_in);
   BWinv_.setZero(dof_, na);
   ineq_.setZero(n_in);
   x_.setZero(na);
@@ -313,8 +312,9 @@ bool Controller::interior_solution() noexcept {
 }
 
 Status Controller::solve_relaxed(ControllerOutput& out) noexcept {
-  // Relaxed: B^ tau - sigma = rhs, with the contact and torque rows unchanged and sigma penalised. sigma is
-  // substituted: min 1/2 tau^T (W + w B^T B^) tau - w rhs^T B^ tau over the inequalities alone.
+  // Relaxed: B^ tau - sigma = rhs, with the contact and torque rows unchanged and sigma penalised. The equality
+  // stays in the problem: substituting sigma makes the Hessian W + w B^T B^, whose conditioning (w = 1e6) costs
+  // the constraints about 1e-9 of accuracy, where the diagonal Hessian of this form costs none.
   ControllerDiagnostics& dg = out.diagnostics;
   const int na = model_.na();
   last_relaxed_ = true;
@@ -322,23 +322,13 @@ Status Controller::solve_relaxed(ControllerOutput& out) noexcept {
   qp_relaxed_.ce0 = -rhs_;
   qp_relaxed_.CI.topRows(n_normal_ + n_friction_).leftCols(na) = qp_.CI.topRows(n_normal_ + n_friction_);
   qp_relaxed_.ci0.head(n_normal_ + n_friction_) = qp_.ci0.head(n_normal_ + n_friction_);
-  const double w = settings_.slack_weight;
-  DenseQP& r = qp_relaxed_reduced_;
-  r.H.noalias() = w * (Bhat_.transpose() * Bhat_);
-  r.H.diagonal() += weight_;
-  r.g.noalias() = -w * (Bhat_.transpose() * rhs_);
-  r.CI = qp_.CI;
-  r.ci0 = qp_.ci0;
-  const QPStatus st = solver_relaxed_->solve(r, x_);
+  const QPStatus st = solver_relaxed_->solve(qp_relaxed_, x_relaxed_);
   dg.qp_iterations += solver_relaxed_->iterations();
-  dg.active_set_size = solver_relaxed_->active_set_size() + dof_;
-  if (st != QPStatus::Optimal || !x_.allFinite()) return Status::Failed;
-  x_relaxed_.head(na) = x_;
-  x_relaxed_.tail(dof_) = -rhs_;
-  x_relaxed_.tail(dof_).noalias() += Bhat_ * x_;
+  dg.active_set_size = solver_relaxed_->active_set_size();
+  if (st != QPStatus::Optimal || !x_relaxed_.allFinite()) return Status::Failed;
   out.tau = x_relaxed_.head(na);
   dg.slack_norm = x_relaxed_.tail(dof_).norm();
-  dg.active_families = families_of_active(*solver_relaxed_, 0, &dg.binding_family);
+  dg.active_families = families_of_active(*solver_relaxed_, dof_, &dg.binding_family);
   predict_forces(out.tau, out);
   return Status::Relaxed;
 }

@@ -71,6 +71,9 @@ def execute(sc, out, quiet=False):
     prog = Progress() if not quiet else (lambda stage, fraction: None)
     try:
         result = pipeline.run(sc, prog)
+    except pipeline.Rejected as e:
+        sys.stderr.write(f"legstiff: rejected before running ({e.stage}): {e.reason}\n")
+        return 2
     finally:
         if not quiet:
             prog.close()

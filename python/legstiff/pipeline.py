@@ -12,7 +12,7 @@ import numpy as np
 from . import _core
 from .scenario import Scenario
 
-# Numerical slack on the claims: the logged forces come from the simulated dynamics, not the QP.
+# Relative slack on the claims, which read the forces of the simulated dynamics at every RK4 step (not the QP's).
 FORCE_TOL = 1e-6
 RATIO_TOL = 1e-6
 # Reference states at which the path check evaluates the QP before the run.
@@ -21,6 +21,28 @@ PATH_SAMPLES = 121
 REFERENCE_STEP = 2.5e-4
 # Peak plane force allowed over the target with the task-space reference, whose press never passes the target.
 FORCE_OVERSHOOT = 1.05
+
+
+class Rejected(Exception):
+    """The scenario is rejected before the closed loop runs: no feasible q_f, or (26) infeasible along the
+    reference. `stage` is 'planner' or 'path_check'; the message says why and what to change."""
+
+    def __init__(self, stage: str, reason: str, details: Optional[dict] = None):
+        super().__init__(reason)
+        self.stage, self.reason, self.details = stage, reason, details or {}
+
+
+def path_rejection(path, sc: Scenario) -> str:
+    """One line: the binding families, the intervals and what to change."""
+    families = sorted({s.binding_family for s in path.samples if s.binding_family != "none"}) or ["none"]
+    spans = ", ".join(f"[{a:.3f}, {b:.3f}] s" for a, b in path.relaxed_intervals)
+    hints = {"friction": "raise limits.friction_ratio, lower task.press_force or lengthen control.duration",
+             "normal_force": "lower limits.min_normal_force or task.press_force, or lengthen control.duration",
+             "torque_limit": "lengthen control.duration, or lower task.press_force"}
+    hint = "; ".join(hints.get(f, "lengthen control.duration") for f in families)
+    return (f"QP (26) is infeasible along the reference ({path.relaxed + path.failed} of {len(path.samples)} "
+            f"states, worst slack {path.worst_slack:.3g}) in {spans}; binding: {', '.join(families)}. "
+            f"To run it: {hint}.")
 
 
 @dataclass
@@ -117,8 +139,10 @@ def _metrics(sc: Scenario, log, target) -> dict:
         "final_position_error_m": float(np.linalg.norm(final_ee - target)),
         "plane_force_final_N": float(log.plane_force[-1]),
         "plane_force_max_N": float(log.plane_force.max()),
-        "min_normal_force_N": {f: float(log.normal_force[:, i].min()) for i, f in enumerate(feet)},
-        "max_abs_friction_ratio": {f: float(np.abs(log.friction_ratio[:, i]).max()) for i, f in enumerate(feet)},
+        # Over every RK4 step, so that the bounds are judged between control samples too.
+        "min_normal_force_N": {f: float(log.min_normal_force_step[:, i].min()) for i, f in enumerate(feet)},
+        "max_abs_friction_ratio": {f: float(log.max_friction_ratio_step[:, i].max()) for i, f in enumerate(feet)},
+        "min_normal_force_at_samples_N": {f: float(log.normal_force[:, i].min()) for i, f in enumerate(feet)},
         "max_abs_torque_Nm": float(np.abs(log.tau).max()),
         "max_torque_limit_ratio": float((np.abs(log.tau) / sc.torque_limit).max()),
         "status_counts": {status_names.get(int(c), str(c)): int(n) for c, n in zip(codes, counts)},
@@ -153,6 +177,10 @@ def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -
         ticker.join()
     progress("planner", 1.0)
     timing["planner_s"] = time.perf_counter() - t0
+    if plan.status != _core.PlannerStatus.SOLVED:
+        raise Rejected("planner", f"the planner finds no feasible q_f ({plan.status.name}); violated: "
+                       f"{', '.join(plan.violated) or 'none named'}", {"status": plan.status.name,
+                                                                      "violated": list(plan.violated)})
 
     t0 = time.perf_counter()
     traj = make_reference(sc, stance, plane, plan.q, target)
@@ -160,6 +188,10 @@ def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -
     # Before running: is (26) feasible all along the path, at the reference's states?
     checker = _core.Controller(m, stance, plane, controller_settings(sc, _core.ControllerMode.Qp))
     path = _core.check_path(checker, traj, 0.0, sc.trajectory_duration, PATH_SAMPLES)
+    if not path.feasible:
+        raise Rejected("path_check", path_rejection(path, sc),
+                       {"relaxed_intervals_s": [[float(a), float(b)] for a, b in path.relaxed_intervals],
+                        "worst_slack": float(path.worst_slack)})
     sim_settings = _core.SimulationSettings(duration=sc.sim_duration, time_step=sc.sim_step, control_rate=sc.rate)
     logs = {}
     runs = [("controller", _core.ControllerMode.Qp, traj), ("baseline", _core.ControllerMode.Baseline, traj)]
@@ -204,10 +236,12 @@ def claims(r: RunResult) -> List[Claim]:
         Claim("torques inside their limits", mc["max_torque_limit_ratio"] <= 1.0 + 1e-9,
               f"max |tau| {mc['max_abs_torque_Nm']:.4f} N m, {100 * mc['max_torque_limit_ratio']:.1f}% of its limit",
               "fig9_torques.png"),
-        Claim("feet never below N_L", min(mc["min_normal_force_N"].values()) >= sc.min_normal_force - FORCE_TOL,
+        Claim("feet never below N_L (every RK4 step)",
+              min(mc["min_normal_force_N"].values()) >= sc.min_normal_force * (1 - FORCE_TOL),
               ", ".join(f"min N_{f} = {v:.3f} N" for f, v in mc["min_normal_force_N"].items())
               + f" (N_L = {sc.min_normal_force:g} N)", "fig10_normal_forces.png"),
-        Claim("|f|/N never above zeta", max(mc["max_abs_friction_ratio"].values()) <= sc.friction_ratio + RATIO_TOL,
+        Claim("|f|/N never above zeta (every RK4 step)",
+              max(mc["max_abs_friction_ratio"].values()) <= sc.friction_ratio * (1 + RATIO_TOL),
               ", ".join(f"max |f/N|_{f} = {v:.4f}" for f, v in mc["max_abs_friction_ratio"].items())
               + f" (zeta = {sc.friction_ratio:g})", "fig11_friction_ratio.png"),
     ]

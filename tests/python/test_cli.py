@@ -12,7 +12,8 @@ EXAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", 
 GOLDEN_METRICS = {"final_position_error_m", "plane_force_final_N", "min_normal_force_N", "max_abs_friction_ratio",
                   "max_abs_torque_Nm", "status_counts", "max_closure_residual_m", "contact_violation_samples"}
 FIGURES = ["fig5_planner_cost.png", "fig6_ee_x.png", "fig7_ee_y.png", "fig8_ee_path.png", "fig9_torques.png",
-           "fig10_normal_forces.png", "fig11_friction_ratio.png", "fig12_baseline_friction_ratio.png"]
+           "fig10_normal_forces.png", "fig11_friction_ratio.png", "fig12_baseline_friction_ratio.png",
+           "fig13_plane_force.png"]
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +45,9 @@ def test_reproduce_passes_every_claim(reproduced):
 
 def test_summary_keys_golden(reproduced):
     _, _, s = reproduced
-    assert {"controller", "baseline", "planner", "timing"} <= set(s)
+    assert {"controller", "baseline", "planner", "timing", "reference", "task_space"} <= set(s)
+    assert {"max_foot_drift_m", "duration_s", "kind"} <= set(s["reference"])
+    assert "plane_force_max_N" in s["controller"]
     for side in ("controller", "baseline"):
         assert GOLDEN_METRICS <= set(s[side])
         assert set(s[side]["min_normal_force_N"]) == {"E", "F"}

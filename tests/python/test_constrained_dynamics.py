@@ -240,8 +240,16 @@ class TestBadInput:
 
     def test_divergence_stops_with_status_and_keeps_log(self):
         sc = paper_scene()
-        sim = legstiff.Simulator(sc.model, sc.stance, sc.plane, legstiff.SimulationSettings(duration=1.0))
-        log = sim.run(sc.q0, np.zeros(9), lambda t, q, v: np.full(6, 1e300) if t > 0.1 else static_torque(sc))
+        settings = legstiff.SimulationSettings(duration=1.0)
+        blow_up = lambda t, q, v: np.full(6, 1e300) if t > 0.1 else static_torque(sc)  # noqa: E731
+        # The feet let go first: the point-foot model stops holding, and the run says so.
+        log = legstiff.Simulator(sc.model, sc.stance, sc.plane, settings).run(sc.q0, np.zeros(9), blow_up)
+        assert log.status == legstiff.SimulationStatus.CONTACT_LOST
+        assert 20 <= log.samples < 201 and (log.slip[-1].any() or log.lift_off[-1].any())
+        # With the stance enforced regardless, the state overflows.
+        settings.stop_on_contact_loss = False
+        sim = legstiff.Simulator(sc.model, sc.stance, sc.plane, settings)
+        log = sim.run(sc.q0, np.zeros(9), blow_up)
         assert log.status == legstiff.SimulationStatus.DIVERGED
         assert 0 < log.samples < 201 and np.isfinite(log.q).all()
         log = sim.run(sc.q0, np.zeros(9), lambda t, q, v: np.full(6, np.nan))

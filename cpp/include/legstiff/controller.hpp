@@ -7,9 +7,8 @@
 //      relaxed with a penalised tracking slack when infeasible. Or the unconstrained baseline (24).
 //      First the W-weighted minimum-norm solution of B^ tau = rhs is tried: when it satisfies every inequality it
 //      is the QP's unique solution, with no active set (most ticks). Otherwise the solver receives (26) with its
-//      equality eliminated, tau = tau_p + Z z (B^ tau_p = rhs, B^ Z = 0), on na - (nv - m) variables; and the
-//      relaxed QP with sigma = B^ tau - rhs substituted, on na variables and no equality. last_qp() and
-//      last_qp_solution() still report (26) and its relaxation as posed.
+//      equality eliminated, tau = tau_p + Z z (B^ tau_p = rhs, B^ Z = 0), on na - (nv - m) variables.
+//      last_qp() and last_qp_solution() still report (26) as posed.
 #pragma once
 
 #include <chrono>
@@ -176,7 +175,7 @@ class Controller : public TorqueController {
   MatrixX BBt_;
   Eigen::LLT<MatrixX> BBt_llt_;
   VectorX y_;
-  DenseQP qp_, qp_relaxed_, qp_reduced_, qp_relaxed_reduced_;
+  DenseQP qp_, qp_relaxed_, qp_reduced_;
   MatrixX BWinv_;  // B^ W^-1 (nv-m x na), for the weighted minimum-norm solution
   VectorX ineq_;   // CI tau + ci0 of the interior candidate
   int nz_ = 0;  // na - (nv - m): directions of tau left free by B^ tau = rhs

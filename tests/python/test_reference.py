@@ -1,0 +1,95 @@
+"""References that keep the feet planted and the force under control (the task-space reference), against the
+joint-space quartic whose failure modes they fix; each number below is what the failure looked like."""
+import copy
+import os
+
+import numpy as np
+import pytest
+
+import legstiff
+from legstiff import pipeline, scenario
+
+EXAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples")
+
+
+@pytest.fixture(scope="module")
+def b1_wall():
+    return scenario.load(f"{EXAMPLES}/b1_z1_wall.toml")
+
+
+@pytest.fixture(scope="module")
+def b1_runs(b1_wall):
+    quartic = copy.copy(b1_wall)
+    quartic.trajectory = "quartic"
+    return pipeline.run(b1_wall), pipeline.run(quartic)
+
+
+def test_task_space_is_the_default_of_run(b1_wall):
+    assert b1_wall.trajectory == "task_space"
+    assert scenario.paper().trajectory == "quartic"  # reproduce keeps the paper's method
+
+
+def test_task_space_reference_stays_on_the_stance(b1_runs):
+    ts, quartic = b1_runs
+    # Measured by the constrained-dynamics code at every control sample of the reference, not by the reference.
+    assert ts.reference["kind"] == "task_space"
+    assert ts.reference["max_foot_drift_m"] <= 1e-9
+    assert ts.reference["max_closure_velocity"] <= 1e-9
+    assert ts.reference["max_closure_acceleration"] <= 1e-9
+    # The joint-space quartic moved B1's feet 15.6 mm off their anchors along the path.
+    assert 0.012 < quartic.reference["max_foot_drift_m"] < 0.02
+
+
+def test_plane_force_never_overshoots(b1_runs, b1_wall):
+    ts, quartic = b1_runs
+    target = b1_wall.press_force
+    assert ts.metrics["controller"]["plane_force_max_N"] <= 1.05 * target
+    assert abs(ts.metrics["controller"]["plane_force_final_N"] - target) <= 0.02 * target
+    assert ts.passed, [(c.name, c.value) for c in ts.claims if not c.passed]
+    # The quartic pressed 56.7 N for the 20 N target.
+    assert quartic.metrics["controller"]["plane_force_max_N"] > 2.5 * target
+
+
+def test_paper_quartic_leaves_the_stance():
+    sc = scenario.paper()
+    stance, plane, _, target = sc.build()
+    plan = legstiff.plan_final_configuration(sc.model, stance, plane, sc.end_effector,
+                                             legstiff.PlannerTarget(target, None, ""), sc.q0,
+                                             pipeline.planner_settings(sc))
+    times = np.linspace(0.0, sc.trajectory_duration, 121)
+    quartic = pipeline.reference_metrics(sc, stance, pipeline.make_reference(sc, stance, plane, plan.q, target), times)
+    assert 0.035 < quartic["max_foot_drift_m"] < 0.045  # 39.6 mm
+    ts = pipeline.reference_metrics(sc, stance, pipeline.make_reference(sc, stance, plane, plan.q, target,
+                                                                        "task_space"), times)
+    assert ts["max_foot_drift_m"] <= 1e-9 and ts["max_closure_acceleration"] <= 1e-9
+
+
+def test_reference_between_control_samples_is_on_the_stance(b1_runs, b1_wall):
+    ts, _ = b1_runs
+    ref = ts.trajectory
+    times = np.linspace(0.0013, b1_wall.trajectory_duration - 0.0013, 97)  # off the storage grid
+    off_grid = np.abs(times / ref.time_step - np.round(times / ref.time_step)) > 1e-3
+    assert off_grid.sum() > 80
+    m = pipeline.reference_metrics(b1_wall, ts.stance, ref, times)
+    assert m["max_foot_drift_m"] <= 1e-9 and m["max_closure_velocity"] <= 1e-9
+    assert m["max_closure_acceleration"] <= 1e-9
+
+
+def test_bounds_hold_at_every_rk4_step(b1_runs, b1_wall):
+    ts, _ = b1_runs
+    log = ts.logs["controller"]
+    assert log.min_normal_force_step.shape == log.normal_force.shape
+    assert log.min_normal_force_step.min() >= b1_wall.min_normal_force * (1 - 1e-6)
+    assert log.max_friction_ratio_step.max() <= b1_wall.friction_ratio * (1 + 1e-6)
+    # The step extremes are at least as wide as the samples' values, so they saw between the samples.
+    assert (log.min_normal_force_step <= log.normal_force + 1e-12).all()
+
+
+def test_infeasible_path_is_rejected_with_the_reason():
+    sc = scenario.paper()
+    sc.trajectory_duration = 0.05  # the paper's motion squeezed: friction and torques cannot follow
+    with pytest.raises(pipeline.Rejected) as e:
+        pipeline.run(sc)
+    assert e.value.stage == "path_check"
+    assert "binding:" in e.value.reason and "lengthen control.duration" in e.value.reason
+    assert e.value.details["relaxed_intervals_s"]
