@@ -620,11 +620,12 @@ PlannerResult plan_final_configuration(const Model& model, const Stance& stance,
     double f = 0.0;
     try {
       const nlopt::result res = opt.optimize(xv, f);
-      backend_ok = res > 0;
-      hit_limit = res == nlopt::MAXEVAL_REACHED;
+      // Only a convergence test is a solution; the evaluation or time limit is not, whatever the residuals say.
+      backend_ok = res == nlopt::SUCCESS || res == nlopt::FTOL_REACHED || res == nlopt::XTOL_REACHED;
+      hit_limit = res == nlopt::MAXEVAL_REACHED || res == nlopt::MAXTIME_REACHED;
       r.message = "nlopt slsqp: result " + std::to_string(static_cast<int>(res));
     } catch (const nlopt::roundoff_limited&) {
-      backend_ok = true;  // judged below by the residuals
+      // SLSQP stopped on round-off before its tests held: not a certified optimum, so not SOLVED.
       r.message = "nlopt slsqp: roundoff limited";
     } catch (const std::exception& e) {
       r.message = std::string("nlopt slsqp: ") + e.what();

@@ -2,6 +2,7 @@
 (26) and with the unconstrained baseline (24), then the claims checked on the logs."""
 from __future__ import annotations
 
+import copy
 import threading
 import time
 from dataclasses import dataclass, field
@@ -19,6 +20,13 @@ RATIO_TOL = 1e-6
 PATH_SAMPLES = 121
 # Largest storage step of the task-space reference; the step used divides the control period exactly.
 REFERENCE_STEP = 2.5e-4
+# Automatic duration: the search range (s), its relative resolution, the margins the path check then keeps
+# (relative, on N_L and zeta; and on the torque limits), and the settling time simulated after the motion (s).
+AUTO_DURATION_RANGE = (0.2, 8.0)
+AUTO_DURATION_RESOLUTION = 0.05
+AUTO_BOUND_MARGIN = 0.05
+AUTO_TORQUE_MARGIN = 0.05
+AUTO_SETTLE = 1.4
 # Peak plane force allowed over the target with the task-space reference, whose press never passes the target.
 FORCE_OVERSHOOT = 1.05
 
@@ -113,6 +121,35 @@ def make_reference(sc: Scenario, stance, plane, q_f, target, kind: Optional[str]
     return _core.PolynomialTrajectory(m, sc.q0, q_f, sc.trajectory_duration, poly)
 
 
+def choose_duration(sc: Scenario, stance, plane, q_f, target):
+    """The shortest duration of the same path (uniform time scaling) for which (26) is feasible at every checked
+    state with margins on N_L, zeta and the torque limits; None when none up to the range's end is. Returns
+    (duration, [(duration, feasible), ...] tried)."""
+    s = controller_settings(sc, _core.ControllerMode.Qp)
+    s.bound_margin = AUTO_BOUND_MARGIN
+    s.tau_min, s.tau_max = (1 - AUTO_TORQUE_MARGIN) * s.tau_min, (1 - AUTO_TORQUE_MARGIN) * s.tau_max
+    checker = _core.Controller(sc.model, stance, plane, s)
+    tried = []
+
+    def feasible(T):
+        trial = copy.copy(sc)
+        trial.trajectory_duration = T
+        ref = make_reference(trial, stance, plane, q_f, target)
+        ok = _core.check_path(checker, ref, 0.0, T, PATH_SAMPLES).feasible
+        tried.append((float(T), bool(ok)))
+        return ok
+
+    lo, hi = None, AUTO_DURATION_RANGE[0]
+    while not feasible(hi):
+        lo, hi = hi, hi * 1.5
+        if hi > AUTO_DURATION_RANGE[1]:
+            return None, tried
+    while lo is not None and hi - lo > AUTO_DURATION_RESOLUTION * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if feasible(mid) else (mid, hi)
+    return hi, tried
+
+
 def reference_metrics(sc: Scenario, stance, ref, times) -> dict:
     """How far the reference leaves the stance, measured by the constrained-dynamics code at each time."""
     m = sc.model
@@ -183,6 +220,16 @@ def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -
                                                                       "violated": list(plan.violated)})
 
     t0 = time.perf_counter()
+    duration_search = None
+    if sc.trajectory_duration == "auto":
+        T, duration_search = choose_duration(sc, stance, plane, plan.q, target)
+        if T is None:
+            raise Rejected("path_check", f"no feasible timing: (26) stays infeasible along the path up to "
+                           f"{AUTO_DURATION_RANGE[1]:g} s; lower task.press_force or relax the limits",
+                           {"durations_tried": duration_search})
+        sc = copy.copy(sc)
+        sc.trajectory_duration = T
+        sc.sim_duration = max(sc.sim_duration, T + AUTO_SETTLE)
     traj = make_reference(sc, stance, plane, plan.q, target)
     timing["reference_s"] = time.perf_counter() - t0
     # Before running: is (26) feasible all along the path, at the reference's states?
@@ -213,6 +260,9 @@ def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -
     desired = np.array([m.frame_position(traj.sample(tk, m)[0], sc.end_effector) for tk in t])
     metrics = {label: _metrics(sc, log, target) for label, log in logs.items()}
     reference = reference_metrics(sc, stance, traj, t[t <= sc.trajectory_duration + 1e-12])
+    reference["duration_auto"] = duration_search is not None
+    if duration_search is not None:
+        reference["durations_tried"] = duration_search
     result = RunResult(sc, stance, plane, r0, target, plan, traj, logs, path, desired, reference, metrics,
                        timing=timing)
     result.claims = claims(result)

@@ -77,7 +77,7 @@ _SCHEMA: Dict[str, Dict[str, tuple]] = {
         "kd": ("a number >= 0 (1/s)", lambda x: _is_num(x) and x >= 0),
         "rate": ("a number > 0 (Hz)", lambda x: _is_num(x) and x > 0),
         "trajectory": ("'task_space', 'quartic' or 'quintic'", lambda x: x in ("task_space", "quartic", "quintic")),
-        "duration": ("a number > 0 (s)", lambda x: _is_num(x) and x > 0),
+        "duration": ("a number > 0 (s), or 'auto'", lambda x: (_is_num(x) and x > 0) or x == "auto"),
     },
     "simulation": {
         "duration": ("a number > 0 (s)", lambda x: _is_num(x) and x > 0),
@@ -121,7 +121,7 @@ class Scenario:
     kd: float = 120.0
     rate: float = 200.0
     trajectory: str = "task_space"  # on the stance manifold; 'quartic' (the paper's) and 'quintic' are joint space
-    trajectory_duration: float = 0.6
+    trajectory_duration: Any = 0.6  # s, or "auto": the shortest that keeps (26) feasible with margins
     sim_duration: float = 2.0
     sim_step: float = 1e-3
     friction_mu: float = 0.5

@@ -60,3 +60,13 @@ TEST(Planner, UnreachableTargetIsInfeasibleNotAnException) {
   EXPECT_EQ(r.status, PlannerStatus::Infeasible);
   EXPECT_FALSE(r.violated.empty());
 }
+
+// An NLopt run cut by its evaluation limit is MAX_ITERATIONS, never SOLVED, even where its residuals are small.
+TEST(Planner, NloptEvaluationLimitIsNotSolved) {
+  PaperProblem p;
+  p.settings.backend = PlannerBackend::NloptSlsqp;
+  p.settings.max_iterations = 1;
+  const PlannerResult r = plan_final_configuration(p.model, p.stance, p.plane, "D", p.target, p.q0, p.settings);
+  EXPECT_NE(r.status, PlannerStatus::Solved) << r.message;
+  EXPECT_NE(r.message.find("result 5"), std::string::npos) << r.message;  // nlopt::MAXEVAL_REACHED
+}

@@ -93,3 +93,18 @@ def test_infeasible_path_is_rejected_with_the_reason():
     assert e.value.stage == "path_check"
     assert "binding:" in e.value.reason and "lengthen control.duration" in e.value.reason
     assert e.value.details["relaxed_intervals_s"]
+
+
+def test_auto_duration_finds_the_shortest_feasible_timing():
+    sc = scenario.paper()
+    sc.trajectory, sc.trajectory_duration = "task_space", "auto"
+    r = pipeline.run(sc)
+    T = r.reference["duration_s"]
+    tried = dict(r.reference["durations_tried"])
+    assert r.reference["duration_auto"] and tried[T]
+    # Every shorter duration tried was infeasible, and the nearest one lies within the search's resolution.
+    shorter = [d for d in tried if d < T]
+    assert shorter and not any(tried[d] for d in shorter)
+    assert T - max(shorter) <= pipeline.AUTO_DURATION_RESOLUTION * T + 1e-12
+    assert r.passed, [(c.name, c.value) for c in r.claims if not c.passed]
+    assert r.scenario.sim_duration >= T + pipeline.AUTO_SETTLE - 1e-12
