@@ -77,20 +77,42 @@ class RunResult:
     metrics: Dict[str, dict]
     claims: List[Claim] = field(default_factory=list)
     timing: Dict[str, float] = field(default_factory=dict)
+    local_minima: List[dict] = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
         return all(c.passed for c in self.claims)
 
 
-def planner_settings(sc: Scenario) -> _core.PlannerSettings:
+# posture_weight = "auto": this fraction of the torque cost of holding q0 per rad^2 (or m^2) of posture change.
+POSTURE_SCALE = 1e-4
+# Multi-start: perturbed starts beside q0, their spread on the actuated joints (rad), and the seed.
+MULTISTART_STARTS = 1
+MULTISTART_SPREAD = 0.2
+MULTISTART_SEED = 7
+
+
+def holding_cost(sc: Scenario, stance, plane) -> float:
+    """||tau||^2 of the minimum-norm torques that hold q0 still: the scale of the planner's cost."""
+    c = _core.Controller(sc.model, stance, plane, controller_settings(sc, _core.ControllerMode.Baseline))
+    z = np.zeros(sc.model.nv)
+    tau = c.solve(sc.q0, z, sc.q0, z, z).tau
+    return float(tau @ tau)
+
+
+def planner_settings(sc: Scenario, stance=None, plane=None) -> _core.PlannerSettings:
     s = _core.PlannerSettings()
     s.min_normal_force = sc.min_normal_force
     s.friction_ratio = sc.friction_ratio
     s.friction_facets = sc.friction_facets
     s.stability_margin = sc.stability_margin
     s.tau_min, s.tau_max = -sc.torque_limit, sc.torque_limit
-    s.posture_weight = sc.posture_weight
+    if sc.posture_weight == "auto":
+        if stance is None:
+            stance, plane, _, _ = sc.build()
+        s.posture_weight = POSTURE_SCALE * holding_cost(sc, stance, plane)
+    else:
+        s.posture_weight = sc.posture_weight
     s.max_iterations = sc.max_iterations
     s.backend = _core.PlannerBackend.Ipopt if sc.backend == "ipopt" else _core.PlannerBackend.NloptSlsqp
     return s
@@ -119,6 +141,60 @@ def make_reference(sc: Scenario, stance, plane, q_f, target, kind: Optional[str]
         return _core.TaskSpaceReference(m, stance, sc.end_effector, sc.q0, q_f, target, plane.normal, s)
     poly = _core.TrajectoryKind.Quartic if kind == "quartic" else _core.TrajectoryKind.Quintic
     return _core.PolynomialTrajectory(m, sc.q0, q_f, sc.trajectory_duration, poly)
+
+
+def local_minima(sc: Scenario, stance, plane, target):
+    """Solves (27) from q0 and, with multistart, from perturbed starts with both backends. Returns the distinct
+    SOLVED minima, cheapest first (each {result, backend, start}), and every attempt."""
+    settings = planner_settings(sc, stance, plane)
+    plan_target = _core.PlannerTarget(target, sc.orientation, sc.orientation_frame)
+    backends = [sc.backend] + ([b for b in ("ipopt", "nlopt") if b != sc.backend] if sc.multistart else [])
+    starts = [("q0", sc.q0)]
+    if sc.multistart:
+        rng = np.random.default_rng(MULTISTART_SEED)
+        na, nq = sc.model.na, sc.model.nq
+        for k in range(MULTISTART_STARTS):
+            q = sc.q0.copy()
+            q[nq - na:] += rng.uniform(-MULTISTART_SPREAD, MULTISTART_SPREAD, na)
+            starts.append((f"perturbed {k + 1}", q))
+    tried = []
+    for backend in backends:
+        settings.backend = _core.PlannerBackend.Ipopt if backend == "ipopt" else _core.PlannerBackend.NloptSlsqp
+        for name, q_start in starts:
+            r = _core.plan_final_configuration(sc.model, stance, plane, sc.end_effector, plan_target, q_start,
+                                               settings)
+            tried.append({"result": r, "backend": backend, "start": name})
+    minima = []
+    for c in sorted((c for c in tried if c["result"].status == _core.PlannerStatus.SOLVED),
+                    key=lambda c: c["result"].cost):
+        same = [o for o in minima if abs(o["result"].cost - c["result"].cost) <= 1e-6 * abs(c["result"].cost)
+                and np.abs(sc.model.difference(o["result"].q, c["result"].q)).max() <= 1e-4]
+        if not same:
+            minima.append(c)
+    return minima, tried
+
+
+def _timed_reference(sc: Scenario, stance, plane, q_f, target):
+    """The reference to q_f with its duration (chosen when 'auto'), after the path check; raises Rejected."""
+    duration_search = None
+    if sc.trajectory_duration == "auto":
+        T, duration_search = choose_duration(sc, stance, plane, q_f, target)
+        if T is None:
+            raise Rejected("path_check", f"no feasible timing: (26) stays infeasible along the path up to "
+                           f"{AUTO_DURATION_RANGE[1]:g} s; lower task.press_force or relax the limits",
+                           {"durations_tried": duration_search})
+        sc = copy.copy(sc)
+        sc.trajectory_duration = T
+        sc.sim_duration = max(sc.sim_duration, T + AUTO_SETTLE)
+    traj = make_reference(sc, stance, plane, q_f, target)
+    # Before running: is (26) feasible all along the path, at the reference's states?
+    checker = _core.Controller(sc.model, stance, plane, controller_settings(sc, _core.ControllerMode.Qp))
+    path = _core.check_path(checker, traj, 0.0, sc.trajectory_duration, PATH_SAMPLES)
+    if not path.feasible:
+        raise Rejected("path_check", path_rejection(path, sc),
+                       {"relaxed_intervals_s": [[float(a), float(b)] for a, b in path.relaxed_intervals],
+                        "worst_slack": float(path.worst_slack)})
+    return sc, traj, path, duration_search
 
 
 def choose_duration(sc: Scenario, stance, plane, q_f, target):
@@ -186,7 +262,8 @@ def _metrics(sc: Scenario, log, target) -> dict:
         "max_closure_residual_m": float(log.closure_residual.max()),
         "contact_violation_samples": int(violation),
         "samples": int(log.samples),
-        "simulation_status": log.status.name,
+        # A run that went on past a slip or lift-off (the baseline's) is not COMPLETED either.
+        "simulation_status": "CONTACT_LOST" if violation and log.status.name == "COMPLETED" else log.status.name,
         "final_penetration_m": float(log.penetration[-1]),
     }
 
@@ -200,46 +277,44 @@ def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -
 
     t0 = time.perf_counter()
     progress("planner", 0.0)
-    plan_target = _core.PlannerTarget(target, sc.orientation, sc.orientation_frame)
     # The solver reports no fraction while it runs (it releases the GIL): tick an indeterminate bar meanwhile.
     done = threading.Event()
     ticker = threading.Thread(target=lambda: [progress("planner", None) for _ in iter(lambda: done.wait(0.2), True)],
                               daemon=True)
     ticker.start()
     try:
-        plan = _core.plan_final_configuration(m, stance, plane, sc.end_effector, plan_target, sc.q0,
-                                              planner_settings(sc))
+        minima, tried = local_minima(sc, stance, plane, target)
     finally:
         done.set()
         ticker.join()
     progress("planner", 1.0)
     timing["planner_s"] = time.perf_counter() - t0
-    if plan.status != _core.PlannerStatus.SOLVED:
-        raise Rejected("planner", f"the planner finds no feasible q_f ({plan.status.name}); violated: "
-                       f"{', '.join(plan.violated) or 'none named'}", {"status": plan.status.name,
-                                                                      "violated": list(plan.violated)})
+    if not minima:
+        best = min(tried, key=lambda c: max(c["result"].residuals.values()))["result"]
+        raise Rejected("planner", f"the planner finds no feasible q_f ({best.status.name}, {len(tried)} starts); "
+                       f"violated: {', '.join(best.violated) or 'none named'}",
+                       {"status": best.status.name, "violated": list(best.violated)})
 
+    # The cheapest minimum whose path (26) can follow, with its timing; the others are reported.
     t0 = time.perf_counter()
-    duration_search = None
-    if sc.trajectory_duration == "auto":
-        T, duration_search = choose_duration(sc, stance, plane, plan.q, target)
-        if T is None:
-            raise Rejected("path_check", f"no feasible timing: (26) stays infeasible along the path up to "
-                           f"{AUTO_DURATION_RANGE[1]:g} s; lower task.press_force or relax the limits",
-                           {"durations_tried": duration_search})
-        sc = copy.copy(sc)
-        sc.trajectory_duration = T
-        sc.sim_duration = max(sc.sim_duration, T + AUTO_SETTLE)
-    traj = make_reference(sc, stance, plane, plan.q, target)
+    rejection = None
+    for cand in minima:
+        try:
+            sc_run, traj, path, duration_search = _timed_reference(sc, stance, plane, cand["result"].q, target)
+            cand["path_feasible"] = True
+            break
+        except Rejected as e:
+            cand["path_feasible"] = False
+            rejection = rejection or e
+    else:
+        raise rejection
+    plan = cand["result"]
+    sc = sc_run
     timing["reference_s"] = time.perf_counter() - t0
-    # Before running: is (26) feasible all along the path, at the reference's states?
-    checker = _core.Controller(m, stance, plane, controller_settings(sc, _core.ControllerMode.Qp))
-    path = _core.check_path(checker, traj, 0.0, sc.trajectory_duration, PATH_SAMPLES)
-    if not path.feasible:
-        raise Rejected("path_check", path_rejection(path, sc),
-                       {"relaxed_intervals_s": [[float(a), float(b)] for a, b in path.relaxed_intervals],
-                        "worst_slack": float(path.worst_slack)})
     sim_settings = _core.SimulationSettings(duration=sc.sim_duration, time_step=sc.sim_step, control_rate=sc.rate)
+    # The baseline (24) goes on past its first slip, as the paper plots it; its status still says CONTACT_LOST.
+    base_settings = _core.SimulationSettings(duration=sc.sim_duration, time_step=sc.sim_step, control_rate=sc.rate)
+    base_settings.stop_on_contact_loss = False
     logs = {}
     runs = [("controller", _core.ControllerMode.Qp, traj), ("baseline", _core.ControllerMode.Baseline, traj)]
     if sc.trajectory != "task_space":
@@ -249,7 +324,7 @@ def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -
     for label, mode, ref in runs:
         ctrl = _core.Controller(m, stance, plane, controller_settings(sc, mode))
         ctrl.set_reference(ref)
-        sim = _core.Simulator(m, stance, plane, sim_settings)
+        sim = _core.Simulator(m, stance, plane, base_settings if label == "baseline" else sim_settings)
         t0 = time.perf_counter()
         log = sim.run(sc.q0, np.zeros(m.nv), ctrl, lambda f, label=label: progress("simulation " + label, f))
         timing[f"simulation_{label}_s"] = time.perf_counter() - t0
@@ -261,10 +336,12 @@ def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -
     metrics = {label: _metrics(sc, log, target) for label, log in logs.items()}
     reference = reference_metrics(sc, stance, traj, t[t <= sc.trajectory_duration + 1e-12])
     reference["duration_auto"] = duration_search is not None
+    result_minima = [{"cost": float(c["result"].cost), "backend": c["backend"], "start": c["start"],
+                      "chosen": c is cand, "path_feasible": c.get("path_feasible")} for c in minima]
     if duration_search is not None:
         reference["durations_tried"] = duration_search
     result = RunResult(sc, stance, plane, r0, target, plan, traj, logs, path, desired, reference, metrics,
-                       timing=timing)
+                       timing=timing, local_minima=result_minima)
     result.claims = claims(result)
     return result
 
@@ -328,6 +405,7 @@ def summary(r: RunResult) -> dict:
             "residuals": {k: float(v) for k, v in plan.residuals.items()},
             "violated": list(plan.violated),
             "cost_history": [float(c) for c in plan.cost_history],
+            "local_minima": r.local_minima,
         },
         "timing": {
             "controller_update_us_median": float(np.median(times)),

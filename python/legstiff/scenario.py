@@ -17,7 +17,7 @@ try:
 except ModuleNotFoundError:  # Python < 3.11
     import tomli as tomllib
 
-from . import _core
+from . import _core, robots
 
 
 class ScenarioError(ValueError):
@@ -44,6 +44,10 @@ _SCHEMA: Dict[str, Dict[str, tuple]] = {
         "urdf": (_STR, lambda x: isinstance(x, str)),
         "urdf_package": ("a PyPI distribution name", lambda x: isinstance(x, str)),
         "builtin": ("'paper_quadruped'", lambda x: x == "paper_quadruped"),
+        "arm": ("a table: urdf, parent, optional urdf_package, xyz, rpy, prefix",
+                lambda x: isinstance(x, dict) and isinstance(x.get("urdf"), str) and isinstance(x.get("parent"), str)
+                and set(x) <= {"urdf", "urdf_package", "parent", "xyz", "rpy", "prefix"}
+                and all(_is_vec(x[k]) and len(x[k]) == 3 for k in ("xyz", "rpy") if k in x)),
         "floating_base": ("'spatial', 'planar' or 'fixed'", lambda x: x in ("spatial", "planar", "fixed")),
         "feet": (_STRS, lambda x: isinstance(x, list) and x and all(isinstance(v, str) for v in x)),
         "end_effector": (_STR, lambda x: isinstance(x, str)),
@@ -89,7 +93,8 @@ _SCHEMA: Dict[str, Dict[str, tuple]] = {
     },
     "planner": {
         "backend": ("'ipopt' or 'nlopt'", lambda x: x in ("ipopt", "nlopt")),
-        "posture_weight": ("a number >= 0", lambda x: _is_num(x) and x >= 0),
+        "posture_weight": ("a number >= 0, or 'auto'", lambda x: (_is_num(x) and x >= 0) or x == "auto"),
+        "multistart": ("true or false", lambda x: isinstance(x, bool)),
         "max_iterations": ("an integer > 0", lambda x: isinstance(x, int) and not isinstance(x, bool) and x > 0),
     },
 }
@@ -126,7 +131,8 @@ class Scenario:
     sim_step: float = 1e-3
     friction_mu: float = 0.5
     backend: str = "ipopt"
-    posture_weight: float = 0.0
+    posture_weight: Any = "auto"  # or a number; auto scales it by the torque cost of holding q0
+    multistart: bool = True       # both backends from q0 and a perturbed start; the best with a feasible path
     max_iterations: int = 500
     expect_baseline_slip: bool = False
 
@@ -176,7 +182,7 @@ def _check_schema(doc: dict, source: str):
                 raise ScenarioError(f"{source}: missing {section}.{key}")
 
 
-def _resolve_urdf(robot: dict, base_dir: str, source: str) -> str:
+def _resolve_urdf(robot: dict, base_dir: str, source: str, what: str = "robot.urdf") -> str:
     path = robot["urdf"]
     if "urdf_package" in robot:
         try:
@@ -188,11 +194,31 @@ def _resolve_urdf(robot: dict, base_dir: str, source: str) -> str:
         for c in candidates:
             if os.path.exists(str(c)):
                 return str(c)
-        raise ScenarioError(f"{source}: robot.urdf '{path}' not found in package '{robot['urdf_package']}'")
+        raise ScenarioError(f"{source}: {what} '{path}' not found in package '{robot['urdf_package']}'")
     full = path if os.path.isabs(path) else os.path.join(base_dir, path)
     if not os.path.exists(full):
-        raise ScenarioError(f"{source}: robot.urdf '{path}' not found (paths are relative to the scenario file)")
+        raise ScenarioError(f"{source}: {what} '{path}' not found (paths are relative to the scenario file)")
     return full
+
+
+def _load_robot(robot: dict, base_dir: str, source: str):
+    """The robot's model; with [robot.arm], the arm's URDF mounted on the base's by a fixed joint first."""
+    path = _resolve_urdf(robot, base_dir, source)
+    base = robot.get("floating_base", "spatial")
+    if "arm" not in robot:
+        return _core.Model.from_urdf(path, base)
+    arm = dict(robot["arm"])
+    arm.setdefault("urdf_package", robot.get("urdf_package"))
+    if arm["urdf_package"] is None:
+        del arm["urdf_package"]
+    arm_path = _resolve_urdf(arm, base_dir, source, "robot.arm.urdf")
+    with open(path) as fb, open(arm_path) as fa:
+        try:
+            xml = robots.attach(fb.read(), fa.read(), arm["parent"], arm.get("xyz", (0, 0, 0)),
+                                arm.get("rpy", (0, 0, 0)), arm.get("prefix", ""))
+        except robots.AssemblyError as e:
+            raise ScenarioError(f"{source}: robot.arm: {e}") from None
+    return _core.Model.from_urdf_string(xml, base)
 
 
 def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: str = "scenario") -> Scenario:
@@ -207,7 +233,7 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
             raise ScenarioError(f"{source}: robot.floating_base must be 'planar' for the builtin paper_quadruped")
     else:
         try:
-            model = _core.Model.from_urdf(_resolve_urdf(robot, base_dir, source), robot.get("floating_base", "spatial"))
+            model = _load_robot(robot, base_dir, source)
         except ValueError as e:
             raise ScenarioError(f"{source}: robot.urdf: {e}") from None
     for f in robot["feet"] + [robot["end_effector"]]:
@@ -281,7 +307,7 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
                            ("trajectory", ctl, "trajectory"), ("trajectory_duration", ctl, "duration"),
                            ("sim_duration", sim, "duration"), ("sim_step", sim, "step"), ("friction_mu", sim, "friction"),
                            ("backend", pl, "backend"), ("posture_weight", pl, "posture_weight"),
-                           ("max_iterations", pl, "max_iterations"),
+                           ("max_iterations", pl, "max_iterations"), ("multistart", pl, "multistart"),
                            ("expect_baseline_slip", doc.get("claims", {}), "baseline_leaves_friction_band")]:
         if key in src:
             setattr(sc, attr, src[key])
