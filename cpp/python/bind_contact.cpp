@@ -290,5 +290,10 @@ void bind_contact(py::module_& m) {
           "Simulate from (q0, v0). controller: a C++ controller (no Python in the loop) or f(t, q, v) -> tau "
           "or (tau, Status). progress: optional f(fraction) called about every 1% of the run.")
       .def_property_readonly("log", &Simulator::log, py::return_value_policy::reference_internal)
+      .def("reset", &Simulator::reset, py::arg("q0"), py::arg("v0"), "Sets the state for stepping by hand.")
+      .def("advance", &Simulator::advance, py::arg("tau"),
+           "Holds tau (na,) for one control period of RK4 steps; returns the SimulationStatus (no log).")
+      .def_property_readonly("q", [](const Simulator& s) { return VectorX(s.q()); }, "(nq,)")
+      .def_property_readonly("v", [](const Simulator& s) { return VectorX(s.v()); }, "(nv,)")
       .def_property_readonly("substeps", &Simulator::substeps);
 }

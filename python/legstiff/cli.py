@@ -14,10 +14,15 @@ commands:
   reproduce   the paper's planar example (MODEL.md): plan q_f with (27), quartic trajectories over 0.6 s,
               2 s of RK4 simulation with the QP controller (26) at 200 Hz, then again with the baseline (24).
   run FILE    the same pipeline for the robot, stance, plane and task described in a TOML scenario file
-              (see examples/paper.toml and examples/b1_z1_wall.toml).
+              (see examples/paper.toml, examples/b1_z1_wall.toml and examples/anymal_ur5_wall.toml).
+  campaign FILE --samples N
+              random variants of the scenario (wall tilted up to 45 deg, force x0.25-2, stiffness x0.5-5, a slide
+              up to 10 cm), each classed as rejected before running (statically infeasible, or no feasible
+              timing), passed, or failed in closed loop; writes campaign.md and campaign.json.
 
-Both write figures (PNG), report.md and summary.json to --out, print one screen of pass/fail per claim, and exit
-with 0 when every claim passes, 1 when a claim fails and 2 when the input is rejected.
+reproduce and run write figures (PNG), report.md and summary.json to --out, print one screen of pass/fail per
+claim, and exit with 0 when every claim passes, 1 when a claim fails and 2 when the input is rejected, before
+or inside the pipeline (the reason is printed on one line). campaign exits 0 when no accepted variant failed.
 """
 
 
@@ -83,11 +88,42 @@ def execute(sc, out, quiet=False):
     return 0 if result.passed else 1
 
 
+def run_campaign(args) -> int:
+    import json
+
+    from . import campaign
+
+    try:
+        sc = scenario.paper() if args.scenario == "paper" else scenario.load(args.scenario)
+    except (scenario.ScenarioError, ValueError) as e:
+        sys.stderr.write(f"legstiff: error: {e}\n")
+        return 2
+    if args.samples < 1:
+        sys.stderr.write("legstiff: error: --samples must be >= 1\n")
+        return 2
+    out = args.out or os.path.join("legstiff-out", f"{sc.name}-campaign")
+    os.makedirs(out, exist_ok=True)
+    prog = Progress()
+    try:
+        rows = campaign.run(args.scenario, args.samples, args.seed, args.workers,
+                            lambda f: prog("variants", f))
+    finally:
+        prog.close()
+    text = campaign.table(rows)
+    with open(os.path.join(out, "campaign.json"), "w") as fh:
+        json.dump({"scenario": sc.name, "seed": args.seed, "samples": args.samples, "variants": rows}, fh, indent=1)
+    with open(os.path.join(out, "campaign.md"), "w") as fh:
+        fh.write(f"# Campaign: {sc.name}, {args.samples} variants, seed {args.seed}\n\n{text}\n")
+    sys.stdout.write(f"\nlegstiff campaign: {sc.name}, {args.samples} variants (seed {args.seed})\n\n{text}\n")
+    bad = sum(r["class"] in ("failed_closed_loop", "error") for r in rows)
+    return 0 if bad == 0 else 1
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="legstiff", description="Whole-body stiffness control of legged manipulators.",
                                 epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="version", version=f"legstiff {_core.__version__}")
-    sub = p.add_subparsers(dest="command", metavar="{reproduce,run}")
+    sub = p.add_subparsers(dest="command", metavar="{reproduce,run,campaign}")
     rp = sub.add_parser("reproduce", help="reproduce the paper's planar example, figures 5-11",
                         description="Reproduce the paper's planar example exactly as MODEL.md specifies it.")
     rp.add_argument("--out", default="legstiff-out", help="output folder (default: %(default)s)")
@@ -97,10 +133,19 @@ def main(argv=None):
     rr.add_argument("scenario", metavar="FILE", help="scenario TOML file; paths inside are relative to it")
     rr.add_argument("--out", default=None, help="output folder (default: legstiff-out/<scenario name>)")
     rr.add_argument("--quiet", action="store_true", help="no progress bar and no summary screen")
+    rc_ = sub.add_parser("campaign", help="random variants of a scenario, classed",
+                         description="Run random variants of the scenario in FILE ('paper' for the paper's).")
+    rc_.add_argument("scenario", metavar="FILE", help="scenario TOML file, or 'paper'")
+    rc_.add_argument("--samples", type=int, default=100, help="number of variants (default: %(default)s)")
+    rc_.add_argument("--seed", type=int, default=0, help="variants are drawn from (seed, index) (default: 0)")
+    rc_.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
+    rc_.add_argument("--out", default=None, help="output folder (default: legstiff-out/<scenario>-campaign)")
     args = p.parse_args(argv)
     if args.command is None:
         p.print_help()
         return 2
+    if args.command == "campaign":
+        return run_campaign(args)
     try:
         if args.command == "reproduce":
             sc, out = scenario.paper(), args.out

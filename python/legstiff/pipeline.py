@@ -27,6 +27,9 @@ AUTO_DURATION_RESOLUTION = 0.05
 AUTO_BOUND_MARGIN = 0.05
 AUTO_TORQUE_MARGIN = 0.05
 AUTO_SETTLE = 1.4
+# The duration run is the shortest feasible one times this: the closed loop is off the reference by its tracking
+# error, and the shortest timing leaves that no room.
+AUTO_DURATION_SLACK = 1.3
 # Peak plane force allowed over the target with the task-space reference, whose press never passes the target.
 FORCE_OVERSHOOT = 1.05
 
@@ -114,6 +117,15 @@ def planner_settings(sc: Scenario, stance=None, plane=None) -> _core.PlannerSett
     else:
         s.posture_weight = sc.posture_weight
     s.max_iterations = sc.max_iterations
+    if sc.joint_travel != "none":
+        # A natural final posture, reached without flipping a limb through a full turn (which wide URDF limits
+        # allow): every actuated joint within joint_travel of q0, inside the URDF limits.
+        m = sc.model
+        lo, hi = np.array(m.lower_position_limit), np.array(m.upper_position_limit)
+        act = slice(m.nq - m.na, m.nq)
+        lo[act] = np.maximum(lo[act], sc.q0[act] - sc.joint_travel)
+        hi[act] = np.minimum(hi[act], sc.q0[act] + sc.joint_travel)
+        s.q_min, s.q_max = lo, hi
     s.backend = _core.PlannerBackend.Ipopt if sc.backend == "ipopt" else _core.PlannerBackend.NloptSlsqp
     return s
 
@@ -125,6 +137,7 @@ def controller_settings(sc: Scenario, mode) -> _core.ControllerSettings:
     s.friction_ratio = sc.friction_ratio
     s.friction_facets = sc.friction_facets
     s.tau_min, s.tau_max = -sc.torque_limit, sc.torque_limit
+    s.hold_time = 1.0 / sc.rate
     s.mode = mode
     return s
 
@@ -194,7 +207,25 @@ def _timed_reference(sc: Scenario, stance, plane, q_f, target):
         raise Rejected("path_check", path_rejection(path, sc),
                        {"relaxed_intervals_s": [[float(a), float(b)] for a, b in path.relaxed_intervals],
                         "worst_slack": float(path.worst_slack)})
+    too_fast = velocity_excess(sc, traj, sc.trajectory_duration)
+    if too_fast:
+        raise Rejected("path_check", f"the reference is faster than a velocity limit: {too_fast}; lengthen "
+                       f"control.duration or set it to 'auto'")
     return sc, traj, path, duration_search
+
+
+def velocity_excess(sc: Scenario, ref, T: float) -> str:
+    """The first actuated joint whose reference speed passes its URDF velocity limit, as a message, or ''."""
+    m = sc.model
+    lim = np.array(m.velocity_limit)[m.nv - m.na:]
+    names = m.joint_names()[1:] if m.nv > m.na else m.joint_names()
+    for t in np.linspace(0.0, T, PATH_SAMPLES):
+        v = np.abs(ref.sample(float(t))[1][m.nv - m.na:])
+        over = np.nonzero(v > lim)[0]
+        if over.size:
+            j = int(over[0])
+            return f"joint '{names[j]}' at {v[j]:.3g} (limit {lim[j]:.3g}) at t = {t:.3f} s"
+    return ""
 
 
 def choose_duration(sc: Scenario, stance, plane, q_f, target):
@@ -211,7 +242,7 @@ def choose_duration(sc: Scenario, stance, plane, q_f, target):
         trial = copy.copy(sc)
         trial.trajectory_duration = T
         ref = make_reference(trial, stance, plane, q_f, target)
-        ok = _core.check_path(checker, ref, 0.0, T, PATH_SAMPLES).feasible
+        ok = _core.check_path(checker, ref, 0.0, T, PATH_SAMPLES).feasible and not velocity_excess(sc, ref, T)
         tried.append((float(T), bool(ok)))
         return ok
 
@@ -223,7 +254,8 @@ def choose_duration(sc: Scenario, stance, plane, q_f, target):
     while lo is not None and hi - lo > AUTO_DURATION_RESOLUTION * hi:
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if feasible(mid) else (mid, hi)
-    return hi, tried
+    slack = AUTO_DURATION_SLACK * hi
+    return (slack if feasible(slack) else hi), tried
 
 
 def reference_metrics(sc: Scenario, stance, ref, times) -> dict:

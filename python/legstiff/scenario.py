@@ -95,6 +95,7 @@ _SCHEMA: Dict[str, Dict[str, tuple]] = {
         "backend": ("'ipopt' or 'nlopt'", lambda x: x in ("ipopt", "nlopt")),
         "posture_weight": ("a number >= 0, or 'auto'", lambda x: (_is_num(x) and x >= 0) or x == "auto"),
         "multistart": ("true or false", lambda x: isinstance(x, bool)),
+        "joint_travel": ("a number > 0 (rad or m), or 'none'", lambda x: (_is_num(x) and x > 0) or x == "none"),
         "max_iterations": ("an integer > 0", lambda x: isinstance(x, int) and not isinstance(x, bool) and x > 0),
     },
 }
@@ -133,6 +134,7 @@ class Scenario:
     backend: str = "ipopt"
     posture_weight: Any = "auto"  # or a number; auto scales it by the torque cost of holding q0
     multistart: bool = True       # both backends from q0 and a perturbed start; the best with a feasible path
+    joint_travel: Any = 1.5       # q_f within this of q0 on every actuated joint (rad or m); "none": URDF limits
     max_iterations: int = 500
     expect_baseline_slip: bool = False
 
@@ -308,6 +310,7 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
                            ("sim_duration", sim, "duration"), ("sim_step", sim, "step"), ("friction_mu", sim, "friction"),
                            ("backend", pl, "backend"), ("posture_weight", pl, "posture_weight"),
                            ("max_iterations", pl, "max_iterations"), ("multistart", pl, "multistart"),
+                           ("joint_travel", pl, "joint_travel"),
                            ("expect_baseline_slip", doc.get("claims", {}), "baseline_leaves_friction_band")]:
         if key in src:
             setattr(sc, attr, src[key])

@@ -108,3 +108,34 @@ def test_auto_duration_finds_the_shortest_feasible_timing():
     assert T - max(shorter) <= pipeline.AUTO_DURATION_RESOLUTION * T + 1e-12
     assert r.passed, [(c.name, c.value) for c in r.claims if not c.passed]
     assert r.scenario.sim_duration >= T + pipeline.AUTO_SETTLE - 1e-12
+
+
+def test_controller_recovers_from_a_push(b1_runs, b1_wall):
+    """A shove on the base mid-run (a velocity kick of 0.5 m/s and 1 rad/s in the stance's free directions): the
+    controller may relax for a while, then returns to OPTIMAL tracking, the target and the force."""
+    ts, _ = b1_runs
+    sc, m = ts.scenario, ts.scenario.model
+    ctrl = legstiff.Controller(m, ts.stance, ts.plane, pipeline.controller_settings(sc, legstiff.ControllerMode.Qp))
+    ctrl.set_reference(ts.trajectory)
+    sim = legstiff.Simulator(m, ts.stance, ts.plane, legstiff.SimulationSettings(duration=3.0, control_rate=sc.rate))
+    sim.reset(sc.q0, np.zeros(m.nv))
+    data, cd = legstiff.Data(m), legstiff.ContactData(m, ts.stance)
+    statuses, worst_error = [], 0.0
+    for k in range(int(3.0 * sc.rate)):
+        t = k / sc.rate
+        if k == int(1.0 * sc.rate):
+            legstiff.compute_constraint_terms(m, data, ts.stance, ts.plane, cd, sim.q, sim.v)
+            C = ctrl.null_space_basis  # the kick keeps the feet planted: it lies in the null space of A
+            kick = np.zeros(m.nv)
+            kick[:3], kick[3:6] = [0.0, 0.5, 0.0], [1.0, 0.0, 0.0]
+            sim.reset(sim.q, sim.v + C @ (C.T @ kick))
+        out = ctrl.solve(sim.q, sim.v, *ts.trajectory.sample(t))
+        statuses.append(out.status)
+        if k > int(1.0 * sc.rate):
+            worst_error = max(worst_error, np.linalg.norm(m.frame_position(sim.q, sc.end_effector) - ts.target))
+        assert sim.advance(out.tau) == legstiff.SimulationStatus.COMPLETED, f"contact lost at t = {t:.3f} s"
+    assert worst_error > 5e-3, "the push must move the end-effector off its target, or nothing recovered"
+    assert all(s == legstiff.Status.OPTIMAL for s in statuses[-int(0.5 * sc.rate):]), statuses[-100:]
+    r_D = m.frame_position(sim.q, sc.end_effector)
+    assert np.linalg.norm(r_D - ts.target) < 1e-3
+    assert abs(ts.plane.force(r_D) - sc.press_force) < 0.02 * sc.press_force

@@ -53,6 +53,8 @@ struct ControllerSettings {
   int friction_facets = 4;           // 3-D: facets of the inscribed pyramid (>= 3); never outside the true cone
   double bound_margin = 0.02;        // the QP asks N >= (1 + m) N_L and |f| <= (1 - m) zeta N, so that N_L and zeta
                                      // still hold between samples, under zero-order hold (in [0, 1))
+  double hold_time = 0.005;          // T of the zero-order hold (s): the contact bounds must also hold with the plane
+                                     // force predicted at t + T (it moves fastest between samples); 0 turns it off
   VectorX tau_min;                   // per-actuator lower torque bound (na); empty means -effort limit of the model
   VectorX tau_max;                   // per-actuator upper torque bound (na); empty means +effort limit
   VectorX torque_weight;             // diagonal W of the effort cost (na, > 0); empty means identity
@@ -146,6 +148,7 @@ class Controller : public TorqueController {
   int families_of_active(const DenseQPSolver& s, int n_eq, int* binding) const noexcept;
   bool reduce_equality() noexcept;
   bool interior_solution() noexcept;
+  void predict_hold_drift(const VectorX& v, const VectorX& u) noexcept;
   Status solve_relaxed(ControllerOutput& out) noexcept;
 
   Model model_;
@@ -177,6 +180,7 @@ class Controller : public TorqueController {
   VectorX y_;
   DenseQP qp_, qp_relaxed_, qp_reduced_;
   MatrixX BWinv_;  // B^ W^-1 (nv-m x na), for the weighted minimum-norm solution
+  VectorX dh_, dlam_;  // plane term of h_k and the foot reactions: their change over the hold (nv, m)
   VectorX ineq_;   // CI tau + ci0 of the interior candidate
   int nz_ = 0;  // na - (nv - m): directions of tau left free by B^ tau = rhs
   MatrixX Bt_, Q_, Z_, WZ_;  // Bt_: B^T factorised in place
