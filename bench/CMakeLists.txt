@@ -27,7 +27,20 @@ function(legstiff_benchmark name)
 endfunction()
 
 file(GLOB LEGSTIFF_BENCHES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+list(FILTER LEGSTIFF_BENCHES EXCLUDE REGEX "bench_tsid\\.cpp$")
 foreach(src ${LEGSTIFF_BENCHES})
   get_filename_component(name ${src} NAME_WE)
   legstiff_benchmark(${name})
 endforeach()
+
+# TSID's full loop beside ours, opt-in: scripts/run_benchmarks.sh --with-tsid puts PyPI's libtsid into a cached
+# prefix and passes it here.
+if(LEGSTIFF_TSID_PREFIX AND pinocchio_FOUND)
+  list(APPEND CMAKE_PREFIX_PATH "${LEGSTIFF_TSID_PREFIX}")
+  find_package(tsid CONFIG REQUIRED)
+  legstiff_benchmark(bench_tsid)
+  target_link_libraries(bench_tsid PRIVATE tsid::tsid)
+  # RPATH, not RUNPATH: libtsid finds its own dependencies (in the pin prefix) through it too.
+  target_link_options(bench_tsid PRIVATE -Wl,--disable-new-dtags)
+  set_target_properties(bench_tsid PROPERTIES BUILD_RPATH "${LEGSTIFF_PIN_PREFIX}/lib;${LEGSTIFF_TSID_PREFIX}/lib")
+endif()

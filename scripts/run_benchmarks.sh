@@ -1,16 +1,31 @@
 #!/usr/bin/env bash
 # Builds and runs the C++ benchmarks (needs scripts/install.sh first). Pinocchio, from the pin wheel, is
 # measured in the same binary and run as the reference.
+#   bash scripts/run_benchmarks.sh [--with-tsid]
+# --with-tsid also builds TSID's full loop beside ours: PyPI's libtsid (an sdist here, about 5 minutes to build
+# once) goes into build/tsid-prefix, which later runs reuse.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+with_tsid=0
+[ "${1:-}" = "--with-tsid" ] && with_tsid=1
 py="$PWD/.venv/bin/python"
 # Pinocchio's CMake package needs the urdfdom headers, which the pin wheel does not bring.
 "$py" -m pip install -q "cmeel-urdfdom-headers>=1"
 eiquadprog_dir=$("$py" -c "import importlib.metadata as m; print(m.distribution('eiquadprog').locate_file('cmeel.prefix/lib/cmake/eiquadprog'))")
+tsid_prefix=""
+if [ "$with_tsid" = 1 ]; then
+  if [ ! -f build/tsid-prefix/cmeel.prefix/lib/cmake/tsid/tsidConfig.cmake ]; then
+    # The same pin and eiquadprog as the venv's: libtsid alone, without its dependencies.
+    "$py" -m pip install -q --no-deps --target build/tsid-prefix "libtsid==1.10.0"
+  fi
+  tsid_prefix="$PWD/build/tsid-prefix/cmeel.prefix"
+fi
 cmake -S . -B build/bench -G Ninja -DLEGSTIFF_BUILD_BENCHMARKS=ON -DPython_EXECUTABLE="$py" \
-  -Deiquadprog_DIR="$eiquadprog_dir" >/dev/null
+  -Deiquadprog_DIR="$eiquadprog_dir" -DLEGSTIFF_TSID_PREFIX="$tsid_prefix" >/dev/null
 cmake --build build/bench -j"$(nproc)"
+# libtsid's own dependencies (octomap, coal, ...) live in the venv's cmeel prefix.
+cmeel_lib=$("$py" -c "import importlib.metadata as m; print(m.distribution('libpinocchio').locate_file('cmeel.prefix/lib'))")
 for b in build/bench/bench/bench_*; do
   echo "== $b"
-  "$b" --benchmark_counters_tabular=true
+  LD_LIBRARY_PATH="$cmeel_lib" "$b" --benchmark_counters_tabular=true
 done
