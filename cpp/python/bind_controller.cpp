@@ -114,8 +114,6 @@ void bind_controller(py::module_& m) {
       .def_readwrite("friction_ratio", &ControllerSettings::friction_ratio, "zeta")
       .def_readwrite("friction_ratio_foot", &ControllerSettings::friction_ratio_foot, "(s,) per foot, or empty")
       .def_readwrite("friction_facets", &ControllerSettings::friction_facets, "3-D inscribed pyramid facets")
-      .def_readwrite("hold_time", &ControllerSettings::hold_time,
-                     "zero-order hold T, s: the bounds also hold with the plane force predicted at t + T")
       .def_readwrite("bound_margin", &ControllerSettings::bound_margin,
                      "relative margin inside N_L and zeta that the QP keeps, so they hold between samples")
       .def_readwrite("tau_min", &ControllerSettings::tau_min, "(na,), N m; empty: -model effort limits")
@@ -139,6 +137,8 @@ void bind_controller(py::module_& m) {
       .def_readonly("slack_norm", &ControllerDiagnostics::slack_norm)
       .def_property_readonly("binding_family",
                              [](const ControllerDiagnostics& d) { return constraint_family_name(d.binding_family); })
+      .def_readonly("margins_dropped", &ControllerDiagnostics::margins_dropped,
+                    "RELAXED only once bound_margin was dropped")
       .def_property_readonly("active_families", [](const ControllerDiagnostics& d) {
         std::vector<std::string> out;
         for (int f : {kNormalForce, kFriction, kTorqueLimit})

@@ -88,9 +88,13 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   const int per = friction_rows_per_foot(d, settings.friction_facets);
   n_friction_ = per * s;
   friction_G_.setZero(n_friction_, d);
+  friction_G_exact_.setZero(n_friction_, d);
   for (int i = 0; i < s; ++i)
     friction_cone_rows(stance_.feet()[i], d, zeta_qp_[i], settings.friction_facets,
                        friction_G_.middleRows(per * i, per));
+  for (int i = 0; i < s; ++i)
+    friction_cone_rows(stance_.feet()[i], d, zeta_[i], settings.friction_facets,
+                       friction_G_exact_.middleRows(per * i, per));
   for (int j = 0; j < na; ++j) {
     if (std::isfinite(tau_min_[j])) torque_row_index_.push_back(j), torque_row_sign_.push_back(1.0);
     if (std::isfinite(tau_max_[j])) torque_row_index_.push_back(j), torque_row_sign_.push_back(-1.0);
@@ -131,10 +135,6 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   solver_relaxed_ = make_eiquadprog_solver();
   solver_relaxed_->reserve(na + dof_, dof_, n_in);
   BWinv_.setZero(dof_, na);
-  dh_.setZero(nv);
-  dlam_.setZero(m_);
-  if (!(settings.hold_time >= 0.0) || !std::isfinite(settings.hold_time))
-    throw Error("hold_time must be finite and >= 0, got " + std::to_string(settings.hold_time));
   ineq_.setZero(n_in);
   x_.setZero(na);
   x_relaxed_.setZero(na + dof_);
@@ -216,43 +216,19 @@ bool Controller::solve_min_norm(const MatrixX& Bhat, const VectorX& rhs, VectorX
   return tau.allFinite();
 }
 
-void Controller::predict_hold_drift(const VectorX& v, const VectorX& u) noexcept {
-  // Under zero-order hold the plane force moves with the end-effector: k s changes by k (s(t+T) - s(t)), with
-  // s(t+T) from s, ds/dt = n^T J_D v and d2s/dt2 = n^T (J_D u + dJ_D v). Its effect on the foot reactions is
-  // linear: d lambda = (A M^-1 A^T)^-1 A M^-1 d h_k.
-  dlam_.setZero();
-  const double T = settings_.hold_time;
-  if (!plane_ || T <= 0.0) return;
-  const Vector3& n = plane_->normal();
-  const Vector3 dJv = get_frame_bias_acceleration(model_, data_, plane_->frame()).head<3>();
-  const double s0 = cd_.penetration;
-  const double sd = n.dot(cd_.J_D * v), sdd = n.dot(cd_.J_D * u + dJv);
-  const double s1 = s0 + T * sd + 0.5 * T * T * sdd;
-  const double change = plane_->stiffness() * (std::min(s1, 0.0) - std::min(s0, 0.0));
-  if (change == 0.0 || !std::isfinite(change)) return;
-  dh_.noalias() = change * (cd_.J_D.transpose() * n);
-  dlam_.noalias() = cd_.Minv_At.transpose() * dh_;
-  cd_.AMinvAt_llt.solveInPlace(dlam_);
-  if (!dlam_.allFinite()) dlam_.setZero();
-}
-
-void Controller::fill_inequalities(DenseQP& qp) const noexcept {
+void Controller::fill_inequalities(DenseQP& qp, bool with_margins) const noexcept {
   const int na = model_.na(), d = stance_.dim();
-  // Each bound holds at the sample and at the end of the hold: the tighter offset of the two (the rows in tau
-  // are the same, only the reaction's offset moves by dlam_).
   for (int i = 0; i < stance_.size(); ++i) {
     qp.CI.row(i).head(na) = cd_.normal_map.row(i);
-    const double dN = stance_.feet()[i].normal.head(d).dot(dlam_.segment(d * i, d));
-    qp.ci0[i] = cd_.normal_offset[i] - n_min_qp_[i] + std::min(0.0, dN);
+    qp.ci0[i] = cd_.normal_offset[i] - (with_margins ? n_min_qp_[i] : n_min_[i]);
   }
   // Friction rows G lambda_i >= 0 with lambda_i = B1_i tau + B2_i.
   int row = n_normal_;
   const int per = friction_rows_per_foot(d, settings_.friction_facets);
   for (int i = 0; i < stance_.size(); ++i) {
-    const auto G = friction_G_.middleRows(row - n_normal_, per);
+    const auto G = (with_margins ? friction_G_ : friction_G_exact_).middleRows(row - n_normal_, per);
     qp.CI.block(row, 0, per, na).noalias() = G * cd_.B1.middleRows(d * i, d);
     qp.ci0.segment(row, per).noalias() = G * cd_.B2.segment(d * i, d);
-    for (int r = 0; r < per; ++r) qp.ci0[row + r] += std::min(0.0, G.row(r).dot(dlam_.segment(d * i, d)));
     row += per;
   }
 }
@@ -340,6 +316,17 @@ bool Controller::interior_solution() noexcept {
 }
 
 Status Controller::solve_relaxed(ControllerOutput& out) noexcept {
+  const Status s = solve_relaxed_once(out);
+  if (s != Status::Failed || settings_.bound_margin == 0.0) return s;
+  // FAILED is kept for when no torque within the limits can hold the stance: retry without the margin, which
+  // only guards the time between samples.
+  fill_inequalities(qp_, false);
+  const Status retry = solve_relaxed_once(out);
+  out.diagnostics.margins_dropped = retry == Status::Relaxed;
+  return retry;
+}
+
+Status Controller::solve_relaxed_once(ControllerOutput& out) noexcept {
   // Relaxed: B^ tau - sigma = rhs, with the contact and torque rows unchanged and sigma penalised. The equality
   // stays in the problem: substituting sigma makes the Hessian W + w B^T B^, whose conditioning (w = 1e6) costs
   // the constraints about 1e-9 of accuracy, where the diagonal Hessian of this form costs none.
@@ -426,7 +413,6 @@ Status Controller::update(const ControllerInput& in, ControllerOutput& out) noex
   compute_constraint_terms(model_, data_, stance_, plane_ ? &*plane_ : nullptr, cd_);
   const bool maps_ok = compute_contact_maps(model_, data_, stance_, cd_);
   stage_desired_accelerations(in, out.u);
-  if (maps_ok && out.u.allFinite()) predict_hold_drift(in.v, out.u);
   if (!maps_ok || !out.u.allFinite() || !stage_projection(out.u)) {
     C_.setConstant(std::numeric_limits<double>::quiet_NaN());
     safe_output(out, false);

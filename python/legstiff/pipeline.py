@@ -137,7 +137,6 @@ def controller_settings(sc: Scenario, mode) -> _core.ControllerSettings:
     s.friction_ratio = sc.friction_ratio
     s.friction_facets = sc.friction_facets
     s.tau_min, s.tau_max = -sc.torque_limit, sc.torque_limit
-    s.hold_time = 1.0 / sc.rate
     s.mode = mode
     return s
 

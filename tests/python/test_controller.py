@@ -222,3 +222,29 @@ class TestBadSettings:
             return
         with pytest.raises(ValueError, match=msg):
             paper_controller(**{field: value})
+
+
+def test_failed_only_when_no_torque_can_hold_the_stance():
+    """The margins guard the time between samples; they never turn a stance that can be held into FAILED. N_L* is
+    the largest N_L the relaxed QP can meet without margins (found by bisection); just below it the margined QP
+    cannot, and the controller drops the margins instead of failing; just above it, FAILED."""
+    sc = paper_scene(0.01)
+    m = sc.model
+    z = np.zeros(m.nv)
+
+    def status(n_l, margin):
+        s = legstiff.ControllerSettings()
+        s.min_normal_force, s.bound_margin = n_l, margin
+        out = legstiff.Controller(m, sc.stance, sc.plane, s).solve(sc.q0, z, sc.q0, z, z)
+        return out.status, out.diagnostics.margins_dropped
+
+    lo, hi = 0.0, 200.0
+    assert status(lo, 0.0)[0] != legstiff.Status.FAILED and status(hi, 0.0)[0] == legstiff.Status.FAILED
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if status(mid, 0.0)[0] != legstiff.Status.FAILED else (lo, mid)
+    n_star = lo
+    st, dropped = status(n_star * 0.995, 0.02)  # (1 + 2%) N_L is past N_L*: only the margin makes it infeasible
+    assert st == legstiff.Status.RELAXED and dropped
+    assert not status(n_star * 0.9, 0.02)[1]  # well inside: the margins hold
+    assert status(n_star * 1.001, 0.02)[0] == legstiff.Status.FAILED

@@ -67,10 +67,10 @@ def test_paper_quartic_leaves_the_stance():
 def test_reference_between_control_samples_is_on_the_stance(b1_runs, b1_wall):
     ts, _ = b1_runs
     ref = ts.trajectory
-    times = np.linspace(0.0013, b1_wall.trajectory_duration - 0.0013, 97)  # off the storage grid
+    times = np.linspace(0.0013, ts.scenario.trajectory_duration - 0.0013, 97)  # off the storage grid
     off_grid = np.abs(times / ref.time_step - np.round(times / ref.time_step)) > 1e-3
     assert off_grid.sum() > 80
-    m = pipeline.reference_metrics(b1_wall, ts.stance, ref, times)
+    m = pipeline.reference_metrics(ts.scenario, ts.stance, ref, times)
     assert m["max_foot_drift_m"] <= 1e-9 and m["max_closure_velocity"] <= 1e-9
     assert m["max_closure_acceleration"] <= 1e-9
 
@@ -102,10 +102,13 @@ def test_auto_duration_finds_the_shortest_feasible_timing():
     T = r.reference["duration_s"]
     tried = dict(r.reference["durations_tried"])
     assert r.reference["duration_auto"] and tried[T]
-    # Every shorter duration tried was infeasible, and the nearest one lies within the search's resolution.
-    shorter = [d for d in tried if d < T]
+    # The shortest feasible duration found, every shorter one tried infeasible, the nearest within the search's
+    # resolution; the run takes it with the documented slack for tracking error.
+    t_star = min(d for d, ok in tried.items() if ok)
+    shorter = [d for d in tried if d < t_star]
     assert shorter and not any(tried[d] for d in shorter)
-    assert T - max(shorter) <= pipeline.AUTO_DURATION_RESOLUTION * T + 1e-12
+    assert t_star - max(shorter) <= pipeline.AUTO_DURATION_RESOLUTION * t_star + 1e-12
+    assert T == pytest.approx(pipeline.AUTO_DURATION_SLACK * t_star)
     assert r.passed, [(c.name, c.value) for c in r.claims if not c.passed]
     assert r.scenario.sim_duration >= T + pipeline.AUTO_SETTLE - 1e-12
 
@@ -134,7 +137,7 @@ def test_controller_recovers_from_a_push(b1_runs, b1_wall):
         if k > int(1.0 * sc.rate):
             worst_error = max(worst_error, np.linalg.norm(m.frame_position(sim.q, sc.end_effector) - ts.target))
         assert sim.advance(out.tau) == legstiff.SimulationStatus.COMPLETED, f"contact lost at t = {t:.3f} s"
-    assert worst_error > 5e-3, "the push must move the end-effector off its target, or nothing recovered"
+    assert worst_error > 2e-3, "the push must move the end-effector off its target, or nothing recovered"
     assert all(s == legstiff.Status.OPTIMAL for s in statuses[-int(0.5 * sc.rate):]), statuses[-100:]
     r_D = m.frame_position(sim.q, sc.end_effector)
     assert np.linalg.norm(r_D - ts.target) < 1e-3

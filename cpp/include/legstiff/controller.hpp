@@ -53,8 +53,6 @@ struct ControllerSettings {
   int friction_facets = 4;           // 3-D: facets of the inscribed pyramid (>= 3); never outside the true cone
   double bound_margin = 0.02;        // the QP asks N >= (1 + m) N_L and |f| <= (1 - m) zeta N, so that N_L and zeta
                                      // still hold between samples, under zero-order hold (in [0, 1))
-  double hold_time = 0.005;          // T of the zero-order hold (s): the contact bounds must also hold with the plane
-                                     // force predicted at t + T (it moves fastest between samples); 0 turns it off
   VectorX tau_min;                   // per-actuator lower torque bound (na); empty means -effort limit of the model
   VectorX tau_max;                   // per-actuator upper torque bound (na); empty means +effort limit
   VectorX torque_weight;             // diagonal W of the effort cost (na, > 0); empty means identity
@@ -79,6 +77,7 @@ struct ControllerDiagnostics {
   double slack_norm = 0.0;     // ||sigma|| of the relaxed QP (0 when OPTIMAL)
   int binding_family = kNoFamily;   // family with the largest multiplier when RELAXED
   int active_families = kNoFamily;  // bit set of the families with an active constraint
+  bool margins_dropped = false;     // RELAXED only once bound_margin was dropped
 };
 
 struct ControllerOutput {
@@ -141,14 +140,15 @@ class Controller : public TorqueController {
   Status stage_qp(ControllerOutput& out) noexcept;
 
  private:
-  void fill_inequalities(DenseQP& qp) const noexcept;
+  // The contact rows of (26); with_margins: N_L and zeta with bound_margin.
+  void fill_inequalities(DenseQP& qp, bool with_margins = true) const noexcept;
+  Status solve_relaxed_once(ControllerOutput& out) noexcept;
   bool solve_min_norm(const MatrixX& Bhat, const VectorX& rhs, VectorX& tau) noexcept;
   void safe_output(ControllerOutput& out, bool state_valid) noexcept;
   void predict_forces(const VectorX& tau, ControllerOutput& out) const noexcept;
   int families_of_active(const DenseQPSolver& s, int n_eq, int* binding) const noexcept;
   bool reduce_equality() noexcept;
   bool interior_solution() noexcept;
-  void predict_hold_drift(const VectorX& v, const VectorX& u) noexcept;
   Status solve_relaxed(ControllerOutput& out) noexcept;
 
   Model model_;
@@ -162,7 +162,8 @@ class Controller : public TorqueController {
   ContactData cd_;
   VectorX kp_, kd_, n_min_, zeta_, n_min_qp_, zeta_qp_, tau_min_, tau_max_, weight_;
   int m_ = 0, dof_ = 0, n_normal_ = 0, n_friction_ = 0, n_torque_ = 0;
-  MatrixX friction_G_;  // friction rows acting on each foot's reaction, stacked per foot
+  MatrixX friction_G_;        // friction rows acting on each foot's reaction, stacked per foot (zeta with margin)
+  MatrixX friction_G_exact_;  // the same rows at zeta itself
   std::vector<int> torque_row_index_;  // actuator of each torque row
   std::vector<double> torque_row_sign_;
 
@@ -180,7 +181,6 @@ class Controller : public TorqueController {
   VectorX y_;
   DenseQP qp_, qp_relaxed_, qp_reduced_;
   MatrixX BWinv_;  // B^ W^-1 (nv-m x na), for the weighted minimum-norm solution
-  VectorX dh_, dlam_;  // plane term of h_k and the foot reactions: their change over the hold (nv, m)
   VectorX ineq_;   // CI tau + ci0 of the interior candidate
   int nz_ = 0;  // na - (nv - m): directions of tau left free by B^ tau = rhs
   MatrixX Bt_, Q_, Z_, WZ_;  // Bt_: B^T factorised in place
