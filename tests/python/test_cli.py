@@ -149,3 +149,27 @@ def test_progress_bar_only_after_its_delay():
     p.close()
     out = slow.getvalue()
     assert "planner" in out and "100.0%" in out and "..." in out and out.endswith("\n")
+
+
+def test_run_assembled_robot(tmp_path):
+    """ANYmal C with a UR5, assembled from two URDFs by [robot.arm]: 24 velocities, every claim passes."""
+    out = str(tmp_path / "anymal")
+    rc = cli.main(["run", os.path.join(EXAMPLES, "anymal_ur5_wall.toml"), "--out", out, "--quiet"])
+    with open(os.path.join(out, "summary.json")) as fh:
+        s = json.load(fh)
+    assert rc == 0, [c for c in s["claims"] if not c["passed"]]
+    assert len(s["planner"]["q_f"]) == 25 and s["reference"]["max_foot_drift_m"] <= 1e-9
+    assert s["controller"]["plane_force_max_N"] <= 1.05 * 25.0
+
+
+def test_arm_assembly_errors_name_the_problem():
+    from legstiff import robots
+    base = '<robot name="b"><link name="base"/></robot>'
+    arm = '<robot name="a"><link name="base"/><link name="l1"/><joint name="j" type="fixed"><parent link="base"/>' \
+          '<child link="l1"/></joint></robot>'
+    with pytest.raises(robots.AssemblyError, match="arm link 'base' is also in the base URDF; give a prefix"):
+        robots.attach(base, arm, "base")
+    with pytest.raises(robots.AssemblyError, match="parent link 'torso' is not in the base URDF"):
+        robots.attach(base, arm, "torso", prefix="arm_")
+    xml = robots.attach(base, arm, "base", (0.1, 0, 0.2), prefix="arm_")
+    assert 'name="arm_mount"' in xml and '<child link="arm_base"' in xml
