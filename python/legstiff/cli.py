@@ -110,10 +110,10 @@ def run_campaign(args) -> int:
     finally:
         prog.close()
     text = campaign.table(rows)
-    with open(os.path.join(out, "campaign.json"), "w") as fh:
-        json.dump({"scenario": sc.name, "seed": args.seed, "samples": args.samples, "variants": rows}, fh, indent=1)
-    with open(os.path.join(out, "campaign.md"), "w") as fh:
-        fh.write(f"# Campaign: {sc.name}, {args.samples} variants, seed {args.seed}\n\n{text}\n")
+    report.write_atomic(os.path.join(out, "campaign.json"), json.dumps(
+        {"scenario": sc.name, "seed": args.seed, "samples": args.samples, "variants": rows}, indent=1))
+    report.write_atomic(os.path.join(out, "campaign.md"),
+                        f"# Campaign: {sc.name}, {args.samples} variants, seed {args.seed}\n\n{text}\n")
     sys.stdout.write(f"\nlegstiff campaign: {sc.name}, {args.samples} variants (seed {args.seed})\n\n{text}\n")
     bad = sum(r["class"] in ("failed_closed_loop", "error") for r in rows)
     return 0 if bad == 0 else 1
@@ -144,6 +144,15 @@ def main(argv=None):
     if args.command is None:
         p.print_help()
         return 2
+    try:
+        return _dispatch(args)
+    except KeyboardInterrupt:
+        # Outputs are written whole or not at all (write_atomic): what was written so far stays readable.
+        sys.stderr.write("legstiff: interrupted\n")
+        return 130
+
+
+def _dispatch(args):
     if args.command == "campaign":
         return run_campaign(args)
     try:

@@ -288,7 +288,10 @@ def _metrics(sc: Scenario, log, target) -> dict:
         "max_abs_friction_ratio": {f: float(log.max_friction_ratio_step[:, i].max()) for i, f in enumerate(feet)},
         "min_normal_force_at_samples_N": {f: float(log.normal_force[:, i].min()) for i, f in enumerate(feet)},
         "max_abs_torque_Nm": float(np.abs(log.tau).max()),
-        "max_torque_limit_ratio": float((np.abs(log.tau) / sc.torque_limit).max()),
+        # |tau| over its limit: 0 where the torque is 0, inf where a torque passes a zero limit.
+        "max_torque_limit_ratio": float(np.divide(np.abs(log.tau), sc.torque_limit,
+                                                  out=np.where(np.abs(log.tau) > 0, np.inf, 0.0),
+                                                  where=sc.torque_limit > 0).max()),
         "status_counts": {status_names.get(int(c), str(c)): int(n) for c, n in zip(codes, counts)},
         "max_closure_residual_m": float(log.closure_residual.max()),
         "contact_violation_samples": int(violation),

@@ -9,6 +9,15 @@ import numpy as np
 from .pipeline import RunResult, summary
 
 
+def write_atomic(path: str, text: str) -> None:
+    """Writes text to path through a temporary file and a rename, so that an interrupted run never leaves a
+    half-written file: the old one or the new one, whole."""
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+
+
 def _plt():
     import matplotlib
 
@@ -153,8 +162,7 @@ def write_report(r: RunResult, out: str) -> dict:
     os.makedirs(out, exist_ok=True)
     figs = figures(r, out)
     s = summary(r)
-    with open(os.path.join(out, "summary.json"), "w") as fh:
-        json.dump(s, fh, indent=2)
+    write_atomic(os.path.join(out, "summary.json"), json.dumps(s, indent=2))
     mc, mb = r.metrics["controller"], r.metrics["baseline"]
     lines = [f"# legstiff: {r.scenario.name}", "",
              f"Result: **{'PASS' if r.passed else 'FAIL'}** ({sum(c.passed for c in r.claims)}/{len(r.claims)} claims)",
@@ -188,6 +196,5 @@ def write_report(r: RunResult, out: str) -> dict:
               f"{r.scenario.rate:g} Hz, wall {s['timing']['simulation_wall_s'] * 1e3:.1f} ms.",
               "", "## Figures", ""]
     lines += [f"![{f}]({f})" for f in figs]
-    with open(os.path.join(out, "report.md"), "w") as fh:
-        fh.write("\n".join(lines) + "\n")
+    write_atomic(os.path.join(out, "report.md"), "\n".join(lines) + "\n")
     return s

@@ -173,3 +173,27 @@ def test_arm_assembly_errors_name_the_problem():
         robots.attach(base, arm, "torso", prefix="arm_")
     xml = robots.attach(base, arm, "base", (0.1, 0, 0.2), prefix="arm_")
     assert 'name="arm_mount"' in xml and '<child link="arm_base"' in xml
+
+
+def test_ctrl_c_exits_130_and_keeps_outputs_whole(tmp_path, monkeypatch):
+    from legstiff import pipeline, report
+    out = tmp_path / "run"
+    out.mkdir()
+    report.write_atomic(str(out / "summary.json"), '{"earlier": true}')
+    assert [p.name for p in out.iterdir()] == ["summary.json"]  # no temporary file left behind
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pipeline, "run", interrupted)
+    assert cli.main(["reproduce", "--out", str(out), "--quiet"]) == 130
+    assert json.load(open(out / "summary.json")) == {"earlier": True}
+
+
+def test_rejected_inside_the_pipeline_exits_2_with_one_line(tmp_path, capsys):
+    text = open(os.path.join(EXAMPLES, "paper.toml")).read().replace("duration = 0.6", "duration = 0.05")
+    path = tmp_path / "squeezed.toml"
+    path.write_text(text)
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("legstiff: rejected before running (path_check)")
