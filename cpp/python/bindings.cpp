@@ -253,6 +253,6 @@ void bind_all(py::module_& m) {
   m.def("gravity_torques", &gravity_torques, py::arg("model"), py::arg("data"), py::arg("q"),
         py::return_value_policy::copy);
   m.def("paper_quadruped", []() { return paper_quadruped(); },
-        "The paper's planar quadruped with a 2-link arm (MODEL.md); frames E, F, D.");
-  m.def("paper_quadruped_q0", []() { return paper_quadruped_q0(); }, "MODEL.md's corrected q0, (9,)");
+        "The paper's planar quadruped with a 2-link arm (docs/paper_example.md); frames E, F, D.");
+  m.def("paper_quadruped_q0", []() { return paper_quadruped_q0(); }, "docs/paper_example.md's corrected q0, (9,)");
 }

@@ -66,7 +66,7 @@ void compute_constraint_terms(const Model& model, Data& data, const Stance& stan
     cd.r_D = data.oMf[plane->frame()].p;
     cd.penetration = plane->penetration(cd.r_D);
     cd.plane_force = plane->force(cd.r_D);
-    // Eq. (12) as corrected in MODEL.md: h_k = h + k s J_D^T n inside the environment.
+    // Eq. (12) as corrected in docs/paper_example.md: h_k = h + k s J_D^T n inside the environment.
     if (cd.penetration < 0.0) cd.h_k.noalias() += (plane->stiffness() * cd.penetration) * (cd.J_D.transpose() * plane->normal());
   }
 }

@@ -11,7 +11,7 @@ from . import _core, pipeline, report, scenario
 
 EPILOG = """
 commands:
-  reproduce   the paper's planar example (MODEL.md): plan q_f with (27), quartic trajectories over 0.6 s,
+  reproduce   the paper's planar example (docs/paper_example.md): plan q_f with (27), quartic trajectories over 0.6 s,
               2 s of RK4 simulation with the QP controller (26) at 200 Hz, then again with the baseline (24).
   run FILE    the same pipeline for the robot, stance, plane and task described in a TOML scenario file
               (see examples/paper.toml, examples/b1_z1_wall.toml and examples/anymal_ur5_wall.toml).
@@ -125,7 +125,7 @@ def main(argv=None):
     p.add_argument("--version", action="version", version=f"legstiff {_core.__version__}")
     sub = p.add_subparsers(dest="command", metavar="{reproduce,run,campaign}")
     rp = sub.add_parser("reproduce", help="reproduce the paper's planar example, figures 5-11",
-                        description="Reproduce the paper's planar example exactly as MODEL.md specifies it.")
+                        description="Reproduce the paper's planar example exactly as docs/paper_example.md specifies it.")
     rp.add_argument("--out", default="legstiff-out", help="output folder (default: %(default)s)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar and no summary screen")
     rr = sub.add_parser("run", help="run the pipeline on a scenario TOML file",

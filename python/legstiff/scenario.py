@@ -334,5 +334,5 @@ def load(path: str) -> Scenario:
 
 
 def paper() -> Scenario:
-    """The paper's planar example exactly as MODEL.md specifies it (the scenario `reproduce` runs)."""
+    """The paper's planar example exactly as docs/paper_example.md specifies it (the scenario `reproduce` runs)."""
     return load(os.path.join(os.path.dirname(__file__), "scenarios", "paper.toml"))

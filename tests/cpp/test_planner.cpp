@@ -14,7 +14,7 @@ struct PaperProblem : legstiff_test::PaperScene {
   PlannerTarget target;
   PlannerSettings settings;
   PaperProblem() {
-    // MODEL.md: 5 cm up the plane along t = (-0.5, 0.866), 0.01 m into it.
+    // docs/paper_example.md: 5 cm up the plane along t = (-0.5, 0.866), 0.01 m into it.
     target.position = plane.point() + 0.05 * Vector3(-0.5, std::sqrt(3.0) / 2, 0.0) - 0.01 * plane.normal();
     settings.stability_margin = 2 * 0.2 / 3;
   }

@@ -17,7 +17,7 @@ def b1_z1_urdf():
 
 
 def pinocchio_paper_quadruped():
-    """The paper's planar robot (MODEL.md) built independently in Pinocchio, PX-PY-RZ base."""
+    """The paper's planar robot (docs/paper_example.md) built independently in Pinocchio, PX-PY-RZ base."""
     import pinocchio as pin
 
     m = pin.Model()

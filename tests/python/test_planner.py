@@ -58,7 +58,7 @@ def test_paper_final_configuration(paper_results):
         assert np.abs(r.tau).max() <= 10.0 + 1e-9
         assert (r.normal_force >= 10.0 - 1e-8).all()
         assert (np.abs(r.tangential_force) <= 0.2 * r.normal_force + 1e-8).all()
-        # Legs almost straight: the body rises to about 0.40 m (MODEL.md).
+        # Legs almost straight: the body rises to about 0.40 m (docs/paper_example.md).
         assert 0.38 < r.q[1] < 0.41
         assert len(r.cost_history) >= 2 and r.cost_history[-1] == pytest.approx(r.cost, rel=1e-6)
     costs = [r.cost for r in paper_results.values()]

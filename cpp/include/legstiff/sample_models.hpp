@@ -5,7 +5,7 @@
 
 namespace legstiff {
 
-// Geometry of the paper's example (MODEL.md): link length and masses.
+// Geometry of the paper's example (docs/paper_example.md): link length and masses.
 struct PaperQuadrupedParameters {
   double link_length = 0.2;    // l: every leg and arm link (m); the body is 2 l long
   double body_mass = 2.0;      // uniform slender bar (kg)
@@ -17,7 +17,7 @@ struct PaperQuadrupedParameters {
 // Frames "E" (front foot), "F" (rear foot) and "D" (arm tip); gravity -9.81 m/s^2 along y.
 Model paper_quadruped(const PaperQuadrupedParameters& params = PaperQuadrupedParameters());
 
-// The corrected initial configuration of MODEL.md.
+// The corrected initial configuration of docs/paper_example.md.
 VectorX paper_quadruped_q0(const PaperQuadrupedParameters& params = PaperQuadrupedParameters());
 
 }  // namespace legstiff
