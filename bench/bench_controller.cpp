@@ -38,18 +38,7 @@ Robot paper() {
 
 Robot b1() {
   Model m = model_from_urdf(LEGSTIFF_B1_Z1_URDF, FloatingBase::Spatial);
-  VectorX q = m.neutral();
-  q[2] = 0.5;
-  const auto names = m.joint_names();
-  auto set = [&](const std::string& j, double x) {
-    q[7 + std::find(names.begin(), names.end(), j) - names.begin() - 1] = x;
-  };
-  for (const char* leg : {"FR", "FL", "RR", "RL"}) {
-    set(std::string(leg) + "_thigh_joint", 0.8);
-    set(std::string(leg) + "_calf_joint", -1.5);
-  }
-  set("joint2", 1.2);
-  set("joint3", -1.0);
+  const VectorX q = b1_z1_standing_configuration(m);
   return {m, q, {"FR_foot", "FL_foot", "RR_foot", "RL_foot"}, "gripperMover", Vector3(-1.0, 0.2, 0.1).normalized()};
 }
 

@@ -23,6 +23,7 @@
 #include <tsid/trajectories/trajectory-base.hpp>
 
 #include "legstiff/controller.hpp"
+#include "legstiff/sample_models.hpp"
 #include "legstiff/urdf.hpp"
 #include "pinocchio_set.hpp"
 
@@ -45,21 +46,6 @@ void time_batch(int n, std::vector<double>& us, F&& f) {
   }
 }
 
-Eigen::VectorXd b1_stand(const legstiff::Model& m) {
-  Eigen::VectorXd q = m.neutral();
-  q[2] = 0.5;
-  const auto names = m.joint_names();
-  auto set = [&](const std::string& j, double x) {
-    q[7 + std::find(names.begin(), names.end(), j) - names.begin() - 1] = x;
-  };
-  for (const char* leg : {"FR", "FL", "RR", "RL"}) {
-    set(std::string(leg) + "_thigh_joint", 0.8);
-    set(std::string(leg) + "_calf_joint", -1.5);
-  }
-  set("joint2", 1.2);
-  set("joint3", -1.0);
-  return q;
-}
 
 }  // namespace
 
@@ -72,7 +58,7 @@ int main(int argc, char** argv) {
   // legstiff, the same scene as bench_controller's B1+Z1 OPTIMAL case.
   using namespace legstiff;
   const Model model = model_from_urdf(urdf, FloatingBase::Spatial);
-  const VectorX q0 = b1_stand(model);
+  const VectorX q0 = b1_z1_standing_configuration(model);
   const Stance stance = Stance::at_configuration(model, q0, {kFeet[0], kFeet[1], kFeet[2], kFeet[3]});
   Data d(model);
   forward_kinematics(model, d, q0);

@@ -4,6 +4,19 @@
 
 namespace legstiff {
 
+namespace {
+
+// x <- (I - tau v v^T) x over len entries, v = [1; v[1..len)].
+inline void reflect(const double* v, Eigen::Index len, double tau, double* x) noexcept {
+  double s = x[0];
+  for (Eigen::Index i = 1; i < len; ++i) s += v[i] * x[i];
+  s *= tau;
+  x[0] -= s;
+  for (Eigen::Index i = 1; i < len; ++i) x[i] -= s * v[i];
+}
+
+}  // namespace
+
 void householder_qr_in_place(MatrixX& a, VectorX& coeffs) noexcept {
   const Eigen::Index rows = a.rows(), cols = a.cols();
   for (Eigen::Index k = 0; k < cols; ++k) {
@@ -26,14 +39,7 @@ void householder_qr_in_place(MatrixX& a, VectorX& coeffs) noexcept {
     v[0] = beta;
     coeffs[k] = tau;
     if (tau == 0.0) continue;
-    for (Eigen::Index j = k + 1; j < cols; ++j) {
-      double* x = a.col(j).data() + k;
-      double s = x[0];
-      for (Eigen::Index i = 1; i < len; ++i) s += v[i] * x[i];
-      s *= tau;
-      x[0] -= s;
-      for (Eigen::Index i = 1; i < len; ++i) x[i] -= s * v[i];
-    }
+    for (Eigen::Index j = k + 1; j < cols; ++j) reflect(v, len, tau, a.col(j).data() + k);
   }
 }
 
@@ -44,14 +50,7 @@ void apply_householder_q(const MatrixX& qr, const VectorX& coeffs, MatrixX& x) n
     if (tau == 0.0) continue;
     const double* v = qr.col(k).data() + k;
     const Eigen::Index len = rows - k;
-    for (Eigen::Index j = 0; j < x.cols(); ++j) {
-      double* y = x.col(j).data() + k;
-      double s = y[0];
-      for (Eigen::Index i = 1; i < len; ++i) s += v[i] * y[i];
-      s *= tau;
-      y[0] -= s;
-      for (Eigen::Index i = 1; i < len; ++i) y[i] -= s * v[i];
-    }
+    for (Eigen::Index j = 0; j < x.cols(); ++j) reflect(v, len, tau, x.col(j).data() + k);
   }
 }
 

@@ -1,6 +1,10 @@
 #include "legstiff/sample_models.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <string>
+
+#include "legstiff/error.hpp"
 
 namespace legstiff {
 
@@ -41,6 +45,25 @@ VectorX paper_quadruped_q0(const PaperQuadrupedParameters& p) {
   VectorX q(9);
   q << 0.0, 2.0 * p.link_length * std::cos(pi / 4.0), 0.0, 7.0 * pi / 4.0, -pi / 2.0, 5.0 * pi / 4.0, pi / 2.0, 2.09,
       4.71;
+  return q;
+}
+
+VectorX b1_z1_standing_configuration(const Model& m) {
+  VectorX q = m.neutral();
+  q[2] = 0.5;
+  const auto names = m.joint_names();
+  auto set = [&](const std::string& j, double x) {
+    const auto it = std::find(names.begin(), names.end(), j);
+    if (it == names.end() || m.floating_base() != FloatingBase::Spatial)
+      throw Error("b1_z1_standing_configuration: model '" + m.name() + "' has no joint '" + j + "'");
+    q[7 + (it - names.begin()) - 1] = x;
+  };
+  for (const char* leg : {"FR", "FL", "RR", "RL"}) {
+    set(std::string(leg) + "_thigh_joint", 0.8);
+    set(std::string(leg) + "_calf_joint", -1.5);
+  }
+  set("joint2", 1.2);
+  set("joint3", -1.0);
   return q;
 }
 

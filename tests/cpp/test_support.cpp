@@ -98,20 +98,6 @@ LargeRobot large_legged_manipulator(int arm_joints) {
 
 namespace legstiff_test {
 
-VectorX b1_stand_q(const Model& b1) {
-  VectorX q = b1.neutral();
-  q[2] = 0.5;
-  const auto names = b1.joint_names();
-  auto set = [&](const std::string& j, double x) {
-    q[7 + std::find(names.begin(), names.end(), j) - names.begin() - 1] = x;
-  };
-  for (const char* leg : {"FR", "FL", "RR", "RL"}) {
-    set(std::string(leg) + "_thigh_joint", 0.8);
-    set(std::string(leg) + "_calf_joint", -1.5);
-  }
-  set("joint2", 1.2);
-  set("joint3", -1.0);
-  return q;
-}
+VectorX b1_stand_q(const Model& b1) { return legstiff::b1_z1_standing_configuration(b1); }
 
 }  // namespace legstiff_test

@@ -20,4 +20,8 @@ Model paper_quadruped(const PaperQuadrupedParameters& params = PaperQuadrupedPar
 // The corrected initial configuration of docs/paper_example.md.
 VectorX paper_quadruped_q0(const PaperQuadrupedParameters& params = PaperQuadrupedParameters());
 
+// Unitree B1+Z1 (example-robot-data's b1-z1.urdf) standing on bent legs, base at 0.5 m, the arm raised: the pose
+// of its tests, benchmarks and example. Throws Error when the model lacks one of those joints.
+VectorX b1_z1_standing_configuration(const Model& b1_z1);
+
 }  // namespace legstiff
