@@ -174,6 +174,13 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
   rhs_o_.noalias() -= cd_.A.rightCols(na) * u.tail(na);
   AoTAo_.noalias() = A_o_.transpose() * A_o_;
   AoTAo_llt_.compute(AoTAo_);
+  // Too few contacts to fix the base (one or two point feet, one planar foot): A_o is rank-deficient and the
+  // passive accelerations are not determined. NaN marks it, and update() reports FAILED with the safe output.
+  const auto L = AoTAo_llt_.matrixLLT().diagonal();
+  if (AoTAo_llt_.info() != Eigen::Success || !(L.minCoeff() > 1e-6 * std::max(1.0, L.maxCoeff()))) {
+    u.head(np).setConstant(std::numeric_limits<double>::quiet_NaN());
+    return;
+  }
   u_o_.noalias() = A_o_.transpose() * rhs_o_;
   AoTAo_llt_.solveInPlace(u_o_);
   u.head(np) = u_o_;

@@ -62,3 +62,19 @@ def test_same_description_loaded_twice_is_the_same_model(b1_z1_path):
     stance = legstiff.Stance.at_configuration(a, q0, ["FR_foot", "FL_foot", "RR_foot", "RL_foot"])
     ctrl = legstiff.Controller(b, stance)  # built on a, used with b: the same robot, accepted
     assert ctrl.model().name == b.name and ctrl.stance().size == 4
+
+
+def test_too_few_feet_to_fix_the_base_is_failed_not_optimal(scenes):
+    """One point foot leaves the passive accelerations undetermined (A_o rank-deficient): FAILED, with the safe
+    output, where it used to solve OPTIMAL on garbage."""
+    paper, b1 = scenes
+    for sc, feet in ((paper, ["E"]), (b1, ["FR_foot"]), (b1, ["FR_foot", "RL_foot"])):
+        m = sc.model
+        stance = legstiff.Stance.at_configuration(m, sc.q0, feet)
+        out = legstiff.Controller(m, stance).solve(sc.q0, np.zeros(m.nv), sc.q0, np.zeros(m.nv), np.zeros(m.nv))
+        assert out.status == legstiff.Status.FAILED, (m.name, feet)
+        assert np.isfinite(out.tau).all()
+    # Three B1 feet fix the base: solved.
+    stance = legstiff.Stance.at_configuration(b1.model, b1.q0, ["FR_foot", "FL_foot", "RL_foot"])
+    z = np.zeros(b1.model.nv)
+    assert legstiff.Controller(b1.model, stance).solve(b1.q0, z, b1.q0, z, z).status != legstiff.Status.FAILED
