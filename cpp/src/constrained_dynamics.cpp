@@ -29,7 +29,10 @@ ContactData::ContactData(const Model& model, const Stance& stance)
       N(VectorX::Zero(stance.size())),
       f(VectorX::Zero((stance.dim() - 1) * stance.size())),
       rhs(VectorX::Zero(stance.rows())),
-      rhs_v(VectorX::Zero(model.nv())) {}
+      rhs_v(VectorX::Zero(model.nv())) {
+  // Sized by a factorisation: LLT(size) leaves its info unset, which a copy would read.
+  AMinvAt_llt.compute(MatrixX::Identity(stance.rows(), stance.rows()));
+}
 
 namespace {
 

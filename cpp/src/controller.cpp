@@ -142,7 +142,7 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   const int np = model_.root_nv();
   A_o_.setZero(m_, np);
   AoTAo_.setZero(np, np);
-  AoTAo_llt_ = Eigen::LLT<MatrixX>(np);
+  AoTAo_llt_.compute(MatrixX::Identity(np, np));  // sizes it; LLT(size) would leave its info unset
   rhs_o_.setZero(m_);
   u_o_.setZero(np);
   At_.setZero(nv, m_);
@@ -153,7 +153,7 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   rhs_.setZero(dof_);
   const int bb = std::min(dof_, na);
   BBt_.setZero(bb, bb);
-  BBt_llt_ = Eigen::LLT<MatrixX>(bb);
+  BBt_llt_.compute(MatrixX::Identity(bb, bb));
   y_.setZero(std::max(dof_, na));
 }
 

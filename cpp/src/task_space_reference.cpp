@@ -58,7 +58,7 @@ TaskSpaceReference::TaskSpaceReference(const Model& model, const Stance& stance,
   c_.setZero(m);
   dJv_.setZero(m);
   JJt_.setZero(m, m);
-  JJt_llt_ = Eigen::LLT<MatrixX>(m);
+  JJt_llt_.compute(MatrixX::Identity(m, m));  // sizes it; LLT(size) would leave its info unset
   y_.setZero(m);
   step_.setZero(nv);
   dq_.setZero(nv);
