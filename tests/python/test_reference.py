@@ -142,3 +142,22 @@ def test_controller_recovers_from_a_push(b1_runs, b1_wall):
     r_D = m.frame_position(sim.q, sc.end_effector)
     assert np.linalg.norm(r_D - ts.target) < 1e-3
     assert abs(ts.plane.force(r_D) - sc.press_force) < 0.02 * sc.press_force
+
+
+def test_final_posture_stays_within_reach_of_q0():
+    """ANYmal C's URDF lets its knees turn +-3 pi. Without joint_travel the planner's cheapest posture for campaign
+    variant 39 flipped the legs by 4-5 rad, and its reference ran at 3 rad/s: 28 of 100 variants then failed in
+    closed loop. With the default travel of 1.5 rad every actuated joint stays within reach."""
+    from legstiff import campaign
+    sc = scenario.load(os.path.join(EXAMPLES, "anymal_ur5_wall.toml"))
+    v, _ = campaign.variant(sc, 0, 39)
+    stance, plane, _, target = v.build()
+    act = slice(v.model.nq - v.model.na, v.model.nq)
+
+    def travel(joint_travel):
+        v.joint_travel = joint_travel
+        minima, _ = pipeline.local_minima(v, stance, plane, target)
+        return max(np.abs(c["result"].q[act] - v.q0[act]).max() for c in minima[:1])
+
+    assert travel(1.5) <= 1.5 + 1e-9
+    assert travel("none") > 3.0
