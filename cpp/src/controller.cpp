@@ -63,6 +63,8 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   zeta_ = per_item(settings.friction_ratio_foot, settings.friction_ratio, s,
                    settings.friction_ratio_foot.size() ? "friction_ratio_foot" : "friction_ratio", false);
   weight_ = per_item(settings.torque_weight, 1.0, na, "torque_weight", false);
+  weight_inv_ = weight_.cwiseInverse();
+  ones_na_.setOnes(na);
   if (!(settings.bound_margin >= 0.0 && settings.bound_margin < 1.0))
     throw Error("bound_margin must be in [0, 1), got " + std::to_string(settings.bound_margin));
   n_min_qp_ = (1.0 + settings.bound_margin) * n_min_;
@@ -89,12 +91,12 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   n_friction_ = per * s;
   friction_G_.setZero(n_friction_, d);
   friction_G_exact_.setZero(n_friction_, d);
-  for (int i = 0; i < s; ++i)
+  for (int i = 0; i < s; ++i) {
     friction_cone_rows(stance_.feet()[i], d, zeta_qp_[i], settings.friction_facets,
                        friction_G_.middleRows(per * i, per));
-  for (int i = 0; i < s; ++i)
     friction_cone_rows(stance_.feet()[i], d, zeta_[i], settings.friction_facets,
                        friction_G_exact_.middleRows(per * i, per));
+  }
   for (int j = 0; j < na; ++j) {
     if (std::isfinite(tau_min_[j])) torque_row_index_.push_back(j), torque_row_sign_.push_back(1.0);
     if (std::isfinite(tau_max_[j])) torque_row_index_.push_back(j), torque_row_sign_.push_back(-1.0);
@@ -202,16 +204,18 @@ bool Controller::stage_projection(const VectorX& u) noexcept {
   return Bhat_.allFinite() && rhs_.allFinite();
 }
 
-bool Controller::solve_min_norm(const MatrixX& Bhat, const VectorX& rhs, VectorX& tau) noexcept {
+bool Controller::solve_min_norm(const MatrixX& Bhat, const VectorX& rhs, const VectorX& w_inv,
+                                VectorX& tau) noexcept {
   const int na = model_.na();
   if (dof_ <= na) {
-    // tau = B^T (B B^T)^-1 rhs: the minimum-norm solution of B tau = rhs.
-    BBt_.noalias() = Bhat * Bhat.transpose();
+    // tau = W^-1 B^T (B W^-1 B^T)^-1 rhs: the solution of B tau = rhs of least tau^T W tau.
+    BWinv_ = Bhat * w_inv.asDiagonal();
+    BBt_.noalias() = BWinv_ * Bhat.transpose();
     BBt_llt_.compute(BBt_);
     if (BBt_llt_.info() != Eigen::Success) return false;
     y_.head(dof_) = rhs;
     BBt_llt_.solveInPlace(y_.head(dof_));
-    tau.noalias() = Bhat.transpose() * y_.head(dof_);
+    tau.noalias() = BWinv_.transpose() * y_.head(dof_);
   } else {
     // More equations than actuators: least squares.
     BBt_.noalias() = Bhat.transpose() * Bhat;
@@ -265,12 +269,11 @@ bool Controller::reduce_equality() noexcept {
   Bt_ = Bhat_.transpose();
   householder_qr_in_place(Bt_, bqr_coeffs_);
   if (!householder_full_rank(Bt_, dof_, 1e-10)) return false;  // B^ lost rank: go to the relaxed problem
-  const auto& R = Bt_;
   // Q is formed once as a matrix, so that tau_p and Z are two products.
   Q_.setIdentity();
   apply_householder_q(Bt_, bqr_coeffs_, Q_);
   y_.head(dof_) = rhs_;
-  R.topLeftCorner(dof_, dof_).triangularView<Eigen::Upper>().transpose().solveInPlace(y_.head(dof_));
+  Bt_.topLeftCorner(dof_, dof_).triangularView<Eigen::Upper>().transpose().solveInPlace(y_.head(dof_));
   tau_p_.noalias() = Q_.leftCols(dof_) * y_.head(dof_);
   Z_ = Q_.rightCols(nz_);
   WZ_ = weight_.asDiagonal() * Z_;
@@ -294,7 +297,7 @@ void Controller::safe_output(ControllerOutput& out, bool state_valid) noexcept {
   if (state_valid && settings_.fallback == Fallback::StaticHold && C_.allFinite()) {
     // Static hold: B^ tau = C^T h_k, clipped to the limits.
     rhs_.noalias() = C_.transpose() * cd_.h_k;
-    if (!solve_min_norm(Bhat_, rhs_, out.tau)) out.tau.setZero();
+    if (!solve_min_norm(Bhat_, rhs_, ones_na_, out.tau)) out.tau.setZero();
     out.tau = out.tau.cwiseMax(tau_min_).cwiseMin(tau_max_);
     if (!out.tau.allFinite()) out.tau.setZero();
   }
@@ -309,14 +312,7 @@ void Controller::safe_output(ControllerOutput& out, bool state_valid) noexcept {
 bool Controller::interior_solution() noexcept {
   // tau = W^-1 B^T (B W^-1 B^T)^-1 rhs minimises tau^T W tau on B^ tau = rhs. If no inequality binds there,
   // it is the solution of (26) (strictly convex, every multiplier zero).
-  if (dof_ > model_.na()) return false;
-  BWinv_ = Bhat_ * weight_.cwiseInverse().asDiagonal();
-  BBt_.noalias() = BWinv_ * Bhat_.transpose();
-  BBt_llt_.compute(BBt_);
-  if (BBt_llt_.info() != Eigen::Success) return false;
-  y_.head(dof_) = rhs_;
-  BBt_llt_.solveInPlace(y_.head(dof_));
-  x_.noalias() = BWinv_.transpose() * y_.head(dof_);
+  if (dof_ > model_.na() || !solve_min_norm(Bhat_, rhs_, weight_inv_, x_)) return false;
   ineq_ = qp_.ci0;
   ineq_.noalias() += qp_.CI * x_;
   return x_.allFinite() && (ineq_.array() >= 0.0).all();
@@ -359,7 +355,7 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
   ControllerDiagnostics& dg = out.diagnostics;
   last_relaxed_ = false;
   if (settings_.mode == ControllerMode::Baseline) {
-    if (!solve_min_norm(Bhat_, rhs_, out.tau)) return Status::Failed;
+    if (!solve_min_norm(Bhat_, rhs_, ones_na_, out.tau)) return Status::Failed;
     predict_forces(out.tau, out);
     return Status::Baseline;
   }

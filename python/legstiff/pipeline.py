@@ -188,9 +188,9 @@ def local_minima(sc: Scenario, stance, plane, target):
 
 def _timed_reference(sc: Scenario, stance, plane, q_f, target):
     """The reference to q_f with its duration (chosen when 'auto'), after the path check; raises Rejected."""
-    duration_search = None
+    duration_search = traj = None
     if sc.trajectory_duration == "auto":
-        T, duration_search = choose_duration(sc, stance, plane, q_f, target)
+        T, duration_search, traj = choose_duration(sc, stance, plane, q_f, target)
         if T is None:
             raise Rejected("path_check", f"no feasible timing: (26) stays infeasible along the path up to "
                            f"{AUTO_DURATION_RANGE[1]:g} s; lower task.press_force or relax the limits",
@@ -198,7 +198,8 @@ def _timed_reference(sc: Scenario, stance, plane, q_f, target):
         sc = copy.copy(sc)
         sc.trajectory_duration = T
         sc.sim_duration = max(sc.sim_duration, T + AUTO_SETTLE)
-    traj = make_reference(sc, stance, plane, q_f, target)
+    if traj is None:
+        traj = make_reference(sc, stance, plane, q_f, target)
     # Before running: is (26) feasible all along the path, at the reference's states?
     checker = _core.Controller(sc.model, stance, plane, controller_settings(sc, _core.ControllerMode.Qp))
     path = _core.check_path(checker, traj, 0.0, sc.trajectory_duration, PATH_SAMPLES)
@@ -217,7 +218,7 @@ def velocity_excess(sc: Scenario, ref, T: float) -> str:
     """The first actuated joint whose reference speed passes its URDF velocity limit, as a message, or ''."""
     m = sc.model
     lim = np.array(m.velocity_limit)[m.nv - m.na:]
-    names = m.joint_names()[1:] if m.nv > m.na else m.joint_names()
+    names = m.actuated_joint_names()
     for t in np.linspace(0.0, T, PATH_SAMPLES):
         v = np.abs(ref.sample(float(t))[1][m.nv - m.na:])
         over = np.nonzero(v > lim)[0]
@@ -230,17 +231,17 @@ def velocity_excess(sc: Scenario, ref, T: float) -> str:
 def choose_duration(sc: Scenario, stance, plane, q_f, target):
     """The shortest duration of the same path (uniform time scaling) for which (26) is feasible at every checked
     state with margins on N_L, zeta and the torque limits; None when none up to the range's end is. Returns
-    (duration, [(duration, feasible), ...] tried)."""
+    (duration, [(duration, feasible), ...] tried, the reference at that duration or None)."""
     s = controller_settings(sc, _core.ControllerMode.Qp)
     s.bound_margin = AUTO_BOUND_MARGIN
     s.tau_min, s.tau_max = (1 - AUTO_TORQUE_MARGIN) * s.tau_min, (1 - AUTO_TORQUE_MARGIN) * s.tau_max
     checker = _core.Controller(sc.model, stance, plane, s)
-    tried = []
+    tried, refs = [], {}
 
     def feasible(T):
         trial = copy.copy(sc)
         trial.trajectory_duration = T
-        ref = make_reference(trial, stance, plane, q_f, target)
+        ref = refs[T] = make_reference(trial, stance, plane, q_f, target)
         ok = _core.check_path(checker, ref, 0.0, T, PATH_SAMPLES).feasible and not velocity_excess(sc, ref, T)
         tried.append((float(T), bool(ok)))
         return ok
@@ -249,12 +250,13 @@ def choose_duration(sc: Scenario, stance, plane, q_f, target):
     while not feasible(hi):
         lo, hi = hi, hi * 1.5
         if hi > AUTO_DURATION_RANGE[1]:
-            return None, tried
+            return None, tried, None
     while lo is not None and hi - lo > AUTO_DURATION_RESOLUTION * hi:
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if feasible(mid) else (mid, hi)
     slack = AUTO_DURATION_SLACK * hi
-    return (slack if feasible(slack) else hi), tried
+    T = slack if feasible(slack) else hi
+    return T, tried, refs[T]
 
 
 def reference_metrics(sc: Scenario, stance, ref, times) -> dict:

@@ -143,7 +143,8 @@ class Controller : public TorqueController {
   // The contact rows of (26); with_margins: N_L and zeta with bound_margin.
   void fill_inequalities(DenseQP& qp, bool with_margins = true) const noexcept;
   Status solve_relaxed_once(ControllerOutput& out) noexcept;
-  bool solve_min_norm(const MatrixX& Bhat, const VectorX& rhs, VectorX& tau) noexcept;
+  // B tau = rhs with least tau^T W tau, W = diag(1 / w_inv); least squares when B has more rows than columns.
+  bool solve_min_norm(const MatrixX& Bhat, const VectorX& rhs, const VectorX& w_inv, VectorX& tau) noexcept;
   void safe_output(ControllerOutput& out, bool state_valid) noexcept;
   void predict_forces(const VectorX& tau, ControllerOutput& out) const noexcept;
   int families_of_active(const DenseQPSolver& s, int n_eq, int* binding) const noexcept;
@@ -161,6 +162,7 @@ class Controller : public TorqueController {
   Data data_;
   ContactData cd_;
   VectorX kp_, kd_, n_min_, zeta_, n_min_qp_, zeta_qp_, tau_min_, tau_max_, weight_;
+  VectorX weight_inv_, ones_na_;  // W^-1 of the effort cost, and the identity's diagonal for (24) and the hold
   int m_ = 0, dof_ = 0, n_normal_ = 0, n_friction_ = 0, n_torque_ = 0;
   MatrixX friction_G_;        // friction rows acting on each foot's reaction, stacked per foot (zeta with margin)
   MatrixX friction_G_exact_;  // the same rows at zeta itself
@@ -180,7 +182,7 @@ class Controller : public TorqueController {
   Eigen::LLT<MatrixX> BBt_llt_;
   VectorX y_;
   DenseQP qp_, qp_relaxed_, qp_reduced_;
-  MatrixX BWinv_;  // B^ W^-1 (nv-m x na), for the weighted minimum-norm solution
+  MatrixX BWinv_;  // B^ W^-1 (nv-m x na), in the minimum-norm solution
   VectorX ineq_;   // CI tau + ci0 of the interior candidate
   int nz_ = 0;  // na - (nv - m): directions of tau left free by B^ tau = rhs
   MatrixX Bt_, Q_, Z_, WZ_;  // Bt_: B^T factorised in place
