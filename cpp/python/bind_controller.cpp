@@ -1,4 +1,5 @@
 // Bindings of the trajectories, the QP interface and the per-loop controller.
+#include <optional>
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -114,6 +115,17 @@ void bind_controller(py::module_& m) {
       .def_readwrite("friction_ratio", &ControllerSettings::friction_ratio, "zeta")
       .def_readwrite("friction_ratio_foot", &ControllerSettings::friction_ratio_foot, "(s,) per foot, or empty")
       .def_readwrite("friction_facets", &ControllerSettings::friction_facets, "3-D inscribed pyramid facets")
+      .def_readwrite("closure_kp", &ControllerSettings::closure_kp,
+                     "stage-1 feedback on foot drift, A u = -dA v - closure_kd A v - closure_kp c (1/s^2)")
+      .def_readwrite("closure_kd", &ControllerSettings::closure_kd, "its velocity gain (1/s)")
+      .def_readwrite("ee_position_gain", &ControllerSettings::ee_position_gain,
+                     "1/s: integral re-targeting toward r_D(q_des) once the reference is at rest; 0 is off")
+      .def_readwrite("ee_force_gain", &ControllerSettings::ee_force_gain,
+                     "1/s: integral loop on the measured plane force (ControllerInput.plane_force); 0 is off")
+      .def_readwrite("ee_max_offset", &ControllerSettings::ee_max_offset, "m: bound on the loops' offset")
+      .def_readwrite("control_period", &ControllerSettings::control_period, "s: the period of update()")
+      .def_readwrite("estimate_environment", &ControllerSettings::estimate_environment,
+                     "estimate k and n online from the measured force, and use the estimate")
       .def_readwrite("bound_margin", &ControllerSettings::bound_margin,
                      "relative margin inside N_L and zeta that the QP keeps, so they hold between samples")
       .def_readwrite("tau_min", &ControllerSettings::tau_min, "(na,), N m; empty: -model effort limits")
@@ -123,13 +135,33 @@ void bind_controller(py::module_& m) {
       .def_readwrite("mode", &ControllerSettings::mode)
       .def_readwrite("fallback", &ControllerSettings::fallback);
 
+  py::class_<PlaneEstimatorSettings>(m, "PlaneEstimatorSettings", "See plane_estimator.hpp.")
+      .def(py::init<>())
+      .def_readwrite("forgetting", &PlaneEstimatorSettings::forgetting, "RLS forgetting factor per sample")
+      .def_readwrite("min_force", &PlaneEstimatorSettings::min_force, "N: smaller forces are not used")
+      .def_readwrite("normal_rate", &PlaneEstimatorSettings::normal_rate, "low-pass fraction of the normal")
+      .def_readwrite("initial_covariance", &PlaneEstimatorSettings::initial_covariance, "RLS prior covariance")
+      .def_readwrite("min_samples", &PlaneEstimatorSettings::min_samples, "samples before ready");
+  py::class_<PlaneEstimator>(m, "PlaneEstimator",
+                             "Online k and n of a compliant plane: RLS on F = k (d - n^T r_D), n from the force.")
+      .def(py::init<const Vector3&, const Vector3&, double, const PlaneEstimatorSettings&>(), py::arg("point"),
+           py::arg("normal"), py::arg("stiffness"), py::arg("settings") = PlaneEstimatorSettings())
+      .def("update", &PlaneEstimator::update, py::arg("end_effector"), py::arg("force"),
+           "end_effector (3,) m and the plane's force on it (3,) N, world; True when the sample was used")
+      .def_property_readonly("ready", &PlaneEstimator::ready)
+      .def_property_readonly("samples", &PlaneEstimator::samples)
+      .def_property_readonly("normal", &PlaneEstimator::normal, "(3,)")
+      .def_property_readonly("stiffness", &PlaneEstimator::stiffness, "N/m")
+      .def_property_readonly("point", &PlaneEstimator::point, "(3,) m: a point of the plane at rest");
   py::class_<ControllerInput>(m, "ControllerInput")
       .def(py::init<const Model&>(), py::arg("model"))
       .def_readwrite("q", &ControllerInput::q, "(nq,)")
       .def_readwrite("v", &ControllerInput::v, "(nv,)")
       .def_readwrite("q_des", &ControllerInput::q_des, "(nq,)")
       .def_readwrite("v_des", &ControllerInput::v_des, "(nv,)")
-      .def_readwrite("a_des", &ControllerInput::a_des, "(nv,)");
+      .def_readwrite("a_des", &ControllerInput::a_des, "(nv,)")
+      .def_readwrite("plane_force", &ControllerInput::plane_force,
+                     "(3,) N, world: the plane's force on the end-effector; NaN without a force sensor");
   py::class_<ControllerDiagnostics>(m, "ControllerDiagnostics")
       .def_readonly("qp_iterations", &ControllerDiagnostics::qp_iterations)
       .def_readonly("active_set_size", &ControllerDiagnostics::active_set_size)
@@ -139,6 +171,9 @@ void bind_controller(py::module_& m) {
                              [](const ControllerDiagnostics& d) { return constraint_family_name(d.binding_family); })
       .def_readonly("margins_dropped", &ControllerDiagnostics::margins_dropped,
                     "RELAXED only once bound_margin was dropped")
+      .def_readonly("ee_offset", &ControllerDiagnostics::ee_offset, "(3,) m: the integral loops' target offset")
+      .def_readonly("plane_stiffness", &ControllerDiagnostics::plane_stiffness, "N/m: k of the plane model in use")
+      .def_readonly("plane_normal", &ControllerDiagnostics::plane_normal, "(3,) its normal")
       .def_property_readonly("active_families", [](const ControllerDiagnostics& d) {
         std::vector<std::string> out;
         for (int f : {kNormalForce, kFriction, kTorqueLimit})
@@ -166,15 +201,23 @@ void bind_controller(py::module_& m) {
       .def(
           "solve",
           [](Controller& c, const VectorX& q, const VectorX& v, const VectorX& q_des, const VectorX& v_des,
-             const VectorX& a_des) {
+             const VectorX& a_des, std::optional<Vector3> plane_force) {
             ControllerInput in(c.model());
             in.q = q, in.v = v, in.q_des = q_des, in.v_des = v_des, in.a_des = a_des;
+            if (plane_force) in.plane_force = *plane_force;
             ControllerOutput out(c.model(), c.stance());
             c.update(in, out);
             return out;
           },
           py::arg("q"), py::arg("v"), py::arg("q_des"), py::arg("v_des"), py::arg("a_des"),
-          "Convenience: update() on fresh Input/Output objects; returns the ControllerOutput.")
+          py::arg("plane_force") = py::none(),
+          "Convenience: update() on fresh Input/Output objects; returns the ControllerOutput. plane_force (3,) N: "
+          "the measured force of the plane on the end-effector, or None")
+      .def("reset_corrections", &Controller::reset_corrections, "clears the integral loops' end-effector offset")
+      .def_property_readonly("plane", [](const Controller& c) -> py::object {
+        if (!c.plane()) return py::none();
+        return py::cast(*c.plane());
+      }, "the plane model in use (a copy): the given one, or the online estimate")
       .def("set_reference", &Controller::set_reference, py::arg("reference"),
            "The trajectory compute() and the simulator track; safe while another thread runs the loop. "
            "Raises for a reference built on another model.")

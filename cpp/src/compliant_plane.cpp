@@ -15,4 +15,14 @@ CompliantPlane::CompliantPlane(const Model& model, const std::string& frame, con
     throw Error("plane stiffness must be finite and non-negative, got " + std::to_string(stiffness));
 }
 
+bool CompliantPlane::set_geometry(const Vector3& point, const Vector3& unit_normal, double stiffness) noexcept {
+  if (!point.allFinite() || !unit_normal.allFinite() || std::abs(unit_normal.norm() - 1.0) > 1e-9 ||
+      !(stiffness >= 0.0 && std::isfinite(stiffness)))
+    return false;
+  point_ = point;
+  normal_ = unit_normal;
+  stiffness_ = stiffness;
+  return true;
+}
+
 }  // namespace legstiff

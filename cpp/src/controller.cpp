@@ -48,6 +48,7 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
     : model_(model), stance_(stance), plane_(std::move(plane)), settings_(settings), solver_(std::move(solver)),
       data_(model_), cd_(model_, stance_), in_(model_), out_(model_, stance_) {
   if (plane_) check_same_model(model_, plane_->model_tag(), "the compliant plane");
+  goal_plane_ = plane_;
   const int na = model_.na(), nv = model_.nv(), s = stance_.size(), d = stance_.dim();
   m_ = stance_.rows();
   dof_ = nv - m_;
@@ -65,6 +66,29 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   weight_ = per_item(settings.torque_weight, 1.0, na, "torque_weight", false);
   weight_inv_ = weight_.cwiseInverse();
   ones_na_.setOnes(na);
+  if (!(settings.closure_kp >= 0.0 && std::isfinite(settings.closure_kp)) ||
+      !(settings.closure_kd >= 0.0 && std::isfinite(settings.closure_kd)))
+    throw Error("closure_kp and closure_kd must be finite and >= 0, got " + std::to_string(settings.closure_kp) +
+                " and " + std::to_string(settings.closure_kd));
+  const bool corrected = settings.ee_position_gain > 0.0 || settings.ee_force_gain > 0.0;
+  if ((corrected || settings.estimate_environment) && !plane_)
+    throw Error("the end-effector corrections and the environment estimate need a compliant plane");
+  if (plane_) {
+    EndEffectorCorrectionSettings cs;
+    cs.position_gain = settings.ee_position_gain;
+    cs.force_gain = settings.ee_force_gain;
+    cs.control_period = settings.control_period;
+    cs.max_offset = settings.ee_max_offset;
+    correction_.emplace(model_, plane_->frame(), cs);
+  }
+  if (settings.estimate_environment) {
+    if (!(plane_->stiffness() > 0.0))
+      throw Error("estimate_environment needs a prior stiffness > 0 on the plane, got " +
+                  std::to_string(plane_->stiffness()));
+    estimator_.emplace(plane_->point(), plane_->normal(), plane_->stiffness());
+  }
+  q_des_corrected_.setZero(model_.nq());
+  v_des_corrected_.setZero(model_.nv());
   if (!(settings.bound_margin >= 0.0 && settings.bound_margin < 1.0))
     throw Error("bound_margin must be in [0, 1), got " + std::to_string(settings.bound_margin));
   n_min_qp_ = (1.0 + settings.bound_margin) * n_min_;
@@ -166,23 +190,37 @@ void Controller::set_reference(std::shared_ptr<const Reference> reference) {
 
 void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX& u) noexcept {
   const int na = model_.na(), np = model_.root_nv();
+  bool passive_ok = true;
+  if (np > 0) {
+    A_o_ = cd_.A.leftCols(np);
+    AoTAo_.noalias() = A_o_.transpose() * A_o_;
+    AoTAo_llt_.compute(AoTAo_);
+    // Too few contacts to fix the base (one or two point feet, one planar foot): A_o is rank-deficient and the
+    // passive accelerations are not determined. NaN marks it, and update() reports FAILED with the safe output.
+    const auto L = AoTAo_llt_.matrixLLT().diagonal();
+    passive_ok = AoTAo_llt_.info() == Eigen::Success && L.minCoeff() > 1e-6 * std::max(1.0, L.maxCoeff());
+  }
+  const VectorX* q_des = &in.q_des;
+  const VectorX* v_des = &in.v_des;
+  if (correction_ && correction_->enabled() && passive_ok) {
+    // Only the plane's normal component of the measured force counts (a frictionless plane's is all of it).
+    const double force = in.plane_force.allFinite() ? plane_->normal().dot(in.plane_force) : in.plane_force[0];
+    correction_->apply(model_, cd_, AoTAo_llt_, *goal_plane_, plane_->normal(), in.q_des, in.v_des, in.a_des, force, q_des_corrected_,
+                       v_des_corrected_);
+    q_des = &q_des_corrected_;
+    v_des = &v_des_corrected_;
+  }
   // Eq. (23) on the actuated coordinates.
-  u.tail(na) = in.a_des.tail(na) + kd_.cwiseProduct(in.v_des.tail(na) - in.v.tail(na)) +
-               kp_.cwiseProduct(in.q_des.tail(na) - in.q.tail(na));
+  u.tail(na) = in.a_des.tail(na) + kd_.cwiseProduct(v_des->tail(na) - in.v.tail(na)) +
+               kp_.cwiseProduct(q_des->tail(na) - in.q.tail(na));
   if (np == 0) return;
-  // Passive accelerations from A u = -dA v, least squares in the passive coordinates.
-  A_o_ = cd_.A.leftCols(np);
-  rhs_o_ = -cd_.dA_v;
-  rhs_o_.noalias() -= cd_.A.rightCols(na) * u.tail(na);
-  AoTAo_.noalias() = A_o_.transpose() * A_o_;
-  AoTAo_llt_.compute(AoTAo_);
-  // Too few contacts to fix the base (one or two point feet, one planar foot): A_o is rank-deficient and the
-  // passive accelerations are not determined. NaN marks it, and update() reports FAILED with the safe output.
-  const auto L = AoTAo_llt_.matrixLLT().diagonal();
-  if (AoTAo_llt_.info() != Eigen::Success || !(L.minCoeff() > 1e-6 * std::max(1.0, L.maxCoeff()))) {
+  if (!passive_ok) {
     u.head(np).setConstant(std::numeric_limits<double>::quiet_NaN());
     return;
   }
+  // Passive accelerations from A u = -dA v, least squares in the passive coordinates.
+  rhs_o_ = -cd_.dA_v;
+  rhs_o_.noalias() -= cd_.A.rightCols(na) * u.tail(na);
   u_o_.noalias() = A_o_.transpose() * rhs_o_;
   AoTAo_llt_.solveInPlace(u_o_);
   u.head(np) = u_o_;
@@ -400,6 +438,11 @@ Status Controller::update(const ControllerInput& in, ControllerOutput& out) noex
   out.diagnostics = ControllerDiagnostics();
   auto finish = [&](Status s) {
     out.status = s;
+    if (correction_) out.diagnostics.ee_offset = correction_->offset();
+    if (plane_) {
+      out.diagnostics.plane_stiffness = plane_->stiffness();
+      out.diagnostics.plane_normal = plane_->normal();
+    }
     out.diagnostics.solve_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return s;
   };
@@ -413,7 +456,15 @@ Status Controller::update(const ControllerInput& in, ControllerOutput& out) noex
     return finish(Status::InvalidInput);
   }
   detail::compute_all_terms_unchecked(model_, data_, in.q.data(), in.v.data());
+  if (estimator_ && in.plane_force.allFinite() &&
+      estimator_->update(data_.oMf[plane_->frame()].p, in.plane_force) && estimator_->ready())
+    plane_->set_geometry(estimator_->point(), estimator_->normal(), estimator_->stiffness());
   compute_constraint_terms(model_, data_, stance_, plane_ ? &*plane_ : nullptr, cd_);
+  if (settings_.closure_kd > 0.0 || settings_.closure_kp > 0.0) {
+    // Closure feedback enters where dA v does, so stage 1 and the force maps (15) ask the same of the feet.
+    cd_.dA_v.noalias() += settings_.closure_kd * (cd_.A * in.v);
+    cd_.dA_v += settings_.closure_kp * cd_.c1;
+  }
   const bool maps_ok = compute_contact_maps(model_, data_, stance_, cd_);
   stage_desired_accelerations(in, out.u);
   if (!maps_ok || !out.u.allFinite() || !stage_projection(out.u)) {

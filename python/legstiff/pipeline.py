@@ -304,10 +304,28 @@ def _metrics(sc: Scenario, log, target) -> dict:
     }
 
 
-def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -> RunResult:
-    """Plan, simulate with the QP controller and the baseline, and evaluate the claims."""
+@dataclass
+class Prepared:
+    """What runs before any closed loop: the plan (27), the reference to it with its timing, and the path check.
+    `scenario` carries the duration chosen when it was 'auto'. Any engine can then track `trajectory`."""
+
+    scenario: Scenario
+    stance: object
+    plane: object
+    r_D0: np.ndarray
+    target: np.ndarray
+    plan: object
+    trajectory: object
+    path: object
+    duration_search: Optional[list]
+    local_minima: List[dict]
+    timing: Dict[str, float]
+
+
+def prepare(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -> Prepared:
+    """Plans q_f (multi-start), builds the timed reference to the cheapest minimum whose path (26) can follow, and
+    checks the path. Raises Rejected when no q_f or no timing is feasible."""
     progress = progress or (lambda stage, fraction: None)
-    m = sc.model
     stance, plane, r0, target = sc.build()
     timing = {}
 
@@ -344,9 +362,20 @@ def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -
             rejection = rejection or e
     else:
         raise rejection
-    plan = cand["result"]
-    sc = sc_run
     timing["reference_s"] = time.perf_counter() - t0
+    result_minima = [{"cost": float(c["result"].cost), "backend": c["backend"], "start": c["start"],
+                      "chosen": c is cand, "path_feasible": c.get("path_feasible")} for c in minima]
+    return Prepared(sc_run, stance, plane, r0, target, cand["result"], traj, path, duration_search, result_minima,
+                    timing)
+
+
+def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -> RunResult:
+    """Plan, simulate with the QP controller and the baseline, and evaluate the claims."""
+    progress = progress or (lambda stage, fraction: None)
+    m = sc.model
+    prep = prepare(sc, progress)
+    sc, stance, plane, r0, target = prep.scenario, prep.stance, prep.plane, prep.r_D0, prep.target
+    plan, traj, path, duration_search, timing = prep.plan, prep.trajectory, prep.path, prep.duration_search, prep.timing
     sim_settings = _core.SimulationSettings(duration=sc.sim_duration, time_step=sc.sim_step, control_rate=sc.rate)
     # The baseline (24) goes on past its first slip, as the paper plots it; its status still says CONTACT_LOST.
     base_settings = _core.SimulationSettings(duration=sc.sim_duration, time_step=sc.sim_step, control_rate=sc.rate)
@@ -372,12 +401,10 @@ def run(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -
     metrics = {label: _metrics(sc, log, target) for label, log in logs.items()}
     reference = reference_metrics(sc, stance, traj, t[t <= sc.trajectory_duration + 1e-12])
     reference["duration_auto"] = duration_search is not None
-    result_minima = [{"cost": float(c["result"].cost), "backend": c["backend"], "start": c["start"],
-                      "chosen": c is cand, "path_feasible": c.get("path_feasible")} for c in minima]
     if duration_search is not None:
         reference["durations_tried"] = duration_search
     result = RunResult(sc, stance, plane, r0, target, plan, traj, logs, path, desired, reference, metrics,
-                       timing=timing, local_minima=result_minima)
+                       timing=timing, local_minima=prep.local_minima)
     result.claims = claims(result)
     return result
 

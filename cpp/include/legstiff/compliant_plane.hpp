@@ -22,6 +22,10 @@ class CompliantPlane {
     return s < 0.0 ? -stiffness_ * s : 0.0;
   }
 
+  // Moves the plane in place (an online estimate of it): point, unit normal, k >= 0. False, and unchanged, for
+  // non-finite values, a normal that is not unit, or a negative k. Never allocates.
+  bool set_geometry(const Vector3& point, const Vector3& unit_normal, double stiffness) noexcept;
+
   int frame() const { return frame_; }
   const std::string& frame_name() const { return frame_name_; }
   const Vector3& point() const { return point_; }

@@ -18,6 +18,8 @@
 #include <Eigen/Cholesky>
 
 #include "legstiff/constrained_dynamics.hpp"
+#include "legstiff/end_effector_correction.hpp"
+#include "legstiff/plane_estimator.hpp"
 #include "legstiff/qp_solver.hpp"
 #include "legstiff/reference_mailbox.hpp"
 #include "legstiff/torque_controller.hpp"
@@ -53,6 +55,16 @@ struct ControllerSettings {
   int friction_facets = 4;           // 3-D: facets of the inscribed pyramid (>= 3); never outside the true cone
   double bound_margin = 0.02;        // the QP asks N >= (1 + m) N_L and |f| <= (1 - m) zeta N, so that N_L and zeta
                                      // still hold between samples, under zero-order hold (in [0, 1))
+  double closure_kp = 0.0;           // stage 1 feedback on foot drift: the contact accelerations asked are
+                                     // A u = -dA v - closure_kd A v - closure_kp c (1/s^2); 0 is the paper's
+  double closure_kd = 0.0;           // its velocity gain (1/s): damps the feet of a compliant contact
+  double ee_position_gain = 0.0;     // 1/s: integral re-targeting toward r_D(q_des) once the reference is at rest
+                                     // (end_effector_correction.hpp); 0 is off, as in the paper
+  double ee_force_gain = 0.0;        // 1/s: integral loop on the measured plane force along the normal; 0 is off
+  double ee_max_offset = 0.05;       // m: bound on the end-effector offset the two loops may build up
+  double control_period = 0.0;       // s: the period of update(), for the integral loops (> 0 when they are on)
+  bool estimate_environment = false;  // estimate k and n online from the measured force (plane_estimator.hpp)
+                                      // and use the estimate in place of the given plane
   VectorX tau_min;                   // per-actuator lower torque bound (na); empty means -effort limit of the model
   VectorX tau_max;                   // per-actuator upper torque bound (na); empty means +effort limit
   VectorX torque_weight;             // diagonal W of the effort cost (na, > 0); empty means identity
@@ -67,6 +79,8 @@ struct ControllerInput {
   VectorX q_des;  // desired configuration (nq); only the actuated coordinates are tracked
   VectorX v_des;  // desired velocity (nv)
   VectorX a_des;  // desired acceleration (nv)
+  Vector3 plane_force = Vector3::Constant(std::numeric_limits<double>::quiet_NaN());  // force of the plane on
+                                                 // the end-effector (N, world); NaN without a force sensor
   explicit ControllerInput(const Model& model);
 };
 
@@ -78,6 +92,9 @@ struct ControllerDiagnostics {
   int binding_family = kNoFamily;   // family with the largest multiplier when RELAXED
   int active_families = kNoFamily;  // bit set of the families with an active constraint
   bool margins_dropped = false;     // RELAXED only once bound_margin was dropped
+  Vector3 ee_offset = Vector3::Zero();  // the end-effector offset of the integral loops (m, world)
+  double plane_stiffness = 0.0;     // k of the plane model in use (the estimate when estimating), N/m
+  Vector3 plane_normal = Vector3::Zero();  // its normal
 };
 
 struct ControllerOutput {
@@ -107,6 +124,10 @@ class Controller : public TorqueController {
   // compute(), which takes the new reference on its next call; throws Error for another model's reference.
   void set_reference(std::shared_ptr<const Reference> reference);
   const ControllerOutput& last_output() const { return out_; }
+  // Clears the end-effector offset of the integral loops.
+  void reset_corrections() noexcept { if (correction_) correction_->reset(); }
+  // The plane model in use: the given one, or the online estimate.
+  const std::optional<CompliantPlane>& plane() const { return plane_; }
 
   // The QP of the last update as solved (the relaxed one when RELAXED), in DenseQP form: x = tau or [tau; sigma].
   const DenseQP& last_qp() const { return last_relaxed_ ? qp_relaxed_ : qp_; }
@@ -154,10 +175,15 @@ class Controller : public TorqueController {
 
   Model model_;
   Stance stance_;
-  std::optional<CompliantPlane> plane_;
+  std::optional<CompliantPlane> plane_;  // the model in use: as given, or the online estimate
+  std::optional<CompliantPlane> goal_plane_;  // as given: the force asked for
   ControllerSettings settings_;
   std::unique_ptr<DenseQPSolver> solver_, solver_relaxed_;
   ReferenceMailbox reference_;
+
+  std::optional<EndEffectorCorrection> correction_;
+  std::optional<PlaneEstimator> estimator_;
+  VectorX q_des_corrected_, v_des_corrected_;
 
   Data data_;
   ContactData cd_;

@@ -1,0 +1,420 @@
+"""MuJoCo as an independent engine: a scene built from any legstiff Model and scenario, and the closed loop run on
+MuJoCo's measured state (``legstiff run --engine mujoco``). Needs the optional extra ``legstiff[mujoco]``.
+
+The scene is generated from the Model itself (bodies, joint frames, axes and inertias), so a robot built in code
+and one loaded from URDF go the same way. What legstiff does not model is left out: no joint limits, damping,
+armature or actuator clamps. The feet are small frictional spheres centred on the foot frames; each touches only
+its own ground plane, through the foot's normal. The compliant plane is a frictionless plate on a slide joint along
+-n, with the plane's stiffness k, light damping and its weight compensated, so that its force is k times the
+penetration, as in eq. (12).
+
+Coordinates. MuJoCo orders joints depth first; legstiff keeps its own order. The maps are built by joint name
+(`Scene.qpos_index`, `Scene.dof_index`). A spatial floating base differs in convention: legstiff (like Pinocchio)
+stores the base quaternion as (x, y, z, w) and the linear velocity in the base frame; MuJoCo's free joint stores
+(w, x, y, z) and the linear velocity in the world frame: v_mj = [R v_base; w; joints].
+"""
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from typing import Dict, List, Optional
+
+import numpy as np
+
+try:
+    import mujoco as mj
+except ImportError as e:  # pragma: no cover - the message is the point
+    raise ImportError("legstiff.mujoco needs MuJoCo: pip install 'legstiff[mujoco]' (PyPI mujoco)") from e
+
+from . import _core
+
+# Foot contact impedance. 'stiff': 2 ms time constant and solimp 0.99/0.999, close to the rigid feet the
+# controller assumes. 'default': MuJoCo's own (0.02 s, 0.9/0.95), far softer, as a real foot pad is.
+FOOT_CONTACTS = {"stiff": ("0.002 1", "0.99 0.999 0.001"), "default": ("0.02 1", "0.9 0.95 0.001")}
+# The tip-plate contact is stiff, so that the plate's spring alone is the environment's compliance.
+TIP_CONTACT = ("0.002 1", "0.99 0.999 0.001")
+ROOT_JOINT = "root_joint"
+_FOOT_BITS = 30  # contype bits 0..29 pair each foot with its own ground; bit 30 pairs the tip with the plate
+_TIP_BIT = 1 << 30
+
+
+@dataclass
+class SceneOptions:
+    """How the MuJoCo scene is built."""
+
+    timestep: float = 5e-4          # MuJoCo step (s); 0.5 ms keeps stiff contacts stable
+    foot_radius: float = 1e-4       # radius of the point-foot spheres (m); rolling moves the contact by r dtheta
+    foot_contact: str = "stiff"     # 'stiff' or 'default' (MuJoCo's impedance); see FOOT_CONTACTS
+    tip_radius: float = 1e-4        # radius of the end-effector sphere (m)
+    plate_mass: float = 0.05        # mass of the compliant plate (kg), its weight compensated
+    plate_damping: float = 1.0      # damping of the plate's slide joint (N s/m): settles it, 1% of k at 1 cm/s
+    noslip_iterations: int = 20     # MuJoCo's no-slip solver passes: holds a static foot without creep
+    impratio: float = 10.0          # friction-to-normal impedance ratio of elliptic cones
+
+
+def _vec(x) -> str:
+    return " ".join(f"{float(v):.17g}" for v in np.ravel(x))
+
+
+def _as3(x) -> np.ndarray:
+    """A point or direction of a planar model (x, y) in 3-D."""
+    x = np.asarray(x, float).ravel()
+    return np.r_[x, np.zeros(3 - x.size)]
+
+
+def _quat_wxyz(R) -> np.ndarray:
+    q = np.zeros(4)
+    mj.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).ravel())
+    return q
+
+
+def _zaxis_quat(n) -> np.ndarray:
+    """A rotation whose z axis is n."""
+    n = np.asarray(n, float) / np.linalg.norm(n)
+    t = np.array([1.0, 0, 0]) if abs(n[0]) < 0.9 else np.array([0, 1.0, 0])
+    x = np.cross(t, n)
+    x /= np.linalg.norm(x)
+    return _quat_wxyz(np.column_stack([x, np.cross(n, x), n]))
+
+
+def _inertial(parent: ET.Element, inertia) -> None:
+    m = max(float(inertia.mass), 1e-12)
+    I = np.asarray(inertia.rotational, float)
+    # MuJoCo requires positive masses and inertias on moving bodies; a massless link gets negligible ones
+    # (a planar model's links have none about x and y): pad by a negligible 1e-12 kg m^2.
+    if not np.all(np.linalg.eigvalsh(0.5 * (I + I.T)) > 1e-12):
+        I = I + 1e-12 * np.eye(3)
+    ET.SubElement(parent, "inertial", pos=_vec(inertia.com), mass=f"{m:.17g}",
+                  fullinertia=_vec([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]))
+
+
+def _frame_point(model, name: str):
+    """(body index, position in the body frame) of a named frame."""
+    for f in model.frames:
+        if f.name == name:
+            return f.body, np.asarray(f.placement.p, float)
+    raise ValueError(f"frame '{name}' is not in model '{model.name}'")
+
+
+def scene_xml(model, stance, plane, options: SceneOptions = SceneOptions()) -> str:
+    """MJCF of the robot on its feet in front of the compliant plate. `stance` gives the feet (frames, anchors,
+    normals, mu); `plane` the plate (may be None: no plate)."""
+    if options.foot_contact not in FOOT_CONTACTS:
+        raise ValueError(f"foot_contact must be one of {sorted(FOOT_CONTACTS)}, got '{options.foot_contact}'")
+    if stance.size > _FOOT_BITS:
+        raise ValueError(f"the scene pairs at most {_FOOT_BITS} feet with their grounds, got {stance.size}")
+    root = ET.Element("mujoco", model=model.name)
+    ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
+    ET.SubElement(root, "option", timestep=f"{options.timestep:.17g}", gravity=_vec(model.gravity),
+                  cone="elliptic", impratio=f"{options.impratio:g}",
+                  noslip_iterations=str(options.noslip_iterations))
+    ET.SubElement(root, "visual").append(ET.Element("global", offwidth="1280", offheight="720"))
+    world = ET.SubElement(root, "worldbody")
+    ET.SubElement(world, "light", pos="0 0 3", dir="0 0 -1", directional="true")
+    foot_ref, foot_imp = FOOT_CONTACTS[options.foot_contact]
+
+    feet_on_body: Dict[int, List[tuple]] = {}
+    for i, foot in enumerate(stance.feet):
+        body, p = _frame_point(model, foot.frame_name)
+        feet_on_body.setdefault(body, []).append((i, foot, p))
+
+    bodies = model.bodies
+    elems: Dict[int, ET.Element] = {}
+    for b, body in enumerate(bodies):
+        parent = world if body.parent < 0 else elems[body.parent]
+        e = ET.SubElement(parent, "body", name=body.name, pos=_vec(body.placement.p),
+                          quat=_vec(_quat_wxyz(body.placement.R)))
+        elems[b] = e
+        jt = body.joint_type
+        if b == 0:
+            if model.floating_base == _core.FloatingBase.Spatial:
+                ET.SubElement(e, "freejoint", name=ROOT_JOINT)
+            elif model.floating_base == _core.FloatingBase.Planar:
+                for k, (kind, axis) in enumerate([("slide", "1 0 0"), ("slide", "0 1 0"), ("hinge", "0 0 1")]):
+                    ET.SubElement(e, "joint", name=f"{ROOT_JOINT}_{k}", type=kind, axis=axis)
+        elif jt in (_core.JointType.Revolute, _core.JointType.Prismatic):
+            ET.SubElement(e, "joint", name=body.joint_name, axis=_vec(body.axis),
+                          type="hinge" if jt == _core.JointType.Revolute else "slide")
+        _inertial(e, body.inertia)
+        for i, foot, p in feet_on_body.get(b, []):
+            ET.SubElement(e, "geom", name=f"foot_{i}", type="sphere", size=f"{options.foot_radius:.17g}",
+                          pos=_vec(p), contype=str(1 << i), conaffinity="0", condim="3",
+                          friction=f"{foot.friction:.17g} 0 0", solref=foot_ref, solimp=foot_imp, rgba="1 0.3 0.2 1")
+            ET.SubElement(e, "site", name=f"foot_{i}", pos=_vec(p), size="0.01")
+    for i, foot in enumerate(stance.feet):
+        n = _as3(foot.normal)
+        # Each ground plane passes one radius below its anchor, so the sphere centre sits on the anchor.
+        ET.SubElement(world, "geom", name=f"ground_{i}", type="plane", size="0 0 1",
+                      pos=_vec(_as3(foot.anchor) - options.foot_radius * n), quat=_vec(_zaxis_quat(n)),
+                      contype="0", conaffinity=str(1 << i), condim="3", friction=f"{foot.friction:.17g} 0 0",
+                      solref=foot_ref, solimp=foot_imp, rgba="0.6 0.6 0.6 0.3")
+    if plane is not None:
+        b, p = _frame_point(model, plane.frame_name)
+        ET.SubElement(elems[b], "geom", name="tip", type="sphere", size=f"{options.tip_radius:.17g}", pos=_vec(p),
+                      contype=str(_TIP_BIT), conaffinity="0", condim="1", solref=TIP_CONTACT[0],
+                      solimp=TIP_CONTACT[1], rgba="0.2 0.4 1 1")
+        ET.SubElement(elems[b], "site", name="tip", pos=_vec(p), size="0.01")
+        n = _as3(plane.normal)
+        half = 0.005
+        plate = ET.SubElement(world, "body", name="plate", gravcomp="1",
+                              pos=_vec(_as3(plane.point) - (options.tip_radius + half) * n),
+                              quat=_vec(_zaxis_quat(n)))
+        # Along -n (into the wall) in the plate's frame, whose z axis is n: positive = pressed in.
+        ET.SubElement(plate, "joint", name="plate", type="slide", axis="0 0 -1", stiffness=f"{plane.stiffness:.17g}",
+                      damping=f"{options.plate_damping:.17g}")
+        ET.SubElement(plate, "inertial", pos="0 0 0", mass=f"{options.plate_mass:.17g}", diaginertia="1e-4 1e-4 1e-4")
+        ET.SubElement(plate, "geom", name="plate", type="box", size=f"0.2 0.2 {half}", contype="0",
+                      conaffinity=str(_TIP_BIT), condim="1", solref=TIP_CONTACT[0], solimp=TIP_CONTACT[1],
+                      rgba="0.9 0.8 0.3 0.4")
+    return ET.tostring(root, encoding="unicode")
+
+
+class Scene:
+    """A compiled MuJoCo scene with the coordinate maps to and from legstiff's (q, v)."""
+
+    def __init__(self, model, stance, plane, options: SceneOptions = SceneOptions()):
+        self.model, self.stance, self.plane, self.options = model, stance, plane, options
+        self.xml = scene_xml(model, stance, plane, options)
+        self.mj_model = mj.MjModel.from_xml_string(self.xml)
+        self.mj_data = mj.MjData(self.mj_model)
+        mm = self.mj_model
+        self.spatial = model.floating_base == _core.FloatingBase.Spatial
+        self.qpos_index = np.zeros(model.nq, int)  # legstiff q index -> MuJoCo qpos index (joints)
+        self.dof_index = np.zeros(model.nv, int)   # legstiff v index -> MuJoCo dof index
+        for body in model.bodies:
+            if body.nv == 0:
+                continue
+            if body.parent < 0:
+                name = ROOT_JOINT if self.spatial else f"{ROOT_JOINT}_0"
+            else:
+                name = body.joint_name
+            j = mj.mj_name2id(mm, mj.mjtObj.mjOBJ_JOINT, name)
+            self.qpos_index[body.idx_q:body.idx_q + body.nq] = mm.jnt_qposadr[j] + np.arange(body.nq)
+            self.dof_index[body.idx_v:body.idx_v + body.nv] = mm.jnt_dofadr[j] + np.arange(body.nv)
+        self.actuated_dofs = self.dof_index[model.nv - model.na:]
+        self.foot_geoms = [mj.mj_name2id(mm, mj.mjtObj.mjOBJ_GEOM, f"foot_{i}") for i in range(stance.size)]
+        self.ground_geoms = [mj.mj_name2id(mm, mj.mjtObj.mjOBJ_GEOM, f"ground_{i}") for i in range(stance.size)]
+        self.foot_sites = [mj.mj_name2id(mm, mj.mjtObj.mjOBJ_SITE, f"foot_{i}") for i in range(stance.size)]
+        self.tip_geom = mj.mj_name2id(mm, mj.mjtObj.mjOBJ_GEOM, "tip") if plane is not None else -1
+        self.tip_site = mj.mj_name2id(mm, mj.mjtObj.mjOBJ_SITE, "tip") if plane is not None else -1
+        self.plate_joint = mj.mj_name2id(mm, mj.mjtObj.mjOBJ_JOINT, "plate") if plane is not None else -1
+
+    # --- coordinates -------------------------------------------------------------------------------------------
+    def _base_rotation(self, q) -> np.ndarray:
+        x, y, z, w = q[3:7]
+        R = np.zeros(9)
+        mj.mju_quat2Mat(R, np.array([w, x, y, z]) / math.sqrt(w * w + x * x + y * y + z * z))
+        return R.reshape(3, 3)
+
+    def velocity_map(self, q) -> np.ndarray:
+        """T with v_mj[dof_index] = T v: the identity but for the free joint's linear part, R."""
+        T = np.eye(self.model.nv)
+        if self.spatial:
+            T[:3, :3] = self._base_rotation(q)
+        return T
+
+    def set_state(self, q, v) -> None:
+        """Writes legstiff's (q, v) into the MuJoCo state (the plate at rest, unpressed)."""
+        d = self.mj_data
+        q, v = np.asarray(q, float), np.asarray(v, float)
+        if self.spatial:
+            d.qpos[self.qpos_index[:3]] = q[:3]
+            d.qpos[self.qpos_index[0] + 3:self.qpos_index[0] + 7] = [q[6], q[3], q[4], q[5]]
+            d.qpos[self.qpos_index[7:]] = q[7:]
+        else:
+            d.qpos[self.qpos_index] = q
+        d.qvel[self.dof_index] = self.velocity_map(q) @ v
+        if self.plate_joint >= 0:
+            d.qpos[self.mj_model.jnt_qposadr[self.plate_joint]] = 0.0
+            d.qvel[self.mj_model.jnt_dofadr[self.plate_joint]] = 0.0
+        mj.mj_forward(self.mj_model, d)
+
+    def state(self):
+        """legstiff's (q, v) from the MuJoCo state."""
+        d = self.mj_data
+        q = np.zeros(self.model.nq)
+        if self.spatial:
+            a = self.qpos_index[0]
+            q[:3] = d.qpos[a:a + 3]
+            w, x, y, z = d.qpos[a + 3:a + 7]
+            q[3:7] = [x, y, z, w]
+            q[7:] = d.qpos[self.qpos_index[7:]]
+        else:
+            q[:] = d.qpos[self.qpos_index]
+        v = np.linalg.solve(self.velocity_map(q), d.qvel[self.dof_index]) if self.spatial else d.qvel[self.dof_index]
+        return q, np.array(v)
+
+    def dynamics(self, q, v):
+        """(M, h) of MuJoCo at legstiff's (q, v), in legstiff's coordinates: M = T^T M_mj T and
+        h = T^T (h_mj + M_mj dT v), where dT v = [R (w x v_base); 0] for a spatial base."""
+        self.set_state(q, v)
+        mm, d = self.mj_model, self.mj_data
+        M_full = np.zeros((mm.nv, mm.nv))
+        mj.mj_fullM(mm, d, M_full)
+        idx = self.dof_index
+        M_mj, h_mj = M_full[np.ix_(idx, idx)], d.qfrc_bias[idx].copy()
+        T = self.velocity_map(q)
+        dTv = np.zeros(self.model.nv)
+        if self.spatial:
+            dTv[:3] = T[:3, :3] @ np.cross(v[3:6], v[:3])
+        return T.T @ M_mj @ T, T.T @ (h_mj + M_mj @ dTv)
+
+    # --- measurements -------------------------------------------------------------------------------------------
+    def contact_forces(self):
+        """Per foot (N, |f_t|) summed over its contacts, and the plate's force on the tip (3,), N, world."""
+        mm, d = self.mj_model, self.mj_data
+        s = self.stance.size
+        N, ft = np.zeros(s), np.zeros((s, 3))
+        tip = np.zeros(3)
+        f6 = np.zeros(6)
+        foot_of = {g: i for i, g in enumerate(self.foot_geoms)}
+        for c in range(d.ncon):
+            con = d.contact[c]
+            mj.mj_contactForce(mm, d, c, f6)
+            g1, g2 = con.geom1, con.geom2
+            frame = con.frame.reshape(3, 3)
+            if self.tip_geom in (g1, g2):
+                # frame[0] points from geom1 to geom2; the force on the tip pushes it off the plate.
+                tip += f6[0] * frame[0] * (1.0 if g2 == self.tip_geom else -1.0)
+                continue
+            i = foot_of.get(g1, foot_of.get(g2))
+            if i is None:
+                continue
+            N[i] += f6[0]
+            ft[i] += f6[1] * frame[1] + f6[2] * frame[2]
+        return N, np.linalg.norm(ft, axis=1), tip
+
+    def foot_contact_velocity(self, i: int) -> np.ndarray:
+        """Velocity of the foot's material point at the contact (the sphere's lowest point): rolling is out."""
+        v6 = np.zeros(6)
+        mj.mj_objectVelocity(self.mj_model, self.mj_data, mj.mjtObj.mjOBJ_SITE, self.foot_sites[i], v6, 0)
+        n = _as3(self.stance.feet[i].normal)
+        return v6[3:] + np.cross(v6[:3], -self.options.foot_radius * n)
+
+    def plate_displacement(self) -> float:
+        return float(self.mj_data.qpos[self.mj_model.jnt_qposadr[self.plate_joint]]) if self.plate_joint >= 0 else 0.0
+
+    def apply_torques(self, tau) -> None:
+        self.mj_data.qfrc_applied[:] = 0.0
+        self.mj_data.qfrc_applied[self.actuated_dofs] = tau
+
+
+def check_dynamics(scene: Scene, samples: int = 5, seed: int = 0) -> Dict[str, float]:
+    """Largest |M_mj - M| and |h_mj - h| (relative to max(1, |.|)) at random states, legstiff's the reference."""
+    m = scene.model
+    rng = np.random.default_rng(seed)
+    data = _core.Data(m)
+    err_M = err_h = 0.0
+    for _ in range(samples):
+        q = m.neutral()
+        q[m.nq - m.na:] = rng.uniform(-1.0, 1.0, m.na)
+        if scene.spatial:
+            quat = rng.normal(size=4)
+            q[3:7] = quat / np.linalg.norm(quat)
+            q[:3] = rng.uniform(-0.5, 0.5, 3)
+        elif m.nv > m.na:
+            q[:m.nv - m.na] = rng.uniform(-0.5, 0.5, m.nv - m.na)
+        v = rng.uniform(-1.0, 1.0, m.nv)
+        M_mj, h_mj = scene.dynamics(q, v)
+        _core.compute_all_terms(m, data, q, v)
+        M, h = np.array(data.M), np.array(data.nle)
+        err_M = max(err_M, float(np.abs(M_mj - M).max() / max(1.0, np.abs(M).max())))
+        err_h = max(err_h, float(np.abs(h_mj - h).max() / max(1.0, np.abs(h).max())))
+    return {"mass_matrix": err_M, "bias_forces": err_h}
+
+
+@dataclass
+class MujocoLog:
+    """Per control sample (t, q, tau, status, end-effector) and per MuJoCo step (forces, slip) records."""
+
+    t: np.ndarray                 # control sample times (s), 0 = start of the reference
+    q: np.ndarray                 # measured configuration at each sample (samples x nq)
+    tau: np.ndarray               # applied torques (samples x na)
+    status: List[str]             # controller status names
+    end_effector: np.ndarray      # measured end-effector position (samples x 3)
+    step_t: np.ndarray            # MuJoCo step times (s)
+    normal_force: np.ndarray      # per foot N at each step (steps x s)
+    friction_ratio: np.ndarray    # per foot |f_t|/N at each step, 0 out of contact (steps x s)
+    slip: np.ndarray              # per foot tangential travel of the contact point since t = 0, rolling out (m)
+    plate_force: np.ndarray       # the tip's normal force on the plate at each step (N)
+    plate_displacement: np.ndarray  # the plate's travel into the wall (m)
+    ee_offset: np.ndarray         # the controller's end-effector correction at each sample (samples x 3, m)
+    plane_stiffness: np.ndarray   # k of the controller's plane model at each sample (the estimate when on), N/m
+
+
+def simulate(scene: Scene, controller, reference, duration: float, rate: float, q0, settle: float = 0.2,
+             measure_force: bool = True, progress=None) -> MujocoLog:
+    """Closed loop on MuJoCo's measured state: every 1/rate s the controller reads (q, v) from MuJoCo and its
+    torques are held (zero-order hold) over the MuJoCo steps until the next sample. For `settle` s before t = 0
+    the reference is held at its start, so that the robot first comes to rest on its (compliant) feet. With
+    `measure_force`, the controller reads the plate's force on the tip as a force sensor would."""
+    mm, d = scene.mj_model, scene.mj_data
+    dt = mm.opt.timestep
+    sub = int(round(1.0 / (rate * dt)))
+    if sub < 1 or abs(sub * dt * rate - 1.0) > 1e-6:
+        raise ValueError(f"control period 1/{rate:g} s is not a whole number of MuJoCo steps of {dt:g} s")
+    m = scene.model
+    scene.set_state(q0, np.zeros(m.nv))
+    n_settle, n_run = int(round(settle / dt / sub)) * sub, int(round(duration / dt))
+    s = scene.stance.size
+    normals = [_as3(f.normal) for f in scene.stance.feet]
+    ts, qs, taus, status, ees, offsets, ks = [], [], [], [], [], [], []
+    rec = {k: [] for k in ("t", "N", "ratio", "plate", "disp")}
+    slip = np.zeros((s, 3))
+    slips = []
+    tau = np.zeros(m.na)
+    force_sensor = None
+    ee = scene.plane.frame_name if scene.plane is not None else None
+    for k in range(-n_settle, n_run):
+        t = k * dt
+        if (k + n_settle) % sub == 0:
+            q, v = scene.state()
+            q_des, v_des, a_des = reference.sample(max(t, 0.0))
+            out = controller.solve(q, v, q_des, v_des, a_des, force_sensor)
+            tau = np.array(out.tau)
+            if t >= 0.0:
+                ts.append(t), qs.append(q), taus.append(tau), status.append(out.status.name)
+                ees.append(m.frame_position(q, ee) if ee else np.zeros(3))
+                offsets.append(np.array(out.diagnostics.ee_offset)), ks.append(out.diagnostics.plane_stiffness)
+            if progress and t >= 0.0:
+                progress(t / duration)
+        scene.apply_torques(tau)
+        mj.mj_step(mm, d)
+        N, ft, tip = scene.contact_forces()
+        force_sensor = tip if measure_force else None
+        if t < 0.0:
+            continue
+        for i in range(s):
+            vc = scene.foot_contact_velocity(i)
+            slip[i] += dt * (vc - normals[i] * (normals[i] @ vc))
+        rec["t"].append(t + dt), rec["N"].append(N), rec["plate"].append(float(np.linalg.norm(tip)))
+        rec["disp"].append(scene.plate_displacement())
+        rec["ratio"].append(np.divide(ft, N, out=np.zeros(s), where=N > 0))
+        slips.append(np.linalg.norm(slip, axis=1))
+    return MujocoLog(np.array(ts), np.array(qs), np.array(taus), status, np.array(ees), np.array(rec["t"]),
+                     np.array(rec["N"]), np.array(rec["ratio"]), np.array(slips), np.array(rec["plate"]),
+                     np.array(rec["disp"]), np.array(offsets), np.array(ks))
+
+
+def metrics(log: MujocoLog, feet: List[str], target, press_force: float) -> dict:
+    """The measurements the claims are checked on."""
+    out_of_contact = log.normal_force <= 0.0
+    ratio = log.friction_ratio
+    counts: Dict[str, int] = {}
+    for st in log.status:
+        counts[st] = counts.get(st, 0) + 1
+    return {
+        "plate_force_final_N": float(log.plate_force[-1]),
+        "plate_force_error": float(log.plate_force[-1] / press_force - 1.0),
+        "plate_force_max_N": float(log.plate_force.max()),
+        "final_position_error_m": float(np.linalg.norm(log.end_effector[-1] - target)),
+        "max_foot_slip_m": {f: float(log.slip[:, i].max()) for i, f in enumerate(feet)},
+        "out_of_contact_fraction": {f: float(out_of_contact[:, i].mean()) for i, f in enumerate(feet)},
+        "min_normal_force_N": {f: float(log.normal_force[:, i].min()) for i, f in enumerate(feet)},
+        "max_friction_ratio": {f: float(ratio[:, i].max()) for i, f in enumerate(feet)},
+        "p995_friction_ratio": {f: float(np.percentile(ratio[:, i], 99.5)) for i, f in enumerate(feet)},
+        "max_abs_torque_Nm": float(np.abs(log.tau).max()),
+        "status_counts": counts,
+        "steps": int(len(log.step_t)),
+    }
