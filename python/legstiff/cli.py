@@ -20,6 +20,10 @@ commands:
               up to 10 cm), each classed as rejected before running (statically infeasible, or no feasible
               timing), passed, or failed in closed loop; writes campaign.md and campaign.json.
 
+--engine mujoco runs the closed loop in MuJoCo instead (the scene built from the model: point feet as small
+frictional spheres, the plane as a spring-loaded frictionless plate), at the [mujoco] table's rate (1 kHz by
+default), and checks the claims on MuJoCo's contact forces: plate force, foot slip, lift-off, |f_t|/N.
+
 reproduce and run write figures (PNG), report.md and summary.json to --out, print one screen of pass/fail per
 claim, and exit with 0 when every claim passes, 1 when a claim fails and 2 when the input is rejected, before
 or inside the pipeline (the reason is printed on one line). campaign exits 0 when no accepted variant failed.
@@ -72,17 +76,29 @@ def print_summary(r, out, stream=sys.stdout):
     stream.write(f"\n{n_pass}/{len(r.claims)} claims pass. Figures, report.md and summary.json in {out}\n")
 
 
-def execute(sc, out, quiet=False):
+def execute(sc, out, quiet=False, engine="legstiff", video=False):
     prog = Progress() if not quiet else (lambda stage, fraction: None)
+    if engine == "mujoco":
+        try:
+            from . import mujoco_run
+        except ImportError as e:
+            sys.stderr.write(f"legstiff: error: {e}\n")
+            return 2
+        runner, writer = mujoco_run.run, mujoco_run.write_report
+    else:
+        runner, writer = pipeline.run, report.write_report
     try:
-        result = pipeline.run(sc, prog)
+        result = runner(sc, prog)
     except pipeline.Rejected as e:
         sys.stderr.write(f"legstiff: rejected before running ({e.stage}): {e.reason}\n")
         return 2
     finally:
         if not quiet:
             prog.close()
-    report.write_report(result, out)
+    writer(result, out)
+    if video:
+        from . import video as vid
+        vid.write(result, out, sys.stderr)
     if not quiet:
         print_summary(result, out)
     return 0 if result.passed else 1
@@ -119,6 +135,18 @@ def run_campaign(args) -> int:
     return 0 if bad == 0 else 1
 
 
+def _engine_options(p):
+    p.add_argument("--engine", choices=["legstiff", "mujoco"], default="legstiff",
+                   help="simulate in legstiff's own RK4 simulator (default) or closed-loop in MuJoCo "
+                        "(pip install 'legstiff[mujoco]'); the scenario's [mujoco] table sets the latter")
+    p.add_argument("--foot-contact", choices=["stiff", "default"], default=None,
+                   help="MuJoCo foot contacts: 'stiff' (2 ms, near rigid) or MuJoCo's 'default' (soft); "
+                        "overrides mujoco.foot_contact")
+    p.add_argument("--video", action="store_true",
+                   help="with --engine mujoco: render the run offscreen to run.mp4 (or run.gif), contact forces "
+                        "drawn; skipped with a message where no OpenGL is available")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="legstiff", description="Whole-body stiffness control of legged manipulators.",
                                 epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -128,11 +156,13 @@ def main(argv=None):
                         description="Reproduce the paper's planar example exactly as docs/paper_example.md specifies it.")
     rp.add_argument("--out", default="legstiff-out", help="output folder (default: %(default)s)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar and no summary screen")
+    _engine_options(rp)
     rr = sub.add_parser("run", help="run the pipeline on a scenario TOML file",
                         description="Run plan, simulation and claims for the scenario in FILE.")
     rr.add_argument("scenario", metavar="FILE", help="scenario TOML file; paths inside are relative to it")
     rr.add_argument("--out", default=None, help="output folder (default: legstiff-out/<scenario name>)")
     rr.add_argument("--quiet", action="store_true", help="no progress bar and no summary screen")
+    _engine_options(rr)
     rc_ = sub.add_parser("campaign", help="random variants of a scenario, classed",
                          description="Run random variants of the scenario in FILE ('paper' for the paper's).")
     rc_.add_argument("scenario", metavar="FILE", help="scenario TOML file, or 'paper'")
@@ -164,7 +194,12 @@ def _dispatch(args):
     except (scenario.ScenarioError, ValueError) as e:
         sys.stderr.write(f"legstiff: error: {e}\n")
         return 2
-    return execute(sc, out, args.quiet)
+    if args.foot_contact:
+        sc.mujoco["foot_contact"] = args.foot_contact
+    if args.video and args.engine != "mujoco":
+        sys.stderr.write("legstiff: error: --video needs --engine mujoco\n")
+        return 2
+    return execute(sc, out, args.quiet, args.engine, args.video)
 
 
 if __name__ == "__main__":

@@ -286,11 +286,21 @@ class Scene:
         return N, np.linalg.norm(ft, axis=1), tip
 
     def foot_contact_velocity(self, i: int) -> np.ndarray:
-        """Velocity of the foot's material point at the contact (the sphere's lowest point): rolling is out."""
+        """Velocity of the foot's material point at its contact: the point MuJoCo places mid-penetration, or the
+        sphere's lowest point when out of contact. Its tangential part is the sliding velocity; rolling, which moves
+        the sphere's centre by the penetration times the shank's rotation (a millimetre on soft ground), is out."""
+        mm, d = self.mj_model, self.mj_data
         v6 = np.zeros(6)
-        mj.mj_objectVelocity(self.mj_model, self.mj_data, mj.mjtObj.mjOBJ_SITE, self.foot_sites[i], v6, 0)
-        n = _as3(self.stance.feet[i].normal)
-        return v6[3:] + np.cross(v6[:3], -self.options.foot_radius * n)
+        mj.mj_objectVelocity(mm, d, mj.mjtObj.mjOBJ_SITE, self.foot_sites[i], v6, 0)
+        centre = d.site_xpos[self.foot_sites[i]]
+        point = centre - self.options.foot_radius * _as3(self.stance.feet[i].normal)
+        g = self.foot_geoms[i]
+        for c in range(d.ncon):
+            con = d.contact[c]
+            if g in (con.geom1, con.geom2):
+                point = con.pos
+                break
+        return v6[3:] + np.cross(v6[:3], point - centre)
 
     def plate_displacement(self) -> float:
         return float(self.mj_data.qpos[self.mj_model.jnt_qposadr[self.plate_joint]]) if self.plate_joint >= 0 else 0.0
@@ -377,7 +387,7 @@ def simulate(scene: Scene, controller, reference, duration: float, rate: float, 
                 ts.append(t), qs.append(q), taus.append(tau), status.append(out.status.name)
                 ees.append(m.frame_position(q, ee) if ee else np.zeros(3))
                 offsets.append(np.array(out.diagnostics.ee_offset)), ks.append(out.diagnostics.plane_stiffness)
-            if progress and t >= 0.0:
+            if progress and t >= 0.0 and (k // sub) % 50 == 0:
                 progress(t / duration)
         scene.apply_torques(tau)
         mj.mj_step(mm, d)

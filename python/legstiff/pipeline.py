@@ -130,7 +130,8 @@ def planner_settings(sc: Scenario, stance=None, plane=None) -> _core.PlannerSett
     return s
 
 
-def controller_settings(sc: Scenario, mode) -> _core.ControllerSettings:
+def controller_settings(sc: Scenario, mode, rate: Optional[float] = None) -> _core.ControllerSettings:
+    """The controller for the scenario, called at `rate` (Hz; the scenario's by default)."""
     s = _core.ControllerSettings()
     s.kp, s.kd = sc.kp, sc.kd
     s.min_normal_force = sc.min_normal_force
@@ -138,6 +139,9 @@ def controller_settings(sc: Scenario, mode) -> _core.ControllerSettings:
     s.friction_facets = sc.friction_facets
     s.tau_min, s.tau_max = -sc.torque_limit, sc.torque_limit
     s.mode = mode
+    s.ee_position_gain, s.ee_force_gain = sc.ee_position_gain, sc.ee_force_gain
+    s.estimate_environment = sc.estimate_environment
+    s.control_period = 1.0 / (rate or sc.rate)
     return s
 
 

@@ -82,6 +82,18 @@ _SCHEMA: Dict[str, Dict[str, tuple]] = {
         "rate": ("a number > 0 (Hz)", lambda x: _is_num(x) and x > 0),
         "trajectory": ("'task_space', 'quartic' or 'quintic'", lambda x: x in ("task_space", "quartic", "quintic")),
         "duration": ("a number > 0 (s), or 'auto'", lambda x: (_is_num(x) and x > 0) or x == "auto"),
+        "ee_position_gain": ("a number >= 0 (1/s)", lambda x: _is_num(x) and x >= 0),
+        "ee_force_gain": ("a number >= 0 (1/s)", lambda x: _is_num(x) and x >= 0),
+        "estimate_environment": ("true or false", lambda x: isinstance(x, bool)),
+    },
+    "mujoco": {
+        "rate": ("a number > 0 (Hz)", lambda x: _is_num(x) and x > 0),
+        "timestep": ("a number > 0 (s)", lambda x: _is_num(x) and x > 0),
+        "foot_contact": ("'stiff' or 'default'", lambda x: x in ("stiff", "default")),
+        "settle": ("a number >= 0 (s)", lambda x: _is_num(x) and x >= 0),
+        "extra_duration": ("a number >= 0 (s)", lambda x: _is_num(x) and x >= 0),
+        "stiffness_scale": ("a number > 0", lambda x: _is_num(x) and x > 0),
+        "normal_tilt_deg": ("a number in [0, 45] (degrees)", lambda x: _is_num(x) and 0 <= x <= 45),
     },
     "simulation": {
         "duration": ("a number > 0 (s)", lambda x: _is_num(x) and x > 0),
@@ -137,6 +149,10 @@ class Scenario:
     joint_travel: Any = 1.5       # q_f within this of q0 on every actuated joint (rad or m); "none": URDF limits
     max_iterations: int = 500
     expect_baseline_slip: bool = False
+    ee_position_gain: float = 5.0  # 1/s: integral end-effector re-targeting at rest (0: the paper's controller)
+    ee_force_gain: float = 5.0     # 1/s: integral loop on a measured plane force (where an engine measures one)
+    estimate_environment: bool = False  # estimate k and n online from the measured force
+    mujoco: Dict[str, Any] = field(default_factory=dict)  # the [mujoco] table; see legstiff.mujoco_run
 
     @property
     def press_force(self) -> float:
@@ -310,10 +326,13 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
                            ("sim_duration", sim, "duration"), ("sim_step", sim, "step"), ("friction_mu", sim, "friction"),
                            ("backend", pl, "backend"), ("posture_weight", pl, "posture_weight"),
                            ("max_iterations", pl, "max_iterations"), ("multistart", pl, "multistart"),
-                           ("joint_travel", pl, "joint_travel"),
+                           ("joint_travel", pl, "joint_travel"), ("ee_position_gain", ctl, "ee_position_gain"),
+                           ("ee_force_gain", ctl, "ee_force_gain"),
+                           ("estimate_environment", ctl, "estimate_environment"),
                            ("expect_baseline_slip", doc.get("claims", {}), "baseline_leaves_friction_band")]:
         if key in src:
             setattr(sc, attr, src[key])
+    sc.mujoco = dict(doc.get("mujoco", {}))
     if sc.sim_step > 1.0 / sc.rate:
         raise ScenarioError(f"{source}: simulation.step {sc.sim_step} s is larger than the control period "
                             f"{1.0 / sc.rate} s")

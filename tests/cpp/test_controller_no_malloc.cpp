@@ -3,6 +3,8 @@
 // A second witness beside the malloc-counting guard of test_controller.cpp.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "legstiff/controller.hpp"
 #include "legstiff/urdf.hpp"
 #include "test_support.hpp"
@@ -16,6 +18,33 @@ struct Forbid {
   Forbid() { Eigen::internal::set_is_malloc_allowed(false); }
   ~Forbid() { Eigen::internal::set_is_malloc_allowed(true); }
 };
+
+// The end-effector loops and the online plane estimate, once the estimate is ready and moves the plane.
+void corrections_and_estimate(const Model& model, const VectorX& q0, const Stance& stance, const CompliantPlane& plane) {
+  ControllerSettings s;
+  s.ee_position_gain = 5.0;
+  s.ee_force_gain = 5.0;
+  s.control_period = 1e-3;
+  s.estimate_environment = true;
+  Controller c(model, stance, plane, s);
+  ControllerInput in(model);
+  ControllerOutput out(model, stance);
+  in.q_des = q0;
+  int solved = 0;
+  {
+    Forbid forbid;
+    for (int i = 0; i < 300; ++i) {
+      in.q = q0;
+      in.q.tail(2).array() += 0.05 * std::sin(0.05 * i);  // moves the end-effector across the plane's normal
+      in.plane_force = plane.normal() * (10.0 + 5.0 * std::sin(0.05 * i));
+      const Status st = c.update(in, out);
+      solved += st == Status::Optimal || st == Status::Relaxed;
+    }
+  }
+  EXPECT_EQ(solved, 300) << model.name();
+  EXPECT_NE(out.diagnostics.ee_offset.norm(), 0.0) << "the loops integrated";
+  EXPECT_NE(out.diagnostics.plane_stiffness, plane.stiffness()) << "the estimate replaced the plane";
+}
 
 void every_path(const Model& model, const VectorX& q0, const Stance& stance, const std::optional<CompliantPlane>& plane) {
   ControllerSettings impossible;
@@ -52,6 +81,7 @@ void every_path(const Model& model, const VectorX& q0, const Stance& stance, con
   const std::vector<Status> expected{Status::Optimal, Status::Relaxed, Status::Failed,
                                      Status::Baseline, Status::InvalidInput, Status::Optimal};
   EXPECT_EQ(seen, expected) << model.name();
+  if (plane) corrections_and_estimate(model, q0, stance, *plane);
 }
 
 }  // namespace

@@ -1,0 +1,117 @@
+"""MuJoCo as the independent engine: the scene matches legstiff's dynamics, the coordinate maps round-trip, and the
+controller holds the force there, on compliant feet and against an environment it does not know."""
+import copy
+import json
+import os
+
+import numpy as np
+import pytest
+
+mj = pytest.importorskip("mujoco")  # a test extra: installed by scripts/install.sh, so CI runs these
+
+from legstiff import _core, cli, mujoco_run, pipeline, scenario  # noqa: E402
+from legstiff import mujoco as lm  # noqa: E402
+
+EXAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples")
+
+
+def load(name):
+    return scenario.paper() if name == "paper" else scenario.load(os.path.join(EXAMPLES, name))
+
+
+@pytest.mark.parametrize("name", ["paper", "b1_z1_wall.toml", "anymal_ur5_wall.toml"])
+def test_scene_mass_matrix_and_bias_forces_equal_legstiff(name):
+    sc = load(name)
+    stance, plane, _, _ = sc.build()
+    scene = lm.Scene(sc.model, stance, plane)
+    err = lm.check_dynamics(scene, samples=4, seed=3)
+    assert err["mass_matrix"] <= 1e-9 and err["bias_forces"] <= 1e-9, err
+    # Every velocity coordinate is mapped once, and the actuated ones to MuJoCo dofs, not the plate's.
+    assert sorted(scene.dof_index) == sorted(set(scene.dof_index))
+    assert scene.mj_model.jnt_dofadr[scene.plate_joint] not in set(scene.actuated_dofs)
+
+
+@pytest.mark.parametrize("name", ["paper", "b1_z1_wall.toml"])
+def test_state_round_trips_through_mujoco(name, rng):
+    sc = load(name)
+    stance, plane, _, _ = sc.build()
+    scene = lm.Scene(sc.model, stance, plane)
+    m = sc.model
+    for _ in range(5):
+        q = m.integrate(sc.q0, rng.uniform(-0.3, 0.3, m.nv))
+        v = rng.uniform(-1, 1, m.nv)
+        scene.set_state(q, v)
+        q2, v2 = scene.state()
+        assert np.abs(m.difference(q, q2)).max() < 1e-12
+        assert np.abs(v - v2).max() < 1e-12
+        # The feet sites sit on legstiff's foot frames (MuJoCo's kinematics, legstiff's FK).
+        for i, f in enumerate(stance.feet):
+            assert np.abs(scene.mj_data.site_xpos[scene.foot_sites[i]] - m.frame_position(q, f.frame_name)
+                          ).max() < 1e-12
+
+
+def mujoco_result(name, **engine):
+    sc = load(name)
+    sc.mujoco.update(engine)
+    return mujoco_run.run(sc)
+
+
+def test_b1_holds_the_force_on_mujoco_default_soft_feet():
+    r = mujoco_result("b1_z1_wall.toml", foot_contact="default")
+    c = r.metrics["controller"]
+    assert abs(c["plate_force_error"]) <= 0.02
+    assert max(c["max_foot_slip_m"].values()) < 5e-4
+    assert max(c["out_of_contact_fraction"].values()) <= 1e-3
+    assert max(c["p995_friction_ratio"].values()) <= r.scenario.friction_ratio
+    assert r.passed, [(x.name, x.value) for x in r.claims if not x.passed]
+    # The feet sink about 2 mm into the soft ground: without the end-effector correction the force is off.
+    sc = copy.copy(r.scenario)
+    sc.ee_position_gain = sc.ee_force_gain = 0.0
+    sc.mujoco = dict(foot_contact="default")
+    plain = mujoco_run.run(sc)
+    assert abs(plain.metrics["controller"]["plate_force_error"]) > 0.02
+
+
+@pytest.mark.parametrize("engine", [{"stiffness_scale": 2.0}, {"stiffness_scale": 0.5}, {"normal_tilt_deg": 10.0}])
+def test_force_goal_holds_in_an_unknown_environment(engine):
+    sc = load("b1_z1_wall.toml")
+    sc.estimate_environment = True
+    sc.mujoco.update(engine, extra_duration=2.0)
+    r = mujoco_run.run(sc)
+    c = r.metrics["controller"]
+    assert abs(c["plate_force_error"]) <= 0.03, c["plate_force_final_N"]
+    # The online estimate against MuJoCo's true plate (an independent reference).
+    ctrl = r.logs["controller"]
+    assert abs(ctrl.plane_stiffness[-1] / r.true_plane.stiffness - 1.0) < 0.05
+
+
+def test_paper_baseline_leaves_the_friction_band_in_mujoco():
+    sc = load("paper")
+    stance, plane, _, _ = sc.build()
+    prep = pipeline.prepare(sc)
+    scene = lm.Scene(sc.model, stance, plane)
+    ctrl = _core.Controller(sc.model, stance, plane,
+                            pipeline.controller_settings(prep.scenario, _core.ControllerMode.Baseline, 1000.0))
+    log = lm.simulate(scene, ctrl, prep.trajectory, 1.0, 1000.0, sc.q0)
+    assert log.friction_ratio.max() > sc.friction_ratio
+
+
+def test_cli_engine_mujoco_writes_its_section(tmp_path):
+    rc = cli.main(["run", os.path.join(EXAMPLES, "b1_z1_wall.toml"), "--engine", "mujoco", "--out", str(tmp_path),
+                   "--quiet"])
+    with open(tmp_path / "summary.json") as fh:
+        s = json.load(fh)
+    assert rc == 0 and s["engine"] == "mujoco" and s["passed"]
+    assert s["mujoco"]["dynamics_check"]["mass_matrix"] <= 1e-9
+    for f in ["mujoco_plate_force.png", "mujoco_friction_ratio.png", "mujoco_slip.png", "report.md"]:
+        assert (tmp_path / f).exists()
+
+
+def test_bad_engine_settings_name_the_field(tmp_path):
+    sc = load("b1_z1_wall.toml")
+    sc.mujoco["rate"] = 333.0  # 1/333 s is no whole number of 0.5 ms steps
+    with pytest.raises(scenario.ScenarioError, match="mujoco.rate"):
+        mujoco_run.EngineSettings.from_scenario(sc)
+    sc.mujoco = {"foot_contact": "soft"}
+    with pytest.raises(scenario.ScenarioError, match="mujoco.foot_contact"):
+        mujoco_run.EngineSettings.from_scenario(sc)
