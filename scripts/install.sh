@@ -9,7 +9,7 @@ apt-get update -qq
 apt-get install -y -qq --no-install-recommends \
   g++ cmake ninja-build pkg-config \
   libeigen3-dev libtinyxml2-dev coinor-libipopt-dev libnlopt-cxx-dev \
-  libgtest-dev libbenchmark-dev >/dev/null
+  libgtest-dev libbenchmark-dev libegl1 libegl-mesa0 libgl1-mesa-dri >/dev/null
 
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv

@@ -16,12 +16,15 @@ stores the base quaternion as (x, y, z, w) and the linear velocity in the base f
 from __future__ import annotations
 
 import math
+import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from typing import Dict, List, Optional
 
 import numpy as np
 
+# Headless by default: offscreen rendering (--video) through EGL unless the user chose another backend.
+os.environ.setdefault("MUJOCO_GL", "egl")
 try:
     import mujoco as mj
 except ImportError as e:  # pragma: no cover - the message is the point
@@ -51,6 +54,7 @@ class SceneOptions:
     plate_damping: float = 1.0      # damping of the plate's slide joint (N s/m): settles it, 1% of k at 1 cm/s
     noslip_iterations: int = 20     # MuJoCo's no-slip solver passes: holds a static foot without creep
     impratio: float = 10.0          # friction-to-normal impedance ratio of elliptic cones
+    stick_radius: float = 0.015     # radius of the visual sticks drawn along the links (m)
 
 
 def _vec(x) -> str:
@@ -119,6 +123,8 @@ def scene_xml(model, stance, plane, options: SceneOptions = SceneOptions()) -> s
         body, p = _frame_point(model, foot.frame_name)
         feet_on_body.setdefault(body, []).append((i, foot, p))
 
+    # Sticks also to the feet and the end-effector, which are frames below their last joint.
+    visual_frames = {f.frame_name for f in stance.feet} | ({plane.frame_name} if plane is not None else set())
     bodies = model.bodies
     elems: Dict[int, ET.Element] = {}
     for b, body in enumerate(bodies):
@@ -137,6 +143,20 @@ def scene_xml(model, stance, plane, options: SceneOptions = SceneOptions()) -> s
             ET.SubElement(e, "joint", name=body.joint_name, axis=_vec(body.axis),
                           type="hinge" if jt == _core.JointType.Revolute else "slide")
         _inertial(e, body.inertia)
+        if body.parent >= 0:
+            # A visual stick from the parent's origin to this joint (no collisions, no mass): any model gets a
+            # picture, also one built in code; URDF meshes are mostly COLLADA, which MuJoCo does not read.
+            p = np.asarray(body.placement.p, float)
+            if np.linalg.norm(p) > 1e-6:
+                ET.SubElement(elems[body.parent], "geom", type="capsule", fromto=_vec(np.r_[np.zeros(3), p]),
+                              size=f"{options.stick_radius:g}", contype="0", conaffinity="0", group="1",
+                              rgba="0.25 0.3 0.4 1")
+        for f in model.frames:
+            if f.body == b and f.name != body.name and np.linalg.norm(f.placement.p) > 1e-6 and \
+                    f.name in visual_frames:
+                ET.SubElement(e, "geom", type="capsule", fromto=_vec(np.r_[np.zeros(3), f.placement.p]),
+                              size=f"{options.stick_radius:g}", contype="0", conaffinity="0", group="1",
+                              rgba="0.25 0.3 0.4 1")
         for i, foot, p in feet_on_body.get(b, []):
             ET.SubElement(e, "geom", name=f"foot_{i}", type="sphere", size=f"{options.foot_radius:.17g}",
                           pos=_vec(p), contype=str(1 << i), conaffinity="0", condim="3",
