@@ -122,6 +122,8 @@ void bind_controller(py::module_& m) {
                      "1/s: integral re-targeting toward r_D(q_des) once the reference is at rest; 0 is off")
       .def_readwrite("ee_force_gain", &ControllerSettings::ee_force_gain,
                      "1/s: integral loop on the measured plane force (ControllerInput.plane_force); 0 is off")
+      .def_readwrite("ee_backoff_gain", &ControllerSettings::ee_backoff_gain,
+                     "1/s: during the move the force loop only backs off, this fast")
       .def_readwrite("ee_max_offset", &ControllerSettings::ee_max_offset, "m: bound on the loops' offset")
       .def_readwrite("control_period", &ControllerSettings::control_period, "s: the period of update()")
       .def_readwrite("estimate_environment", &ControllerSettings::estimate_environment,

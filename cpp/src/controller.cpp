@@ -77,6 +77,7 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
     EndEffectorCorrectionSettings cs;
     cs.position_gain = settings.ee_position_gain;
     cs.force_gain = settings.ee_force_gain;
+    cs.backoff_gain = settings.ee_force_gain > 0.0 ? settings.ee_backoff_gain : 0.0;
     cs.control_period = settings.control_period;
     cs.max_offset = settings.ee_max_offset;
     correction_.emplace(model_, plane_->frame(), cs);

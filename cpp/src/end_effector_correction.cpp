@@ -17,6 +17,8 @@ EndEffectorCorrection::EndEffectorCorrection(const Model& model, int end_effecto
   if (enabled() && !(s.control_period > 0.0 && std::isfinite(s.control_period)))
     throw Error("control_period must be > 0 (s) when an end-effector correction gain is set, got " +
                 std::to_string(s.control_period));
+  if (!(s.backoff_gain >= 0.0 && std::isfinite(s.backoff_gain)))
+    throw Error("ee_backoff_gain must be finite and >= 0, got " + std::to_string(s.backoff_gain));
   if (!(s.max_offset > 0.0) || !(s.damping > 0.0))
     throw Error("ee_max_offset and the correction damping must be > 0");
   const int np = model.root_nv(), na = model.na();
@@ -43,9 +45,12 @@ void EndEffectorCorrection::apply(const Model& model, const ContactData& cd, con
   rate_.setZero();
   if (at_rest) rate_ = settings_.position_gain * (r_des - cd.r_D);
   if (sensed) {
-    const double push = settings_.force_gain * (measured_force - desired_force_) / goal.stiffness();
+    const double excess = (measured_force - desired_force_) / goal.stiffness();
     rate_ -= n * n.dot(rate_);
-    if (at_rest || push > 0.0) rate_ += n * push;
+    if (at_rest)
+      rate_ += n * (settings_.force_gain * excess);
+    else if (excess > 0.0)
+      rate_ += n * (settings_.backoff_gain * excess);
   }
   offset_ += settings_.control_period * rate_;
   const double len = offset_.norm();

@@ -64,14 +64,22 @@ def variant(sc: scenario_mod.Scenario, seed: int, index: int) -> tuple:
     return v, params
 
 
-def run_variant(path: str, seed: int, index: int) -> Dict[str, object]:
-    """One row: the variant's parameters, its class and why, and the run's numbers when it ran."""
+def run_variant(path: str, seed: int, index: int, engine: str = "legstiff",
+                engine_settings: Optional[dict] = None) -> Dict[str, object]:
+    """One row: the variant's parameters, its class and why, and the run's numbers when it ran. `engine` is
+    'legstiff' (its own simulator) or 'mujoco' (the [mujoco] table, updated by `engine_settings`)."""
     sc = scenario_mod.load(path) if path != "paper" else scenario_mod.paper()
     v, row = variant(sc, seed, index)
-    row.update(index=index, reason="", duration_s=None, plane_force_max_N=None, plane_force_final_N=None)
+    v.mujoco = {**sc.mujoco, **(engine_settings or {})}
+    row.update(index=index, reason="", duration_s=None, plane_force_max_N=None, plane_force_final_N=None,
+               engine=engine)
     t0 = time.perf_counter()
     try:
-        r = pipeline.run(v)
+        if engine == "mujoco":
+            from . import mujoco_run
+            r = mujoco_run.run(v)
+        else:
+            r = pipeline.run(v)
     except pipeline.Rejected as e:
         row["class"] = "rejected_static" if e.stage == "planner" else "rejected_timing"
         row["reason"] = e.reason
@@ -81,6 +89,16 @@ def run_variant(path: str, seed: int, index: int) -> Dict[str, object]:
         mc = r.metrics["controller"]
         row["class"] = "passed" if r.passed else "failed_closed_loop"
         row["reason"] = "; ".join(f"{c.name}: {c.value}" for c in r.claims if not c.passed)
+        if engine == "mujoco":
+            row.update(duration_s=float(r.scenario.trajectory_duration), plane_force_max_N=mc["plate_force_max_N"],
+                       plane_force_final_N=mc["plate_force_final_N"],
+                       min_normal_force_N=min(mc["min_normal_force_N"].values()),
+                       max_friction_ratio=max(mc["max_friction_ratio"].values()),
+                       max_foot_slip_m=max(mc["max_foot_slip_m"].values()),
+                       out_of_contact_fraction=max(mc["out_of_contact_fraction"].values()),
+                       status_counts=mc["status_counts"])
+            row["wall_s"] = time.perf_counter() - t0
+            return row
         row.update(duration_s=r.reference["duration_s"], plane_force_max_N=mc["plane_force_max_N"],
                    plane_force_final_N=mc["plane_force_final_N"],
                    min_normal_force_N=min(mc["min_normal_force_N"].values()),
@@ -94,12 +112,13 @@ def _pool_run(args):
     return run_variant(*args)
 
 
-def run(path: str, samples: int, seed: int = 0, workers: Optional[int] = None, progress=None) -> List[dict]:
+def run(path: str, samples: int, seed: int = 0, workers: Optional[int] = None, progress=None,
+        engine: str = "legstiff", engine_settings: Optional[dict] = None) -> List[dict]:
     """All variants, in index order; `workers` processes (default: the machine's cores)."""
     import multiprocessing as mp
 
     workers = workers or os.cpu_count() or 1
-    jobs = [(path, seed, i) for i in range(samples)]
+    jobs = [(path, seed, i, engine, engine_settings) for i in range(samples)]
     rows = []
     if workers == 1:
         for j in jobs:

@@ -24,6 +24,10 @@ commands:
 frictional spheres, the plane as a spring-loaded frictionless plate), at the [mujoco] table's rate (1 kHz by
 default), and checks the claims on MuJoCo's contact forces: plate force, foot slip, lift-off, |f_t|/N.
 
+  sweep STUDY  a grid or random sample over a scenario's fields (legstiff/study.py), each cell run to its stage
+              (planner, path check or simulation) on Dask: a LocalCluster, or --scheduler tcp://host:8786;
+              results.csv streams as cells finish (--resume continues), then maps and report.md.
+
 reproduce and run write figures (PNG), report.md and summary.json to --out, print one screen of pass/fail per
 claim, and exit with 0 when every claim passes, 1 when a claim fails and 2 when the input is rejected, before
 or inside the pipeline (the reason is printed on one line). campaign exits 0 when no accepted variant failed.
@@ -122,12 +126,14 @@ def run_campaign(args) -> int:
     prog = Progress()
     try:
         rows = campaign.run(args.scenario, args.samples, args.seed, args.workers,
-                            lambda f: prog("variants", f))
+                            lambda f: prog("variants", f), args.engine,
+                            {"foot_contact": args.foot_contact} if args.foot_contact else None)
     finally:
         prog.close()
     text = campaign.table(rows)
     report.write_atomic(os.path.join(out, "campaign.json"), json.dumps(
-        {"scenario": sc.name, "seed": args.seed, "samples": args.samples, "variants": rows}, indent=1))
+        {"scenario": sc.name, "seed": args.seed, "samples": args.samples, "engine": args.engine, "variants": rows},
+        indent=1))
     report.write_atomic(os.path.join(out, "campaign.md"),
                         f"# Campaign: {sc.name}, {args.samples} variants, seed {args.seed}\n\n{text}\n")
     sys.stdout.write(f"\nlegstiff campaign: {sc.name}, {args.samples} variants (seed {args.seed})\n\n{text}\n")
@@ -147,11 +153,42 @@ def _engine_options(p):
                         "drawn; skipped with a message where no OpenGL is available")
 
 
+def run_sweep(args) -> int:
+    from . import study as study_mod, sweep, sweep_report
+
+    try:
+        st = study_mod.load(args.study)
+    except (scenario.ScenarioError, ValueError) as e:
+        sys.stderr.write(f"legstiff: error: {e}\n")
+        return 2
+    out = args.out or os.path.join("legstiff-out", f"{st.name}-sweep")
+    prog = Progress()
+    t0 = time.perf_counter()
+    try:
+        rows = sweep.run(st, out, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
+                         serial=args.serial, progress=prog)
+    except ValueError as e:
+        prog.close()
+        sys.stderr.write(f"legstiff: error: {e}\n")
+        return 2
+    finally:
+        prog.close()
+    wall = time.perf_counter() - t0
+    cell_s = [r["wall_s"] for r in rows if r.get("wall_s")]
+    timing = {"wall_s": wall, "cells_per_s": len(rows) / wall if wall > 0 else 0.0,
+              "cell_s_mean": float(sum(cell_s) / len(cell_s)) if cell_s else 0.0}
+    sweep_report.write(st, rows, out, timing)
+    counts = {c: sum(r["class"] == c for r in rows) for c in sweep_report.CLASS_ORDER}
+    sys.stdout.write(f"\nlegstiff sweep: {st.name}, {len(rows)}/{len(st.cells)} cells in {wall:.1f} s: "
+                     + ", ".join(f"{c} {n}" for c, n in counts.items() if n) + f". Maps and report.md in {out}\n")
+    return 0 if counts["error"] == 0 else 1
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="legstiff", description="Whole-body stiffness control of legged manipulators.",
                                 epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="version", version=f"legstiff {_core.__version__}")
-    sub = p.add_subparsers(dest="command", metavar="{reproduce,run,campaign}")
+    sub = p.add_subparsers(dest="command", metavar="{reproduce,run,campaign,sweep}")
     rp = sub.add_parser("reproduce", help="reproduce the paper's planar example, figures 5-11",
                         description="Reproduce the paper's planar example exactly as docs/paper_example.md specifies it.")
     rp.add_argument("--out", default="legstiff-out", help="output folder (default: %(default)s)")
@@ -170,6 +207,20 @@ def main(argv=None):
     rc_.add_argument("--seed", type=int, default=0, help="variants are drawn from (seed, index) (default: 0)")
     rc_.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
     rc_.add_argument("--out", default=None, help="output folder (default: legstiff-out/<scenario>-campaign)")
+    rc_.add_argument("--engine", choices=["legstiff", "mujoco"], default="legstiff",
+                     help="closed loop in legstiff's simulator (default) or in MuJoCo")
+    rc_.add_argument("--foot-contact", choices=["stiff", "default"], default=None,
+                     help="with --engine mujoco: the foot contacts (see run --help)")
+    sw = sub.add_parser("sweep", help="a study: a grid or random sample over a scenario's fields, on Dask",
+                        description="Run every cell of the study in STUDY (legstiff/study.py documents the file) "
+                                    "on Dask, stream results to results.csv, then draw maps and report.md.")
+    sw.add_argument("study", metavar="STUDY", help="study TOML file")
+    sw.add_argument("--out", default=None, help="output folder (default: legstiff-out/<study>-sweep)")
+    sw.add_argument("--workers", type=int, default=None, help="LocalCluster processes (default: the cores)")
+    sw.add_argument("--scheduler", default=None, metavar="tcp://HOST:8786",
+                    help="join a running Dask cluster instead of starting a LocalCluster")
+    sw.add_argument("--resume", action="store_true", help="run only the cells not yet in results.csv")
+    sw.add_argument("--serial", action="store_true", help="no Dask: every cell in this process, in order")
     args = p.parse_args(argv)
     if args.command is None:
         p.print_help()
@@ -185,6 +236,8 @@ def main(argv=None):
 def _dispatch(args):
     if args.command == "campaign":
         return run_campaign(args)
+    if args.command == "sweep":
+        return run_sweep(args)
     try:
         if args.command == "reproduce":
             sc, out = scenario.paper(), args.out

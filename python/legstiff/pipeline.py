@@ -190,15 +190,25 @@ def local_minima(sc: Scenario, stance, plane, target):
     return minima, tried
 
 
+def _with_duration(sc: Scenario, T: float) -> Scenario:
+    out = copy.copy(sc)
+    out.trajectory_duration = T
+    return out
+
+
 def _timed_reference(sc: Scenario, stance, plane, q_f, target):
     """The reference to q_f with its duration (chosen when 'auto'), after the path check; raises Rejected."""
     duration_search = traj = None
     if sc.trajectory_duration == "auto":
         T, duration_search, traj = choose_duration(sc, stance, plane, q_f, target)
         if T is None:
+            longest = make_reference(_with_duration(sc, AUTO_DURATION_RANGE[1]), stance, plane, q_f, target)
+            report = _core.check_path(_margined_checker(sc, stance, plane), longest, 0.0, AUTO_DURATION_RANGE[1], PATH_SAMPLES)
             raise Rejected("path_check", f"no feasible timing: (26) stays infeasible along the path up to "
                            f"{AUTO_DURATION_RANGE[1]:g} s; lower task.press_force or relax the limits",
-                           {"durations_tried": duration_search})
+                           {"durations_tried": duration_search,
+                            "binding_families": sorted({s.binding_family for s in report.samples
+                                                        if s.binding_family != "none"}) or ["velocity_limit"]})
         sc = copy.copy(sc)
         sc.trajectory_duration = T
         sc.sim_duration = max(sc.sim_duration, T + AUTO_SETTLE)
@@ -210,7 +220,9 @@ def _timed_reference(sc: Scenario, stance, plane, q_f, target):
     if not path.feasible:
         raise Rejected("path_check", path_rejection(path, sc),
                        {"relaxed_intervals_s": [[float(a), float(b)] for a, b in path.relaxed_intervals],
-                        "worst_slack": float(path.worst_slack)})
+                        "worst_slack": float(path.worst_slack),
+                        "binding_families": sorted({s.binding_family for s in path.samples
+                                                    if s.binding_family != "none"})})
     too_fast = velocity_excess(sc, traj, sc.trajectory_duration)
     if too_fast:
         raise Rejected("path_check", f"the reference is faster than a velocity limit: {too_fast}; lengthen "
@@ -232,14 +244,19 @@ def velocity_excess(sc: Scenario, ref, T: float) -> str:
     return ""
 
 
+def _margined_checker(sc: Scenario, stance, plane):
+    """The controller the duration search checks paths with: margins on N_L, zeta and the torque limits."""
+    s = controller_settings(sc, _core.ControllerMode.Qp)
+    s.bound_margin = AUTO_BOUND_MARGIN
+    s.tau_min, s.tau_max = (1 - AUTO_TORQUE_MARGIN) * s.tau_min, (1 - AUTO_TORQUE_MARGIN) * s.tau_max
+    return _core.Controller(sc.model, stance, plane, s)
+
+
 def choose_duration(sc: Scenario, stance, plane, q_f, target):
     """The shortest duration of the same path (uniform time scaling) for which (26) is feasible at every checked
     state with margins on N_L, zeta and the torque limits; None when none up to the range's end is. Returns
     (duration, [(duration, feasible), ...] tried, the reference at that duration or None)."""
-    s = controller_settings(sc, _core.ControllerMode.Qp)
-    s.bound_margin = AUTO_BOUND_MARGIN
-    s.tau_min, s.tau_max = (1 - AUTO_TORQUE_MARGIN) * s.tau_min, (1 - AUTO_TORQUE_MARGIN) * s.tau_max
-    checker = _core.Controller(sc.model, stance, plane, s)
+    checker = _margined_checker(sc, stance, plane)
     tried, refs = [], {}
 
     def feasible(T):

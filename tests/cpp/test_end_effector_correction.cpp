@@ -73,12 +73,12 @@ TEST(EndEffectorCorrection, ForceLoopBacksOffDuringTheMoveAndBothWaysAtRest) {
   EXPECT_EQ(c.offset(), Vector3::Zero());
   const double F_des = c.desired_force();
   ASSERT_GT(F_des, 0.0);
-  f.apply(c, F_des + 3.0);  // too hard: out of the plane, at 4 (3 / k) per second
-  const Vector3 expect = f.plane.normal() * (1e-3 * 4.0 * 3.0 / f.plane.stiffness());
+  f.apply(c, F_des + 3.0);  // too hard while moving: out of the plane, at backoff_gain (3 / k) per second
+  const Vector3 expect = f.plane.normal() * (1e-3 * 50.0 * 3.0 / f.plane.stiffness());
   EXPECT_LT((c.offset() - expect).norm(), 1e-15);
   f.v_des.setZero();
-  f.apply(c, F_des - 3.0);  // at rest, too soft: back in
-  EXPECT_LT(c.offset().norm(), 1e-15);
+  for (int i = 0; i < 50 / 4; ++i) f.apply(c, F_des - 3.0);  // at rest, too soft: back in at force_gain
+  EXPECT_LT((c.offset() - f.plane.normal() * (1e-3 * (50.0 - 12 * 4.0) * 3.0 / f.plane.stiffness())).norm(), 1e-15);
 }
 
 TEST(EndEffectorCorrection, JointOffsetMovesTheEndEffectorByTheOffsetWithTheBaseOnTheStance) {
