@@ -61,6 +61,7 @@ class Study:
     engine: str
     axes: List[Axis]
     cells: List[Dict[str, Any]] = field(default_factory=list)  # {field: value} per cell, in index order
+    base_path: str = ""           # the base scenario file
 
     def base_values(self) -> Dict[str, Any]:
         """The base scenario's value of each swept field (None where it has none)."""
@@ -145,7 +146,8 @@ def load(path: str) -> Study:
             if os.path.exists(p):
                 with open(p) as fh:
                     files[owner["urdf"]] = fh.read()
-    study = Study(os.path.splitext(os.path.basename(path))[0], path, base, base_dir, files, stage, engine, axes)
+    study = Study(os.path.splitext(os.path.basename(path))[0], path, base, base_dir, files, stage, engine, axes,
+                  base_path=base_path)
     if count is None:
         study.cells = [dict(zip([a.field for a in axes], combo)) for combo in
                        itertools.product(*[a.values for a in axes])]

@@ -15,7 +15,8 @@ from .study import Study
 CLASS_ORDER = ["error", "invalid", "infeasible", "no_timing", "failed_closed_loop", "feasible", "passed"]
 CLASS_COLOURS = {"error": "#000000", "invalid": "#7f7f7f", "infeasible": "#d62728", "no_timing": "#ff7f0e",
                  "failed_closed_loop": "#9467bd", "feasible": "#2ca02c", "passed": "#1f77b4"}
-FAMILY_MARK = {"friction": "F", "normal_force": "N", "torque_limit": "T", "velocity_limit": "V"}
+FAMILY_MARK = {"friction": "F", "normal": "N", "torque": "T", "velocity": "V", "end_effector": "E",
+               "orientation": "E", "stability": "S", "support": "S", "joint": "J"}
 
 
 def tightest(row: dict, study_base: dict) -> float:
@@ -34,8 +35,13 @@ def tightest(row: dict, study_base: dict) -> float:
 
 
 def _mark(row) -> str:
-    b = row.get("binding") or ""
-    return "".join(FAMILY_MARK.get(x, "?") for x in b.split(",") if x) if b else ""
+    """Letters for the binding families (path check) or the planner's violated constraints."""
+    out = []
+    for name in (row.get("binding") or "").split(","):
+        letter = next((v for k, v in FAMILY_MARK.items() if k in name), "?") if name else ""
+        if letter and letter not in out:
+            out.append(letter)
+    return "".join(out)
 
 
 def _numeric(values) -> bool:
@@ -121,13 +127,15 @@ def write(study: Study, rows: List[dict], out: str, timing: Dict[str, float]) ->
         pass
     made = maps(study, rows, out) if rows else []
     counts = {c: sum(r["class"] == c for r in rows) for c in CLASS_ORDER}
-    lines = [f"# Sweep: {study.name}", "", f"Base scenario `{os.path.basename(study.source)}` -> stage "
+    lines = [f"# Sweep: {study.name}", "", f"Base scenario `{os.path.basename(study.base_path)}` -> stage "
              f"`{study.stage}` (engine `{study.engine}`), {len(rows)} cells over "
              + ", ".join(f"`{a.field}`" for a in study.axes) + ".", "",
              "| class | cells |", "|---|---|"] + [f"| {c} | {n} |" for c, n in counts.items() if n]
     lines += ["", "Timing: " + ", ".join(f"{k} {v:.3g}" for k, v in timing.items()), ""]
-    lines += ["Letters mark the binding family: F friction, N normal force, T torque limit, V velocity limit. In "
-              "brackets, the tightest margin relative to its bound. The star is the base scenario.", ""]
+    lines += ["Letters mark what binds: F friction, N normal force, T torque limit, V velocity limit (path check); "
+              "for an infeasible plan, what the planner violates, E the end-effector target, S the support "
+              "polygon, J a joint limit. In brackets, the tightest margin relative to its bound. The star is the "
+              "base scenario.", ""]
     for m in made:
         lines += [f"![{m['file']}]({m['file']})", "", m["table"], ""]
     write_atomic(os.path.join(out, "report.md"), "\n".join(lines) + "\n")
