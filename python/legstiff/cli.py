@@ -177,6 +177,12 @@ def run_sweep(args) -> int:
     cell_s = [r["wall_s"] for r in rows if r.get("wall_s")]
     timing = {"wall_s": wall, "cells_per_s": len(rows) / wall if wall > 0 else 0.0,
               "cell_s_mean": float(sum(cell_s) / len(cell_s)) if cell_s else 0.0}
+    if args.estimate and cell_s:
+        # A larger cluster, estimated from this run: the cells' measured times and Dask's cost per task here.
+        overhead = sweep.task_overhead()
+        t_est = sweep.makespan(cell_s, args.estimate, overhead)
+        timing.update({"dask_overhead_per_task_s": overhead, f"estimated_wall_s_at_{args.estimate}_workers": t_est,
+                       "overhead_fraction": overhead / timing["cell_s_mean"]})
     sweep_report.write(st, rows, out, timing)
     counts = {c: sum(r["class"] == c for r in rows) for c in sweep_report.CLASS_ORDER}
     sys.stdout.write(f"\nlegstiff sweep: {st.name}, {len(rows)}/{len(st.cells)} cells in {wall:.1f} s: "
@@ -221,6 +227,9 @@ def main(argv=None):
                     help="join a running Dask cluster instead of starting a LocalCluster")
     sw.add_argument("--resume", action="store_true", help="run only the cells not yet in results.csv")
     sw.add_argument("--serial", action="store_true", help="no Dask: every cell in this process, in order")
+    sw.add_argument("--estimate", type=int, default=None, metavar="W",
+                    help="also estimate the wall time on W workers, from the measured cell times and Dask's "
+                         "measured scheduling cost per task")
     args = p.parse_args(argv)
     if args.command is None:
         p.print_help()

@@ -5,6 +5,9 @@
     stage = "path_check"              # 'planner', 'path_check' or 'simulation'
     engine = "legstiff"               # for 'simulation': 'legstiff' or 'mujoco'
 
+    [set]                             # optional: fields set in every cell
+    "control.duration" = "auto"
+
     [grid]                            # or [random] with count = N, seed = S and the same specs
     "task.press_force" = {from = 5, to = 60, steps = 12}
     "plane.tilt_deg" = {from = -40, to = 40, steps = 9, axis = [0, 0, 1]}
@@ -111,6 +114,13 @@ def load(path: str) -> Study:
         raise ScenarioError(f"{path}: study.scenario '{st['scenario']}' not found")
     with open(base_path, "rb") as fh:
         base = tomllib.load(fh)
+    # [set]: fields set in every cell, as in the base file (for example "control.duration" = "auto").
+    for name, value in doc.get("set", {}).items():
+        if "." not in name:
+            raise ScenarioError(f"{path}: set.{name} is not a field 'section.key'")
+        section, _, key = name.partition(".")
+        base.setdefault(section, {})[key] = value
+    _check_schema(base, f"{path} (base scenario with [set])")
     stage, engine = st.get("stage", "path_check"), st.get("engine", "legstiff")
     if stage not in STAGES:
         raise ScenarioError(f"{path}: study.stage must be one of {STAGES}, got {stage!r}")

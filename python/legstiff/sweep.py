@@ -211,6 +211,16 @@ def _run_dask(study, pending, workers, scheduler, record):
             cluster.close()
 
 
+def makespan(cell_seconds: List[float], workers: int, overhead: float) -> float:
+    """Wall time of the measured cells on `workers` workers (longest first, each to the least loaded worker), each
+    cell costing `overhead` more on its worker for Dask's scheduling."""
+    loads = [0.0] * workers
+    for t in sorted(cell_seconds, reverse=True):
+        i = loads.index(min(loads))
+        loads[i] += t + overhead
+    return max(loads) if loads else 0.0
+
+
 def task_overhead(n: int = 200, workers: int = 2) -> float:
     """Dask's scheduling cost per task on this machine (s): n no-op tasks through a LocalCluster, timed."""
     from dask.distributed import Client, LocalCluster, wait

@@ -16,7 +16,7 @@ CLASS_ORDER = ["error", "invalid", "infeasible", "no_timing", "failed_closed_loo
 CLASS_COLOURS = {"error": "#000000", "invalid": "#7f7f7f", "infeasible": "#d62728", "no_timing": "#ff7f0e",
                  "failed_closed_loop": "#9467bd", "feasible": "#2ca02c", "passed": "#1f77b4"}
 FAMILY_MARK = {"friction": "F", "normal": "N", "torque": "T", "velocity": "V", "end_effector": "E",
-               "orientation": "E", "stability": "S", "support": "S", "joint": "J"}
+               "orientation": "E", "stability": "S", "support": "S", "joint": "J", "equilibrium": "Q", "closure": "C"}
 
 
 def tightest(row: dict, study_base: dict) -> float:
@@ -134,7 +134,7 @@ def write(study: Study, rows: List[dict], out: str, timing: Dict[str, float]) ->
     lines += ["", "Timing: " + ", ".join(f"{k} {v:.3g}" for k, v in timing.items()), ""]
     lines += ["Letters mark what binds: F friction, N normal force, T torque limit, V velocity limit (path check); "
               "for an infeasible plan, what the planner violates, E the end-effector target, S the support "
-              "polygon, J a joint limit. In brackets, the tightest margin relative to its bound. The star is the "
+              "polygon, J a joint limit, Q the equilibrium, C the foot closure (the solver stopped infeasible). In brackets, the tightest margin relative to its bound. The star is the "
               "base scenario.", ""]
     for m in made:
         lines += [f"![{m['file']}]({m['file']})", "", m["table"], ""]

@@ -7,6 +7,7 @@ import os
 import numpy as np
 import pytest
 
+os.environ.setdefault("MUJOCO_GL", "egl")  # as legstiff.mujoco sets it, before MuJoCo picks its GL backend
 mj = pytest.importorskip("mujoco")  # a test extra: installed by scripts/install.sh, so CI runs these
 
 from legstiff import _core, cli, mujoco_run, pipeline, scenario  # noqa: E402
@@ -115,3 +116,26 @@ def test_bad_engine_settings_name_the_field(tmp_path):
     sc.mujoco = {"foot_contact": "soft"}
     with pytest.raises(scenario.ScenarioError, match="mujoco.foot_contact"):
         mujoco_run.EngineSettings.from_scenario(sc)
+
+
+def test_video_renders_frames_or_says_why_not(tmp_path):
+    import io
+
+    from legstiff import video
+
+    r = mujoco_result("paper")
+    msg = io.StringIO()
+    path = video.write(r, str(tmp_path), msg)
+    try:
+        mj.Renderer(mj.MjModel.from_xml_string("<mujoco/>"), 8, 8).close()
+        gl = True
+    except Exception:  # noqa: BLE001
+        gl = False
+    if gl:  # scripts/install.sh installs Mesa's EGL, so CI takes this branch
+        from PIL import Image
+
+        assert path and os.path.exists(path)
+        img = Image.open(path)
+        assert img.n_frames > 10 and img.size == (video.SIZE[1], video.SIZE[0])
+    else:
+        assert path == "" and "no OpenGL" in msg.getvalue()

@@ -124,3 +124,9 @@ def test_report_and_maps_are_written(tmp_path):
 def test_bad_study_files_name_the_field(tmp_path, body, field):
     with pytest.raises(ScenarioError, match=field.replace("[", r"\[").replace("]", r"\]")):
         study_mod.load(write_study(tmp_path, body))
+
+
+def test_makespan_schedules_longest_first_with_the_overhead():
+    # 4 cells on 2 workers: {5, 1} and {3, 2} + 0.5 overhead each: 7.0 on the busier worker.
+    assert sweep.makespan([1.0, 2.0, 3.0, 5.0], 2, 0.5) == pytest.approx(7.0)
+    assert sweep.makespan([1.0] * 64, 64, 0.01) == pytest.approx(1.01)
