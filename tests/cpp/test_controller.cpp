@@ -131,6 +131,40 @@ TEST(Controller, NoHeapAllocationOnFailedBaselineSingularAndReferencePaths) {
   }
 }
 
+// The end-effector loops and the online plane estimate (on, with a force measurement, the estimate in use).
+TEST(Controller, NoHeapAllocationWithTheEndEffectorLoopsAndTheEstimate) {
+  for (const Case& c : cases()) {
+    ControllerSettings s;
+    s.ee_position_gain = 5.0;
+    s.ee_force_gain = 5.0;
+    s.control_period = 1e-3;
+    s.estimate_environment = true;
+    Controller ctrl(c.model, c.stance, c.plane, s);
+    ControllerInput in(c.model);
+    ControllerOutput out(c.model, c.stance);
+    in.q_des = c.q0;
+    auto tick = [&](int i) {
+      in.q = c.q0;
+      in.q.tail(2).array() += 0.05 * std::sin(0.05 * i);
+      in.plane_force = c.plane.normal() * (10.0 + 5.0 * std::sin(0.05 * i));
+      return ctrl.update(in, out);
+    };
+    for (int i = 0; i < 250; ++i) tick(i);  // the estimate becomes ready
+    ASSERT_NE(out.diagnostics.plane_stiffness, c.plane.stiffness()) << c.model.name();
+    AllocationGuard guard;
+    int solved = 0, invalid = 0;
+    for (int i = 250; i < 300; ++i) {
+      const Status st = tick(i);
+      solved += st == Status::Optimal || st == Status::Relaxed;
+      invalid += st == Status::InvalidInput;
+    }
+    EXPECT_EQ(guard.count(), 0u) << c.model.name();
+    EXPECT_GT(solved, 0) << c.model.name();
+    EXPECT_EQ(invalid, 0) << c.model.name();
+    EXPECT_NE(out.diagnostics.ee_offset.norm(), 0.0);
+  }
+}
+
 // A robot whose QRs exceed 48 reflectors, where Eigen's HouseholderQR would switch to its allocating blocked path.
 TEST(Controller, NoHeapAllocationOnALargeRobot) {
   const LargeRobot r = large_legged_manipulator(25);
