@@ -108,29 +108,36 @@ def run_variant(path: str, seed: int, index: int, engine: str = "legstiff",
     return row
 
 
-def _pool_run(args):
-    return run_variant(*args)
-
-
 def run(path: str, samples: int, seed: int = 0, workers: Optional[int] = None, progress=None,
-        engine: str = "legstiff", engine_settings: Optional[dict] = None) -> List[dict]:
-    """All variants, in index order; `workers` processes (default: the machine's cores)."""
-    import multiprocessing as mp
-
-    workers = workers or os.cpu_count() or 1
+        engine: str = "legstiff", engine_settings: Optional[dict] = None,
+        scheduler: Optional[str] = None) -> List[dict]:
+    """All variants, in index order, on Dask (as `legstiff sweep`): a LocalCluster of `workers` processes (default:
+    the machine's cores), or the cluster at `scheduler`; `workers=1` runs them in this process. A variant that
+    raises is retried once; run_variant itself records what the pipeline raises as an 'error' row."""
     jobs = [(path, seed, i, engine, engine_settings) for i in range(samples)]
     rows = []
-    if workers == 1:
+    if workers == 1 and not scheduler:
         for j in jobs:
             rows.append(run_variant(*j))
             if progress:
                 progress(len(rows) / samples)
-    else:
-        with mp.get_context("fork").Pool(workers) as pool:
-            for row in pool.imap_unordered(_pool_run, jobs):
-                rows.append(row)
-                if progress:
-                    progress(len(rows) / samples)
+        return rows
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    cluster = None if scheduler else LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                                  processes=True, dashboard_address=None)
+    client = Client(scheduler or cluster)
+    try:
+        futures = [client.submit(run_variant, *j, key=f"legstiff-campaign-{seed}-{j[2]}", retries=1, pure=False)
+                   for j in jobs]
+        for fut in as_completed(futures):
+            rows.append(fut.result())
+            if progress:
+                progress(len(rows) / samples)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
     return sorted(rows, key=lambda r: r["index"])
 
 

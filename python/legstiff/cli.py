@@ -127,7 +127,7 @@ def run_campaign(args) -> int:
     try:
         rows = campaign.run(args.scenario, args.samples, args.seed, args.workers,
                             lambda f: prog("variants", f), args.engine,
-                            {"foot_contact": args.foot_contact} if args.foot_contact else None)
+                            {"foot_contact": args.foot_contact} if args.foot_contact else None, args.scheduler)
     finally:
         prog.close()
     text = campaign.table(rows)
@@ -211,7 +211,9 @@ def main(argv=None):
     rc_.add_argument("scenario", metavar="FILE", help="scenario TOML file, or 'paper'")
     rc_.add_argument("--samples", type=int, default=100, help="number of variants (default: %(default)s)")
     rc_.add_argument("--seed", type=int, default=0, help="variants are drawn from (seed, index) (default: 0)")
-    rc_.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
+    rc_.add_argument("--workers", type=int, default=None,
+                     help="Dask LocalCluster processes (default: the machine's cores; 1: in this process)")
+    rc_.add_argument("--scheduler", default=None, metavar="tcp://HOST:8786", help="join a running Dask cluster")
     rc_.add_argument("--out", default=None, help="output folder (default: legstiff-out/<scenario>-campaign)")
     rc_.add_argument("--engine", choices=["legstiff", "mujoco"], default="legstiff",
                      help="closed loop in legstiff's simulator (default) or in MuJoCo")

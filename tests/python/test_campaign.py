@@ -45,3 +45,11 @@ def test_paper_campaign_variants_stay_planar():
     sc = scenario.paper()
     v, p = campaign.variant(sc, 0, 5)
     assert len(v.plane_normal) == 2 and len(v.slide) == 2 and abs(p["normal"][2]) < 1e-12
+
+
+def test_campaign_on_a_dask_cluster_equals_the_serial_run():
+    strip = lambda rows: [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]  # noqa: E731
+    serial = campaign.run("paper", 4, seed=1, workers=1)
+    dask = campaign.run("paper", 4, seed=1, workers=2)
+    assert strip(serial) == strip(dask)
+    assert len(serial) == 4
