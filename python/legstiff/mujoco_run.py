@@ -34,7 +34,8 @@ FINAL_WINDOW = 0.05
 class EngineSettings:
     """The [mujoco] table."""
 
-    rate: float = 1000.0          # control rate (Hz): stiff contacts need about 1 kHz (200 Hz relaxes, then drifts)
+    rate: float = 1000.0          # control rate (Hz): MuJoCo's soft default feet need >= 500 Hz (at 200 Hz B1+Z1's
+                                  # QP relaxes on every tick, +29% force); 1 kHz leaves room
     timestep: float = 5e-4        # MuJoCo step (s)
     foot_contact: str = "stiff"   # 'stiff' or 'default' (MuJoCo's own, soft, impedance)
     settle: float = 0.2           # s of holding q0 before the reference starts, for the feet to load
