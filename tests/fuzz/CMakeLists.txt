@@ -1,0 +1,10 @@
+# libFuzzer targets, with ASan and UBSan (scripts/run_fuzz.sh configures this with Clang).
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "LEGSTIFF_BUILD_FUZZERS needs Clang (libFuzzer), got ${CMAKE_CXX_COMPILER_ID}")
+endif()
+foreach(target fuzz_urdf fuzz_controller)
+  add_executable(${target} ${target}.cpp)
+  target_link_libraries(${target} PRIVATE legstiff_planning)
+  target_compile_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
+  target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
+endforeach()
