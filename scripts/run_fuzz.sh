@@ -13,8 +13,8 @@ py="$PWD/.venv/bin/python"
 eiquadprog_dir=$("$py" -c "import importlib.metadata as m; print(m.distribution('eiquadprog').locate_file('cmeel.prefix/lib/cmake/eiquadprog'))")
 flags="-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
 cmake -S . -B build/fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 \
-  -DLEGSTIFF_BUILD_FUZZERS=ON -Deiquadprog_DIR="$eiquadprog_dir" -DCMAKE_CXX_FLAGS="$flags" >/dev/null
-cmake --build build/fuzz -j"$(nproc)" --target fuzz_urdf fuzz_controller
+  -DLEGSTIFF_BUILD_FUZZERS=ON -Deiquadprog_DIR="$eiquadprog_dir" -DCMAKE_CXX_FLAGS="$flags" >/dev/null 2>&1
+cmake --build build/fuzz -j"$(nproc)" --target fuzz_urdf fuzz_controller >/dev/null
 mkdir -p build/fuzz/findings
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
@@ -25,7 +25,7 @@ for target in urdf controller; do
   dict=()
   [ -f "tests/fuzz/$target.dict" ] && dict=(-dict="tests/fuzz/$target.dict")
   echo "fuzz_$target: ${seconds} s"
-  "build/fuzz/fuzz_$target" "$work" "${dict[@]}" -max_total_time="$seconds" -max_len=4096 -timeout=10 \
+  "build/fuzz/tests/fuzz/fuzz_$target" "$work" "${dict[@]}" -max_total_time="$seconds" -max_len=4096 -timeout=10 \
     -artifact_prefix=build/fuzz/findings/"$target"- -print_final_stats=1 2>&1 | tail -12
   test "${PIPESTATUS[0]}" -eq 0
 done

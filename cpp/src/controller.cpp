@@ -357,6 +357,18 @@ bool Controller::interior_solution() noexcept {
   return x_.allFinite() && (ineq_.array() >= 0.0).all();
 }
 
+bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noexcept {
+  // The solver's answer is checked, not trusted: with extreme inputs (a joint 1e9 rad off its reference) its
+  // arithmetic loses the constraints, and a torque past its limit must not reach the robot.
+  ineq_.noalias() = qp.CI * x;
+  const double scale = 1.0 + x.head(model_.na()).lpNorm<Eigen::Infinity>();  // the rows act on tau alone
+  for (int i = 0; i < ineq_.size(); ++i) {
+    const double tol = 1e-7 * (1.0 + std::abs(qp.ci0[i]) + qp.CI.row(i).lpNorm<Eigen::Infinity>() * scale);
+    if (!(ineq_[i] + qp.ci0[i] >= -tol)) return false;
+  }
+  return true;
+}
+
 Status Controller::solve_relaxed(ControllerOutput& out) noexcept {
   const Status s = solve_relaxed_once(out);
   if (s != Status::Failed || settings_.bound_margin == 0.0) return s;
@@ -382,7 +394,8 @@ Status Controller::solve_relaxed_once(ControllerOutput& out) noexcept {
   const QPStatus st = solver_relaxed_->solve(qp_relaxed_, x_relaxed_);
   dg.qp_iterations += solver_relaxed_->iterations();
   dg.active_set_size = solver_relaxed_->active_set_size();
-  if (st != QPStatus::Optimal || !x_relaxed_.allFinite()) return Status::Failed;
+  if (st != QPStatus::Optimal || !x_relaxed_.allFinite() || !satisfies_inequalities(qp_relaxed_, x_relaxed_))
+    return Status::Failed;
   out.tau = x_relaxed_.head(na);
   dg.slack_norm = x_relaxed_.tail(dof_).norm();
   dg.active_families = families_of_active(*solver_relaxed_, dof_, &dg.binding_family);
@@ -421,7 +434,7 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
   }
   dg.qp_iterations = solver_->iterations();
   dg.active_set_size = solver_->active_set_size() + (n_eq == 0 ? dof_ : 0);
-  if (st == QPStatus::Optimal && x_.allFinite()) {
+  if (st == QPStatus::Optimal && x_.allFinite() && satisfies_inequalities(qp_, x_)) {
     out.tau = x_;
     dg.active_families = families_of_active(*solver_, n_eq, nullptr);
     predict_forces(out.tau, out);

@@ -108,6 +108,10 @@ def run_variant(path: str, seed: int, index: int, engine: str = "legstiff",
     return row
 
 
+def _run_job(job):
+    return run_variant(*job)
+
+
 def run(path: str, samples: int, seed: int = 0, workers: Optional[int] = None, progress=None,
         engine: str = "legstiff", engine_settings: Optional[dict] = None,
         scheduler: Optional[str] = None) -> List[dict]:
@@ -122,22 +126,22 @@ def run(path: str, samples: int, seed: int = 0, workers: Optional[int] = None, p
             if progress:
                 progress(len(rows) / samples)
         return rows
-    from dask.distributed import Client, LocalCluster, as_completed
+    from .sweep import dask_map
 
-    cluster = None if scheduler else LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                                  processes=True, dashboard_address=None)
-    client = Client(scheduler or cluster)
-    try:
-        futures = [client.submit(run_variant, *j, key=f"legstiff-campaign-{seed}-{j[2]}", retries=1, pure=False)
-                   for j in jobs]
-        for fut in as_completed(futures):
-            rows.append(fut.result())
-            if progress:
-                progress(len(rows) / samples)
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    def done(row):
+        rows.append(row)
+        if progress:
+            progress(len(rows) / samples)
+
+    def failed(i, exc):  # run_variant records what the pipeline raises; this is the machinery failing twice
+        sc = scenario_mod.load(path) if path != "paper" else scenario_mod.paper()
+        row = variant(sc, seed, i)[1]
+        row.update(index=i, engine=engine, reason=f"{type(exc).__name__}: {exc}", duration_s=None,
+                   plane_force_max_N=None, plane_force_final_N=None, wall_s=None)
+        row["class"] = "error"
+        done(row)
+
+    dask_map(_run_job, {j[2]: j for j in jobs}, f"legstiff-campaign-{seed}", done, failed, workers, scheduler)
     return sorted(rows, key=lambda r: r["index"])
 
 

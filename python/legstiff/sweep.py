@@ -187,6 +187,17 @@ def run(study: Study, out: str, workers: Optional[int] = None, scheduler: Option
 
 
 def _run_dask(study, pending, workers, scheduler, record):
+    def failed(i, exc):
+        record(error_row(study, i, exc))
+
+    dask_map(run_cell, {i: payload(study, i) for i in pending}, f"legstiff-{study.name}", record, failed, workers,
+             scheduler)
+
+
+def dask_map(fn, jobs: Dict[int, object], key: str, on_result, on_failure, workers=None, scheduler=None) -> None:
+    """fn(job) for every job on Dask (a LocalCluster of `workers` single-threaded processes, or the cluster at
+    `scheduler`), each result passed to on_result(result) as it arrives. A job that raises is retried once by Dask,
+    then passed to on_failure(index, exception); a result lost with a worker before it arrived is computed again."""
     from dask.distributed import Client, LocalCluster, as_completed
 
     cluster = None
@@ -197,14 +208,28 @@ def _run_dask(study, pending, workers, scheduler, record):
                                dashboard_address=None)
         client = Client(cluster)
     try:
-        futures = {client.submit(run_cell, payload(study, i), key=f"legstiff-{study.name}-{i}", retries=1,
-                                 pure=False): i for i in pending}
-        for fut in as_completed(futures):
-            i = futures[fut]
+        attempt = {i: 0 for i in jobs}
+
+        def submit(i):
+            attempt[i] += 1
+            return client.submit(fn, jobs[i], key=f"{key}-{i}-{attempt[i]}", retries=1, pure=False)
+
+        futures = {submit(i): i for i in jobs}
+        queue = as_completed(list(futures))
+        for fut in queue:
+            i = futures.pop(fut)
             try:
-                record(fut.result())
-            except Exception as e:  # noqa: BLE001 -- after Dask's one retry: recorded, never sinks the sweep
-                record(error_row(study, i, e))
+                result = fut.result()
+            except Exception as e:  # noqa: BLE001
+                if fut.status != "error" and attempt[i] < 3:
+                    # Not the job's failure: its result was lost with a worker before it reached us. Again.
+                    again = submit(i)
+                    futures[again] = i
+                    queue.add(again)
+                    continue
+                on_failure(i, e)
+                continue
+            on_result(result)
     finally:
         client.close()
         if cluster is not None:

@@ -165,6 +165,28 @@ TEST(Controller, NoHeapAllocationWithTheEndEffectorLoopsAndTheEstimate) {
   }
 }
 
+// Found by fuzzing (tests/fuzz/corpus/controller/relaxed_torque_past_limit*.bin): with a joint 1e9 rad or more
+// from its reference the relaxed QP's arithmetic lost the torque rows, and RELAXED came back with torques past
+// their limits. The solution is now checked; whatever the status, no torque leaves its limits.
+TEST(Controller, AbsurdTrackingErrorNeverGivesTorquesPastTheLimits) {
+  const PaperScene s;
+  Controller c(s.model, s.stance, paper_plane(s.model, s.q0, 0.01));
+  ControllerInput in(s.model);
+  ControllerOutput out(s.model, s.stance);
+  for (const double far : {3.3e9, 2.3e15, -1e12}) {
+    for (int j = 3; j < s.model.nq(); ++j) {
+      in.q = s.q0;
+      in.q[j] = far;
+      in.q_des.setZero();
+      const Status st = c.update(in, out);
+      ASSERT_TRUE(out.tau.allFinite());
+      const double tol = 1e-6 * (1.0 + c.tau_max().cwiseAbs().maxCoeff());
+      EXPECT_LE((out.tau - c.tau_max()).maxCoeff(), tol) << to_string(st) << " q[" << j << "] = " << far;
+      EXPECT_LE((c.tau_min() - out.tau).maxCoeff(), tol) << to_string(st) << " q[" << j << "] = " << far;
+    }
+  }
+}
+
 // A robot whose QRs exceed 48 reflectors, where Eigen's HouseholderQR would switch to its allocating blocked path.
 TEST(Controller, NoHeapAllocationOnALargeRobot) {
   const LargeRobot r = large_legged_manipulator(25);

@@ -48,6 +48,11 @@ double take(const uint8_t*& p, size_t& n, double fallback) {
   return x;
 }
 
+// The controller's own acceptance tolerance on a solution, and then some.
+double tol(const legstiff::Controller& c) {
+  return 1e-5 * (1.0 + std::max(c.tau_max().cwiseAbs().maxCoeff(), c.tau_min().cwiseAbs().maxCoeff()));
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* bytes, size_t size) {
@@ -76,7 +81,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* bytes, size_t size) {
       std::abort();
     }
     if ((st == legstiff::Status::Optimal || st == legstiff::Status::Relaxed) &&
-        ((s.out.tau - c->tau_max()).maxCoeff() > 1e-6 || (c->tau_min() - s.out.tau).maxCoeff() > 1e-6)) {
+        ((s.out.tau - c->tau_max()).maxCoeff() > tol(*c) || (c->tau_min() - s.out.tau).maxCoeff() > tol(*c))) {
       std::fprintf(stderr, "torque outside its limits with status %s\n", legstiff::to_string(st));
       std::abort();
     }

@@ -64,7 +64,8 @@ def test_a_worker_killed_mid_sweep_loses_and_duplicates_no_cell(tmp_path):
     got, n = rows_of(str(tmp_path / "out"))
     assert n == len(st.cells) and sorted(got) == list(range(len(st.cells)))
     sweep.run(st, str(tmp_path / "serial"), serial=True)
-    assert got == rows_of(str(tmp_path / "serial"))[0]
+    serial = rows_of(str(tmp_path / "serial"))[0]
+    assert got == serial, {i: (got[i], serial[i]) for i in got if got[i] != serial[i]}
 
 
 def test_interrupted_sweep_resumes_where_it_stopped(tmp_path):

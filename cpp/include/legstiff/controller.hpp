@@ -166,6 +166,8 @@ class Controller : public TorqueController {
   // The contact rows of (26); with_margins: N_L and zeta with bound_margin.
   void fill_inequalities(DenseQP& qp, bool with_margins = true) const noexcept;
   Status solve_relaxed_once(ControllerOutput& out) noexcept;
+  // CI x + ci0 >= 0 to a relative tolerance, for a solution the solver reported optimal.
+  bool satisfies_inequalities(const DenseQP& qp, const VectorX& x) noexcept;
   // B tau = rhs with least tau^T W tau, W = diag(1 / w_inv); least squares when B has more rows than columns.
   bool solve_min_norm(const MatrixX& Bhat, const VectorX& rhs, const VectorX& w_inv, VectorX& tau) noexcept;
   void safe_output(ControllerOutput& out, bool state_valid) noexcept;
