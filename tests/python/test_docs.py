@@ -21,3 +21,23 @@ def test_no_reference_outside_the_repository():
             for f in files:
                 if f.endswith((".cpp", ".hpp", ".py", ".toml", ".txt")):
                     assert ".." + "/shared" not in open(os.path.join(dirpath, f), errors="ignore").read(), f
+
+
+def test_docs_build_with_warnings_as_errors(tmp_path):
+    """The Sphinx site (docs/): the Markdown pages, the Python API from the docstrings, the C++ API from the
+    headers, built with -W so that a broken reference or docstring fails here."""
+    import subprocess
+    import sys
+
+    import pytest
+
+    pytest.importorskip("sphinx")
+    pytest.importorskip("myst_parser")
+    r = subprocess.run([sys.executable, "-m", "sphinx", "-W", "-q", "-b", "html", os.path.join(ROOT, "docs"),
+                        str(tmp_path)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-3000:]
+    for page in ["index", "architecture", "tutorial", "paper_example", "equations", "python_api", "cpp_api"]:
+        assert (tmp_path / f"{page}.html").exists(), page
+    api = (tmp_path / "python_api.html").read_text()
+    assert "Controller" in api and "PlaneEstimator" in api and "dask_map" in api
+    assert "update" in (tmp_path / "cpp_api.html").read_text()
