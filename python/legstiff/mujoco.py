@@ -369,8 +369,12 @@ class MujocoLog:
     slip: np.ndarray              # per foot tangential travel of the contact point since t = 0, rolling out (m)
     plate_force: np.ndarray       # the tip's normal force on the plate at each step (N)
     plate_displacement: np.ndarray  # the plate's travel into the wall (m)
+    height: np.ndarray            # per foot, the sphere centre's height over its anchor along the normal (steps x s, m):
+                                  # > 0 is off the ground
     ee_offset: np.ndarray         # the controller's end-effector correction at each sample (samples x 3, m)
     plane_stiffness: np.ndarray   # k of the controller's plane model at each sample (the estimate when on), N/m
+    diverged_at: Optional[float] = None  # when MuJoCo found its accelerations non-finite (it resets its state
+                                         # then): the run stops there; None when it stayed stable
 
 
 def simulate(scene: Scene, controller, reference, duration: float, rate: float, q0, settle: float = 0.2,
@@ -390,11 +394,14 @@ def simulate(scene: Scene, controller, reference, duration: float, rate: float, 
     s = scene.stance.size
     normals = [_as3(f.normal) for f in scene.stance.feet]
     ts, qs, taus, status, ees, offsets, ks = [], [], [], [], [], [], []
-    rec = {k: [] for k in ("t", "N", "ratio", "plate", "disp")}
+    rec = {k: [] for k in ("t", "N", "ratio", "plate", "disp", "height")}
+    anchors = [_as3(f.anchor) for f in scene.stance.feet]
     slip = np.zeros((s, 3))
     slips = []
     tau = np.zeros(m.na)
     force_sensor = None
+    diverged = None
+    bad_qacc = d.warning[mj.mjtWarning.mjWARN_BADQACC].number
     ee = scene.plane.frame_name if scene.plane is not None else None
     for k in range(-n_settle, n_run):
         t = k * dt
@@ -411,6 +418,9 @@ def simulate(scene: Scene, controller, reference, duration: float, rate: float, 
                 progress(t / duration)
         scene.apply_torques(tau)
         mj.mj_step(mm, d)
+        if d.warning[mj.mjtWarning.mjWARN_BADQACC].number > bad_qacc:
+            diverged = t
+            break
         N, ft, tip = scene.contact_forces()
         force_sensor = tip if measure_force else None
         if t < 0.0:
@@ -420,15 +430,18 @@ def simulate(scene: Scene, controller, reference, duration: float, rate: float, 
             slip[i] += dt * (vc - normals[i] * (normals[i] @ vc))
         rec["t"].append(t + dt), rec["N"].append(N), rec["plate"].append(float(np.linalg.norm(tip)))
         rec["disp"].append(scene.plate_displacement())
+        rec["height"].append([normals[i] @ (d.site_xpos[scene.foot_sites[i]] - anchors[i]) for i in range(s)])
         rec["ratio"].append(np.divide(ft, N, out=np.zeros(s), where=N > 0))
         slips.append(np.linalg.norm(slip, axis=1))
     return MujocoLog(np.array(ts), np.array(qs), np.array(taus), status, np.array(ees), np.array(rec["t"]),
                      np.array(rec["N"]), np.array(rec["ratio"]), np.array(slips), np.array(rec["plate"]),
-                     np.array(rec["disp"]), np.array(offsets), np.array(ks))
+                     np.array(rec["disp"]), np.array(rec["height"]), np.array(offsets), np.array(ks), diverged)
 
 
 def metrics(log: MujocoLog, feet: List[str], target, press_force: float) -> dict:
     """The measurements the claims are checked on."""
+    if len(log.step_t) == 0:
+        raise ValueError(f"MuJoCo diverged at its first step (t = {log.diverged_at}): nothing was measured")
     out_of_contact = log.normal_force <= 0.0
     ratio = log.friction_ratio
     counts: Dict[str, int] = {}
@@ -441,10 +454,14 @@ def metrics(log: MujocoLog, feet: List[str], target, press_force: float) -> dict
         "final_position_error_m": float(np.linalg.norm(log.end_effector[-1] - target)),
         "max_foot_slip_m": {f: float(log.slip[:, i].max()) for i, f in enumerate(feet)},
         "out_of_contact_fraction": {f: float(out_of_contact[:, i].mean()) for i, f in enumerate(feet)},
+        # How far a foot rose off the ground at worst, and how deep it sank (m): lift-off is a height.
+        "max_lift_m": {f: float(max(0.0, log.height[:, i].max())) for i, f in enumerate(feet)},
+        "max_sink_m": {f: float(max(0.0, -log.height[:, i].min())) for i, f in enumerate(feet)},
         "min_normal_force_N": {f: float(log.normal_force[:, i].min()) for i, f in enumerate(feet)},
         "max_friction_ratio": {f: float(ratio[:, i].max()) for i, f in enumerate(feet)},
         "p995_friction_ratio": {f: float(np.percentile(ratio[:, i], 99.5)) for i, f in enumerate(feet)},
         "max_abs_torque_Nm": float(np.abs(log.tau).max()),
         "status_counts": counts,
         "steps": int(len(log.step_t)),
+        "diverged_at_s": log.diverged_at,
     }

@@ -138,6 +138,8 @@ def claims(r: MujocoResult) -> List[Claim]:
     out = [
         Claim("MuJoCo's M and h equal legstiff's (1e-9)", max(r.dynamics_check.values()) <= 1e-9,
               f"max relative error M {r.dynamics_check['mass_matrix']:.1e}, h {r.dynamics_check['bias_forces']:.1e}"),
+        Claim("MuJoCo's simulation stays stable", mc["diverged_at_s"] is None,
+              "stable" if mc["diverged_at_s"] is None else f"accelerations non-finite at t = {mc['diverged_at_s']:.4f} s"),
         Claim("every control tick solved (none FAILED)", failed == 0,
               ", ".join(f"{k} {v}" for k, v in mc["status_counts"].items())),
         Claim(f"plate force within {100 * tol:g}% of the target (MuJoCo's contact force)",
@@ -148,7 +150,8 @@ def claims(r: MujocoResult) -> List[Claim]:
               ", ".join(f"{f} {1e3 * v:.3f} mm" for f, v in mc["max_foot_slip_m"].items()), "mujoco_slip.png"),
         Claim(f"no foot out of contact on more than {100 * OUT_OF_CONTACT_LIMIT:g}% of steps",
               ooc <= OUT_OF_CONTACT_LIMIT,
-              ", ".join(f"{f} {100 * v:.2f}%" for f, v in mc["out_of_contact_fraction"].items()),
+              ", ".join(f"{f} {100 * v:.2f}% (up to {1e6 * mc['max_lift_m'][f]:.1f} um)"
+                        for f, v in mc["out_of_contact_fraction"].items()),
               "mujoco_normal_forces.png"),
         Claim(f"|f_t|/N: p99.5 <= zeta, max <= zeta + {RATIO_MAX_EXCESS:g}",
               p995 <= zeta * (1 + 1e-6) and rmax <= zeta + RATIO_MAX_EXCESS,
