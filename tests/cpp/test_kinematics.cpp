@@ -1,0 +1,56 @@
+// Frame kinematics against central finite differences of the frame placements (an independent reference): the
+// translational Jacobian, and dJ/dt v as the second difference of the frame position along a path.
+#include <gtest/gtest.h>
+
+#include "legstiff/configuration.hpp"
+#include "legstiff/data.hpp"
+#include "legstiff/dynamics.hpp"
+#include "legstiff/kinematics.hpp"
+#include "legstiff/urdf.hpp"
+#include "test_support.hpp"
+
+using namespace legstiff;
+using namespace legstiff_test;
+
+namespace {
+
+Vector3 position(const Model& m, const VectorX& q, int frame) {
+  Data d(m);
+  return frame_placement(m, d, q, frame).p;
+}
+
+void check_model(const Model& m, const VectorX& q_ref, const std::vector<std::string>& frames) {
+  std::mt19937 rng(11);
+  Data data(m);
+  for (int trial = 0; trial < 4; ++trial) {
+    VectorX q, v;
+    random_state(m, rng, q_ref, q, v, 0.5);
+    compute_all_terms(m, data, q, v);
+    for (const auto& name : frames) {
+      const int f = m.frame_id(name);
+      const MatrixX J = get_frame_jacobian_translation(m, data, f);
+      const MatrixX J_fd = finite_difference(m, [&](const VectorX& x) { return VectorX(position(m, x, f)); }, q);
+      EXPECT_LT((J - J_fd).cwiseAbs().maxCoeff(), 1e-6) << m.name() << " " << name;
+      // d2/dt2 r(q (+) t v) at t = 0 is J a + dJ v with a = 0: the bias acceleration's linear part.
+      const double h = 1e-4;
+      VectorX qp(m.nq()), qm(m.nq());
+      integrate(m, q, h * v, qp);
+      integrate(m, q, -h * v, qm);
+      const Vector3 second = (position(m, qp, f) - 2.0 * position(m, q, f) + position(m, qm, f)) / (h * h);
+      const Vector3 bias = get_frame_bias_acceleration(m, data, f).head<3>();
+      EXPECT_LT((bias - second).norm(), 1e-4 * (1.0 + second.norm())) << m.name() << " " << name;
+    }
+  }
+}
+
+}  // namespace
+
+TEST(Kinematics, JacobianAndBiasAccelerationMatchFiniteDifferencesOnThePaperRobot) {
+  const PaperScene s;
+  check_model(s.model, s.q0, {"D", "E", "F"});
+}
+
+TEST(Kinematics, JacobianAndBiasAccelerationMatchFiniteDifferencesOnB1Z1) {
+  const Model b1 = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);
+  check_model(b1, b1_stand_q(b1), {"FR_foot", "RL_foot", "gripperMover"});
+}
