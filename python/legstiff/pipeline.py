@@ -343,6 +343,38 @@ class Prepared:
     timing: Dict[str, float]
 
 
+def plan(sc: Scenario, stance=None, plane=None, target=None):
+    """Step 1 of `run`: the planner (27), multi-start as the scenario says. Returns the distinct SOLVED minima,
+    cheapest first (each {result, backend, start}); raises Rejected when there is none."""
+    if stance is None:
+        stance, plane, _, target = sc.build()
+    minima, tried = local_minima(sc, stance, plane, target)
+    if not minima:
+        best = min(tried, key=lambda c: max(c["result"].residuals.values()))["result"]
+        raise Rejected("planner", f"the planner finds no feasible q_f ({best.status.name}, {len(tried)} starts); "
+                       f"violated: {', '.join(best.violated) or 'none named'}",
+                       {"status": best.status.name, "violated": list(best.violated)})
+    return minima
+
+
+def reference(sc: Scenario, q_f, stance=None, plane=None, target=None):
+    """Step 2: the reference to q_f with its timing (chosen when control.duration is 'auto'), after the path check.
+    Returns (the scenario with that duration, the reference, the path report); raises Rejected."""
+    if stance is None:
+        stance, plane, _, target = sc.build()
+    sc_run, traj, path, _ = _timed_reference(sc, stance, plane, q_f, target)
+    return sc_run, traj, path
+
+
+def controller(sc: Scenario, stance=None, plane=None, mode: str = "qp", rate: Optional[float] = None):
+    """Step 3: the per-loop controller of the scenario ('qp' for (26), 'baseline' for (24)), called at `rate` Hz
+    (the scenario's by default). Give it the reference with set_reference(), or call solve() each tick."""
+    if stance is None:
+        stance, plane, _, _ = sc.build()
+    m = _core.ControllerMode.Qp if mode == "qp" else _core.ControllerMode.Baseline
+    return _core.Controller(sc.model, stance, plane, controller_settings(sc, m, rate))
+
+
 def prepare(sc: Scenario, progress: Optional[Callable[[str, float], None]] = None) -> Prepared:
     """Plans q_f (multi-start), builds the timed reference to the cheapest minimum whose path (26) can follow, and
     checks the path. Raises Rejected when no q_f or no timing is feasible."""
@@ -358,17 +390,12 @@ def prepare(sc: Scenario, progress: Optional[Callable[[str, float], None]] = Non
                               daemon=True)
     ticker.start()
     try:
-        minima, tried = local_minima(sc, stance, plane, target)
+        minima = plan(sc, stance, plane, target)
     finally:
         done.set()
         ticker.join()
     progress("planner", 1.0)
     timing["planner_s"] = time.perf_counter() - t0
-    if not minima:
-        best = min(tried, key=lambda c: max(c["result"].residuals.values()))["result"]
-        raise Rejected("planner", f"the planner finds no feasible q_f ({best.status.name}, {len(tried)} starts); "
-                       f"violated: {', '.join(best.violated) or 'none named'}",
-                       {"status": best.status.name, "violated": list(best.violated)})
 
     # The cheapest minimum whose path (26) can follow, with its timing; the others are reported.
     t0 = time.perf_counter()

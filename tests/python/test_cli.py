@@ -197,3 +197,24 @@ def test_rejected_inside_the_pipeline_exits_2_with_one_line(tmp_path, capsys):
     assert cli.main(["run", str(path), "--out", str(tmp_path / "o"), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("legstiff: rejected before running (path_check)")
+
+
+def test_public_steps_compose_into_what_run_tracks():
+    """legstiff.plan -> legstiff.reference -> legstiff.controller, the steps `run` composes, reused by hand: the
+    controller tracks the reference in legstiff's simulator and reaches the target, as `run` does."""
+    import numpy as np
+
+    import legstiff
+
+    sc = scenario.paper()
+    stance, plane, _, target = sc.build()
+    minima = legstiff.plan(sc, stance, plane, target)
+    sc_run, ref, path = legstiff.reference(sc, minima[0]["result"].q, stance, plane, target)
+    assert path.feasible
+    ctrl = legstiff.controller(sc_run, stance, plane)
+    ctrl.set_reference(ref)
+    log = legstiff.Simulator(sc.model, stance, plane, legstiff.SimulationSettings(
+        duration=sc_run.sim_duration, time_step=sc_run.sim_step, control_rate=sc_run.rate)).run(
+        sc.q0, np.zeros(sc.model.nv), ctrl)
+    assert log.status == legstiff.SimulationStatus.COMPLETED
+    assert np.linalg.norm(log.end_effector[log.samples - 1] - target) < 1e-3
