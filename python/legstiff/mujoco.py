@@ -440,8 +440,14 @@ def simulate(scene: Scene, controller, reference, duration: float, rate: float, 
 
 def metrics(log: MujocoLog, feet: List[str], target, press_force: float) -> dict:
     """The measurements the claims are checked on."""
-    if len(log.step_t) == 0:
-        raise ValueError(f"MuJoCo diverged at its first step (t = {log.diverged_at}): nothing was measured")
+    if len(log.step_t) == 0:  # diverged before the reference started: nothing measured, every figure NaN
+        nan = float("nan")
+        per_foot = {f: nan for f in feet}
+        return {"plate_force_final_N": nan, "plate_force_error": nan, "plate_force_max_N": nan,
+                "final_position_error_m": nan, "max_foot_slip_m": per_foot, "out_of_contact_fraction": per_foot,
+                "max_lift_m": per_foot, "max_sink_m": per_foot, "min_normal_force_N": per_foot,
+                "max_friction_ratio": per_foot, "p995_friction_ratio": per_foot, "max_abs_torque_Nm": nan,
+                "status_counts": {}, "steps": 0, "diverged_at_s": log.diverged_at}
     out_of_contact = log.normal_force <= 0.0
     ratio = log.friction_ratio
     counts: Dict[str, int] = {}

@@ -118,6 +118,9 @@ def run(sc: Scenario, progress=None) -> MujocoResult:
 
 def measure(log: lm.MujocoLog, sc: Scenario, target) -> dict:
     out = lm.metrics(log, sc.feet, target, sc.press_force)
+    if out["steps"] == 0:
+        out.update(final_ee_offset_m=[float("nan")] * 3, final_plane_stiffness_N_per_m=float("nan"))
+        return out
     window = log.step_t >= log.step_t[-1] - FINAL_WINDOW
     final = float(log.plate_force[window].mean())
     out["plate_force_final_N"] = final
@@ -156,7 +159,8 @@ def claims(r: MujocoResult) -> List[Claim]:
         Claim(f"|f_t|/N: p99.5 <= zeta, max <= zeta + {RATIO_MAX_EXCESS:g}",
               p995 <= zeta * (1 + 1e-6) and rmax <= zeta + RATIO_MAX_EXCESS,
               f"p99.5 {p995:.4f}, max {rmax:.4f} (zeta = {zeta:g})", "mujoco_friction_ratio.png"),
-        Claim("torques inside their limits", bool(np.all(np.abs(r.logs["controller"].tau) <= sc.torque_limit + 1e-9)),
+        Claim("torques inside their limits", len(r.logs["controller"].tau) > 0 and
+              bool(np.all(np.abs(r.logs["controller"].tau) <= sc.torque_limit + 1e-9)),
               f"max |tau| {mc['max_abs_torque_Nm']:.3f} N m"),
     ]
     if sc.trajectory == "task_space":
@@ -166,7 +170,8 @@ def claims(r: MujocoResult) -> List[Claim]:
     if sc.expect_baseline_slip:
         out.append(Claim("baseline (24) leaves the friction band in MuJoCo",
                          max(mb["max_friction_ratio"].values()) > zeta,
-                         ", ".join(f"max |f/N|_{f} = {v:.3f}" for f, v in mb["max_friction_ratio"].items()),
+                         ", ".join(f"max |f/N|_{f} = {v:.3f}" for f, v in mb["max_friction_ratio"].items())
+                         + ("" if mb["diverged_at_s"] is None else f"; diverged at t = {mb['diverged_at_s']:.3f} s"),
                          "mujoco_friction_ratio.png"))
     return out
 
