@@ -139,3 +139,14 @@ def test_video_renders_frames_or_says_why_not(tmp_path):
         assert img.n_frames > 10 and img.size == (video.SIZE[1], video.SIZE[0])
     else:
         assert path == "" and "no OpenGL" in msg.getvalue()
+
+
+def test_a_run_that_diverges_before_the_reference_starts_is_measured_not_raised():
+    # ANYmal+UR5's baseline (24) blows up in MuJoCo while holding q0 (the settle, t < 0): MuJoCo would reset its
+    # state and go on. The run stops there, the baseline's figures are NaN, and the QP run is unaffected.
+    r = mujoco_result("anymal_ur5_wall.toml")
+    base, ctrl = r.metrics["baseline"], r.metrics["controller"]
+    assert base["diverged_at_s"] is not None and base["diverged_at_s"] < 0.0 and base["steps"] == 0
+    assert ctrl["diverged_at_s"] is None and abs(ctrl["plate_force_error"]) <= 0.02
+    stable = next(c for c in r.claims if c.name.startswith("MuJoCo's simulation stays stable"))
+    assert stable.passed
