@@ -191,8 +191,27 @@ Model model_from_urdf_string(const std::string& xml, FloatingBase base, const Ve
   std::vector<std::string> roots;
   for (const auto& kv : links)
     if (!parent_of.count(kv.first)) roots.push_back(kv.first);
-  if (roots.size() != 1)
-    throw Error("URDF " + source + " must have exactly one root link, found " + std::to_string(roots.size()));
+  if (roots.size() != 1) {
+    // Name them: a second root is a link no joint reaches, which would otherwise be lost from the model.
+    std::string names;
+    for (const auto& r : roots) names += (names.empty() ? "'" : ", '") + r + "'";
+    throw Error("URDF " + source + " must have exactly one root link, found " + std::to_string(roots.size()) +
+                (roots.empty() ? " (every link has a parent: the joints form a cycle)" : ": " + names));
+  }
+  // Links on a cycle of joints have a parent but are not reached from the root.
+  std::map<std::string, bool> reached{{roots[0], true}};
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (const auto& kv : parent_of)
+      if (!reached.count(kv.first) && reached.count(kv.second)) grew = reached.emplace(kv.first, true).second;
+  }
+  if (reached.size() != links.size()) {
+    std::string names;
+    for (const auto& kv : links)
+      if (!reached.count(kv.first)) names += (names.empty() ? "'" : ", '") + kv.first + "'";
+    throw Error("URDF " + source + ": links " + names + " are not connected to the root link '" + roots[0] +
+                "' (their joints form a cycle)");
+  }
 
   const std::string& root = roots[0];
   const XMLElement* root_el = links.at(root);

@@ -47,4 +47,17 @@ TEST(Urdf, NamesWhatIsWrong) {
   bad.replace(bad.find("type=\"revolute\""), 15, "type=\"planar\"");
   EXPECT_NE(message(bad).find("only revolute, continuous, prismatic and fixed"), std::string::npos);
   EXPECT_THROW(model_from_urdf("/does/not/exist.urdf", FloatingBase::Fixed), Error);
+  // A link no joint reaches is named, not dropped; so are links on a cycle of joints.
+  const std::string inertial = "<inertial><mass value='1'/><inertia ixx='1' iyy='1' izz='1' ixy='0' ixz='0' iyz='0'/>"
+                               "</inertial>";
+  const std::string stray = "<robot name='r'><link name='base'>" + inertial + "</link><link name='stray'>" + inertial +
+                            "</link></robot>";
+  EXPECT_NE(message(stray).find("'stray'"), std::string::npos) << message(stray);
+  const std::string cycle = "<robot name='r'><link name='base'>" + inertial + "</link><link name='a'>" + inertial +
+                            "</link><link name='b'>" + inertial + "</link>"
+                            "<joint name='ab' type='fixed'><parent link='a'/><child link='b'/></joint>"
+                            "<joint name='ba' type='fixed'><parent link='b'/><child link='a'/></joint></robot>";
+  const std::string cyc = message(cycle);
+  EXPECT_NE(cyc.find("'a', 'b'"), std::string::npos) << cyc;
+  EXPECT_NE(cyc.find("cycle"), std::string::npos) << cyc;
 }
