@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import copy
 import math
-import os
 import time
 from typing import Dict, List, Optional
 
@@ -28,11 +27,6 @@ STIFFNESS_SCALE = (0.5, 5.0)
 MAX_SLIDE = 0.10
 
 
-def _rotate(v: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
-    axis = axis / np.linalg.norm(axis)
-    return v * math.cos(angle) + np.cross(axis, v) * math.sin(angle) + axis * axis.dot(v) * (1 - math.cos(angle))
-
-
 def variant(sc: scenario_mod.Scenario, seed: int, index: int) -> tuple:
     """Variant `index` of `sc` and the parameters drawn for it."""
     rng = np.random.default_rng([seed, index])
@@ -44,7 +38,7 @@ def variant(sc: scenario_mod.Scenario, seed: int, index: int) -> tuple:
         axis = np.array([0.0, 0.0, 1.0]) * rng.choice([-1.0, 1.0])
     else:
         axis = np.cross(n0, rng.normal(size=3))
-    n = _rotate(n0, axis, tilt)
+    n = scenario_mod.rotate(n0, axis, tilt)
     if planar:
         tangent = np.array([-n[1], n[0], 0.0]) * rng.choice([-1.0, 1.0])
     else:

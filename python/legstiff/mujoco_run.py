@@ -7,10 +7,11 @@ MuJoCo's plate differ from the scenario's, to test the controller on an environm
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
 from dataclasses import dataclass, field, fields
-from typing import Dict, List, Optional
+from typing import Dict, List
 
 import numpy as np
 
@@ -18,7 +19,7 @@ from . import _core, pipeline
 from . import mujoco as lm
 from .pipeline import Claim
 from .report import write_atomic
-from .scenario import Scenario, ScenarioError
+from .scenario import Scenario, ScenarioError, rotate, tilt_axis
 
 # Claims in MuJoCo (issue "an independent engine"): relative force error at the end, foot slip, the fraction of
 # steps with a foot out of contact, and the friction ratio's p99.5 (<= zeta) and maximum (<= zeta + this).
@@ -83,10 +84,7 @@ def tilted(n, degrees: float, planar: bool) -> np.ndarray:
     n = np.asarray(n, float)
     if degrees == 0.0:
         return n
-    axis = np.array([0, 0, 1.0]) if planar else np.cross(n, [0, 0, 1.0] if abs(n[2]) < 0.9 else [1.0, 0, 0])
-    axis /= np.linalg.norm(axis)
-    th = np.radians(degrees)
-    return n * np.cos(th) + np.cross(axis, n) * np.sin(th) + axis * (axis @ n) * (1 - np.cos(th))
+    return rotate(n, tilt_axis(n, planar), math.radians(degrees))
 
 
 def run(sc: Scenario, progress=None) -> MujocoResult:

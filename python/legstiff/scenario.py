@@ -339,15 +339,36 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
     return sc
 
 
-def load(path: str) -> Scenario:
-    """Read and validate a scenario TOML file; paths inside are relative to the file."""
+def read_toml(path: str, what: str = "scenario") -> dict:
+    """The parsed TOML document at path; ScenarioError when it is missing or not TOML."""
     if not os.path.exists(path):
-        raise ScenarioError(f"scenario file not found: '{path}'")
+        raise ScenarioError(f"{what} file not found: '{path}'")
     with open(path, "rb") as fh:
         try:
-            doc = tomllib.load(fh)
+            return tomllib.load(fh)
         except tomllib.TOMLDecodeError as e:
             raise ScenarioError(f"{path}: not valid TOML: {e}") from None
+
+
+def rotate(v, axis, angle: float) -> np.ndarray:
+    """v rotated by angle (rad) about axis (Rodrigues)."""
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    v = np.asarray(v, float)
+    return v * math.cos(angle) + np.cross(axis, v) * math.sin(angle) + axis * axis.dot(v) * (1 - math.cos(angle))
+
+
+def tilt_axis(n, planar: bool) -> np.ndarray:
+    """The axis a wall of normal n (3-D) is tilted about by default: z for a planar model, else perpendicular to n
+    and to the vertical (to x when n is nearly vertical)."""
+    n = np.asarray(n, float)
+    if planar:
+        return np.array([0.0, 0.0, 1.0])
+    return np.cross(n, [0, 0, 1.0] if abs(n[2]) < 0.9 * np.linalg.norm(n) else [1.0, 0, 0])
+
+
+def load(path: str) -> Scenario:
+    """Read and validate a scenario TOML file; paths inside are relative to the file."""
+    doc = read_toml(path)
     name = os.path.splitext(os.path.basename(path))[0]
     return from_dict(doc, os.path.dirname(os.path.abspath(path)), path, name)
 

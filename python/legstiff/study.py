@@ -34,12 +34,7 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python < 3.11
-    import tomli as tomllib
-
-from .scenario import ScenarioError, _check_schema
+from .scenario import ScenarioError, _check_schema, read_toml, rotate, tilt_axis
 
 STAGES = ("planner", "path_check", "simulation")
 ENGINES = ("legstiff", "mujoco")
@@ -98,13 +93,7 @@ def _spec_values(name: str, spec, source: str) -> List[Any]:
 
 
 def load(path: str) -> Study:
-    if not os.path.exists(path):
-        raise ScenarioError(f"study file not found: '{path}'")
-    with open(path, "rb") as fh:
-        try:
-            doc = tomllib.load(fh)
-        except tomllib.TOMLDecodeError as e:
-            raise ScenarioError(f"{path}: not valid TOML: {e}") from None
+    doc = read_toml(path, "study")
     st = doc.get("study", {})
     if "scenario" not in st:
         raise ScenarioError(f"{path}: study.scenario (the base scenario file) is required")
@@ -112,8 +101,7 @@ def load(path: str) -> Study:
     base_path = st["scenario"] if os.path.isabs(st["scenario"]) else os.path.join(here, st["scenario"])
     if not os.path.exists(base_path):
         raise ScenarioError(f"{path}: study.scenario '{st['scenario']}' not found")
-    with open(base_path, "rb") as fh:
-        base = tomllib.load(fh)
+    base = read_toml(base_path)
     # [set]: fields set in every cell, as in the base file (for example "control.duration" = "auto").
     for name, value in doc.get("set", {}).items():
         if "." not in name:
@@ -174,10 +162,7 @@ def load(path: str) -> Study:
 
 
 def _rotate(v, axis, degrees):
-    axis = np.asarray(axis, float) / np.linalg.norm(axis)
-    th = math.radians(degrees)
-    v = np.asarray(v, float)
-    return v * math.cos(th) + np.cross(axis, v) * math.sin(th) + axis * (axis @ v) * (1 - math.cos(th))
+    return rotate(v, axis, math.radians(degrees))
 
 
 def apply(base: Dict[str, Any], cell: Dict[str, Any], axes: Dict[str, Axis], source: str = "<study>") -> dict:
@@ -191,8 +176,7 @@ def apply(base: Dict[str, Any], cell: Dict[str, Any], axes: Dict[str, Axis], sou
             n3 = np.r_[n, 0.0] if planar else n
             ax = axes[name].axis if axes.get(name) and axes[name].axis else None
             if ax is None:
-                ax = [0, 0, 1.0] if planar else np.cross(n3, [0, 0, 1.0] if abs(n3[2]) < 0.9 * np.linalg.norm(n3)
-                                                          else [1.0, 0, 0])
+                ax = tilt_axis(n3, planar)
             rn = _rotate(n3, ax, value)
             doc["plane"]["normal"] = [float(x) for x in (rn[:2] if planar else rn)]
             s = np.asarray(doc["task"]["slide"], float)

@@ -174,11 +174,11 @@ def run(study: Study, out: str, workers: Optional[int] = None, scheduler: Option
             for i in pending:
                 try:
                     record(run_cell(payload(study, i)))
-                except Exception as e:  # noqa: BLE001 -- retried once, then recorded
+                except Exception:  # noqa: BLE001 -- retried once, then recorded
                     try:
                         record(run_cell(payload(study, i)))
-                    except Exception as e2:  # noqa: BLE001
-                        record(error_row(study, i, e2 or e))
+                    except Exception as e:  # noqa: BLE001
+                        record(error_row(study, i, e))
         elif pending:
             _run_dask(study, pending, workers, scheduler, record)
     finally:
