@@ -32,9 +32,15 @@ except ImportError as e:  # pragma: no cover - the message is the point
 
 from . import _core
 
-# Foot contact impedance. 'stiff': 2 ms time constant and solimp 0.99/0.999, close to the rigid feet the
-# controller assumes. 'default': MuJoCo's own (0.02 s, 0.9/0.95), far softer, as a real foot pad is.
-FOOT_CONTACTS = {"stiff": ("0.002 1", "0.99 0.999 0.001"), "default": ("0.02 1", "0.9 0.95 0.001")}
+# Foot contact impedance (solref, solimp). MuJoCo drives the contact's J qacc, without Jdot v, to its reference
+# acceleration, so a foot whose velocity-product acceleration along the normal, a_n, exceeds N / D (D = 1/R of the
+# normal row, d/(1-d) over the inverse effective mass) comes to rest above the ground and lifts off although loaded
+# (Scene.lift_margin measures N - D a_n). 'stiff': a 4 ms time constant, and an impedance d that rises from 0.7 at
+# the surface, where a small D keeps a loaded foot down, to 0.99 within 0.1 mm, where a large one holds friction
+# without creep: 20 to 80 um of sinking under load. With d = 0.99 at the surface, the paper's feet lifted on 1.4% of
+# steps, at a_n up to 2.9 m/s^2 and N / D down to 0.2 m/s^2. 'default': MuJoCo's own (0.02 s, 0.9/0.95), far
+# softer, as a real foot pad is.
+FOOT_CONTACTS = {"stiff": ("0.004 1", "0.7 0.99 0.0001"), "default": ("0.02 1", "0.9 0.95 0.001")}
 # The tip-plate contact is stiff, so that the plate's spring alone is the environment's compliance.
 TIP_CONTACT = ("0.002 1", "0.99 0.999 0.001")
 ROOT_JOINT = "root_joint"
@@ -322,6 +328,23 @@ class Scene:
                 break
         return v6[3:] + np.cross(v6[:3], point - centre)
 
+    def lift_margin(self, q, v) -> np.ndarray:
+        """Per foot, N - D a_n (N): the load beyond what keeps the foot down in MuJoCo's soft contact. MuJoCo
+        drives J qacc, not J qacc + Jdot v, to its reference, so a foot whose velocity-product acceleration a_n
+        (Jdot v along the normal, > 0 away from the ground) exceeds N / D, D = 1/R of its normal row, comes to
+        rest above the ground and lifts off although loaded. NaN out of contact."""
+        mm, d = self.mj_model, self.mj_data
+        out = np.full(self.stance.size, np.nan)
+        N, _, _ = self.contact_forces()
+        for c in range(d.ncon):
+            con = d.contact[c]
+            for i, g in enumerate(self.foot_geoms):
+                if g in (con.geom1, con.geom2):
+                    foot = self.stance.feet[i]
+                    a_n = _as3(foot.normal) @ np.asarray(self.model.frame_bias_acceleration(q, v, foot.frame_name))
+                    out[i] = N[i] - d.efc_D[con.efc_address] * a_n
+        return out
+
     def plate_displacement(self) -> float:
         return float(self.mj_data.qpos[self.mj_model.jnt_qposadr[self.plate_joint]]) if self.plate_joint >= 0 else 0.0
 
@@ -373,6 +396,7 @@ class MujocoLog:
                                   # > 0 is off the ground
     ee_offset: np.ndarray         # the controller's end-effector correction at each sample (samples x 3, m)
     plane_stiffness: np.ndarray   # k of the controller's plane model at each sample (the estimate when on), N/m
+    lift_margin: np.ndarray       # per foot N - D a_n at each step (steps x s, N; NaN out of contact): < 0 lifts it
     diverged_at: Optional[float] = None  # when MuJoCo found its accelerations non-finite (it resets its state
                                          # then): the run stops there; None when it stayed stable
 
@@ -394,7 +418,7 @@ def simulate(scene: Scene, controller, reference, duration: float, rate: float, 
     s = scene.stance.size
     normals = [_as3(f.normal) for f in scene.stance.feet]
     ts, qs, taus, status, ees, offsets, ks = [], [], [], [], [], [], []
-    rec = {k: [] for k in ("t", "N", "ratio", "plate", "disp", "height")}
+    rec = {k: [] for k in ("t", "N", "ratio", "plate", "disp", "height", "margin")}
     anchors = [_as3(f.anchor) for f in scene.stance.feet]
     slip = np.zeros((s, 3))
     slips = []
@@ -432,10 +456,19 @@ def simulate(scene: Scene, controller, reference, duration: float, rate: float, 
         rec["disp"].append(scene.plate_displacement())
         rec["height"].append([normals[i] @ (d.site_xpos[scene.foot_sites[i]] - anchors[i]) for i in range(s)])
         rec["ratio"].append(np.divide(ft, N, out=np.zeros(s), where=N > 0))
+        rec["margin"].append(scene.lift_margin(*scene.state()))
         slips.append(np.linalg.norm(slip, axis=1))
-    return MujocoLog(np.array(ts), np.array(qs), np.array(taus), status, np.array(ees), np.array(rec["t"]),
-                     np.array(rec["N"]), np.array(rec["ratio"]), np.array(slips), np.array(rec["plate"]),
-                     np.array(rec["disp"]), np.array(rec["height"]), np.array(offsets), np.array(ks), diverged)
+    per_foot = {k: np.array(rec[k]).reshape(-1, s) for k in ("N", "ratio", "height", "margin")}
+    per_foot["slip"] = np.array(slips).reshape(-1, s)  # (0, s) when it diverged in the settle
+    return MujocoLog(np.array(ts), np.array(qs).reshape(-1, m.nq), np.array(taus).reshape(-1, m.na), status,
+                     np.array(ees).reshape(-1, 3), np.array(rec["t"]), per_foot["N"], per_foot["ratio"],
+                     per_foot["slip"], np.array(rec["plate"]), np.array(rec["disp"]), per_foot["height"],
+                     np.array(offsets).reshape(-1, 3), np.array(ks), per_foot["margin"], diverged)
+
+
+def _min_finite(x) -> float:
+    x = x[np.isfinite(x)]
+    return float(x.min()) if x.size else float("nan")
 
 
 def metrics(log: MujocoLog, feet: List[str], target, press_force: float) -> dict:
@@ -445,7 +478,8 @@ def metrics(log: MujocoLog, feet: List[str], target, press_force: float) -> dict
         per_foot = {f: nan for f in feet}
         return {"plate_force_final_N": nan, "plate_force_error": nan, "plate_force_max_N": nan,
                 "final_position_error_m": nan, "max_foot_slip_m": per_foot, "out_of_contact_fraction": per_foot,
-                "max_lift_m": per_foot, "max_sink_m": per_foot, "min_normal_force_N": per_foot,
+                "max_lift_m": per_foot, "max_sink_m": per_foot, "min_lift_margin_N": per_foot,
+                "min_normal_force_N": per_foot,
                 "max_friction_ratio": per_foot, "p995_friction_ratio": per_foot, "max_abs_torque_Nm": nan,
                 "status_counts": {}, "steps": 0, "diverged_at_s": log.diverged_at}
     out_of_contact = log.normal_force <= 0.0
@@ -463,6 +497,8 @@ def metrics(log: MujocoLog, feet: List[str], target, press_force: float) -> dict
         # How far a foot rose off the ground at worst, and how deep it sank (m): lift-off is a height.
         "max_lift_m": {f: float(max(0.0, log.height[:, i].max())) for i, f in enumerate(feet)},
         "max_sink_m": {f: float(max(0.0, -log.height[:, i].min())) for i, f in enumerate(feet)},
+        # The smallest N - D a_n in contact: below 0 MuJoCo's contact model itself lifts the foot (see lift_margin).
+        "min_lift_margin_N": {f: _min_finite(log.lift_margin[:, i]) for i, f in enumerate(feet)},
         "min_normal_force_N": {f: float(log.normal_force[:, i].min()) for i, f in enumerate(feet)},
         "max_friction_ratio": {f: float(ratio[:, i].max()) for i, f in enumerate(feet)},
         "p995_friction_ratio": {f: float(np.percentile(ratio[:, i], 99.5)) for i, f in enumerate(feet)},
