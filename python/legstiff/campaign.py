@@ -49,8 +49,7 @@ def variant(sc: scenario_mod.Scenario, seed: int, index: int) -> tuple:
     stiffness = sc.stiffness * math.exp(rng.uniform(math.log(STIFFNESS_SCALE[0]), math.log(STIFFNESS_SCALE[1])))
     v = copy.copy(sc)
     v.name = f"{sc.name}#{index}"
-    v.plane_normal = n[:2] if planar else n
-    v.slide = slide[:2] if planar else slide
+    v.plane_normal, v.slide = n, slide  # 3-vectors, as a loaded scenario holds them; planar ones keep z = 0
     v.stiffness, v.depth = stiffness, force / stiffness
     v.trajectory, v.trajectory_duration = "task_space", "auto"
     params = {"tilt_deg": math.degrees(tilt), "force_N": force, "stiffness_N_per_m": stiffness,

@@ -44,7 +44,9 @@ def test_campaign_classes_every_variant(tmp_path):
 def test_paper_campaign_variants_stay_planar():
     sc = scenario.paper()
     v, p = campaign.variant(sc, 0, 5)
-    assert len(v.plane_normal) == 2 and len(v.slide) == 2 and abs(p["normal"][2]) < 1e-12
+    assert abs(v.plane_normal[2]) < 1e-12 and abs(v.slide[2]) < 1e-12 and abs(p["normal"][2]) < 1e-12
+    assert abs(v.slide @ v.plane_normal) < 1e-12  # the slide lies in the tilted plane
+    v.build()  # the pipeline's first step takes it
 
 
 def test_campaign_on_a_dask_cluster_equals_the_serial_run():
@@ -53,3 +55,5 @@ def test_campaign_on_a_dask_cluster_equals_the_serial_run():
     dask = campaign.run("paper", 4, seed=1, workers=2)
     assert strip(serial) == strip(dask)
     assert len(serial) == 4
+    # Equal rows are only worth something if the variants ran: none may be a pipeline error.
+    assert not [r["reason"] for r in serial if r["class"] == "error"]
