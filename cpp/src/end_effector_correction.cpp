@@ -1,5 +1,6 @@
 #include "legstiff/end_effector_correction.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "legstiff/error.hpp"
@@ -40,17 +41,18 @@ void EndEffectorCorrection::apply(const Model& model, const ContactData& cd, con
   const bool at_rest = v_des.lpNorm<Eigen::Infinity>() == 0.0 && a_des.lpNorm<Eigen::Infinity>() == 0.0;
   const bool sensed = std::isfinite(measured_force) && settings_.force_gain > 0.0 && goal.stiffness() > 0.0;
   // Along the plane (all axes without a force sensor) the position decides, at rest only. Along n the force
-  // decides: at rest both ways, during the move only to back off (pressing too hard moves the target out, +n),
-  // so that the force never passes what the reference asks, whatever the true stiffness.
+  // decides: pressing too hard moves the target out (+n) at the fast back-off rate, during the move and at
+  // rest, so that the force never passes what the reference asks, whatever the true stiffness; pressing too
+  // little moves it in at the slow force rate, at rest only.
   rate_.setZero();
   if (at_rest) rate_ = settings_.position_gain * (r_des - cd.r_D);
   if (sensed) {
     const double excess = (measured_force - desired_force_) / goal.stiffness();
     rate_ -= n * n.dot(rate_);
-    if (at_rest)
-      rate_ += n * (settings_.force_gain * excess);
-    else if (excess > 0.0)
-      rate_ += n * (settings_.backoff_gain * excess);
+    // Pressing too hard is undone at the back-off rate at rest as well: after the move the arm still settles
+    // into the wall, and the slow two-way loop alone let that settling overshoot.
+    const double gain = excess > 0.0 ? std::max(settings_.force_gain, settings_.backoff_gain) : settings_.force_gain;
+    if (at_rest || excess > 0.0) rate_ += n * (gain * excess);
   }
   offset_ += settings_.control_period * rate_;
   const double len = offset_.norm();

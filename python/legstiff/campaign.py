@@ -7,7 +7,8 @@
 - error: the pipeline raised (a bug to report, counted apart).
 
 A variant tilts the wall's normal by up to 45 degrees about a random axis, scales the force by 0.25 to 2 and the
-stiffness by 0.5 to 5 (log-uniform), and slides up to 10 cm in a random direction of the new plane. Each variant
+stiffness by 0.5 to 5 (log-uniform), and slides up to 10 cm in a random direction of the new plane. It runs with
+the task-space reference and the end-effector loops on. Each variant
 is generated from (seed, index) alone, so it is the same wherever and in whatever order it runs."""
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ MAX_TILT = math.radians(45.0)
 FORCE_SCALE = (0.25, 2.0)
 STIFFNESS_SCALE = (0.5, 5.0)
 MAX_SLIDE = 0.10
+_DEFAULTS = scenario_mod.Scenario.__dataclass_fields__
 
 
 def variant(sc: scenario_mod.Scenario, seed: int, index: int) -> tuple:
@@ -51,7 +53,11 @@ def variant(sc: scenario_mod.Scenario, seed: int, index: int) -> tuple:
     v.name = f"{sc.name}#{index}"
     v.plane_normal, v.slide = n, slide  # 3-vectors, as a loaded scenario holds them; planar ones keep z = 0
     v.stiffness, v.depth = stiffness, force / stiffness
+    # A variant runs the whole controller, the paper's included: a task-space reference, its timing found, and
+    # the end-effector loops at their defaults (the paper-faithful scenario has them off).
     v.trajectory, v.trajectory_duration = "task_space", "auto"
+    v.ee_position_gain = _DEFAULTS["ee_position_gain"].default
+    v.ee_force_gain = _DEFAULTS["ee_force_gain"].default
     params = {"tilt_deg": math.degrees(tilt), "force_N": force, "stiffness_N_per_m": stiffness,
               "slide_m": float(np.linalg.norm(slide)), "normal": [float(x) for x in n]}
     return v, params

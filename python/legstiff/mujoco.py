@@ -40,9 +40,11 @@ from . import _core
 # without creep: 20 to 80 um of sinking under load. With d = 0.99 at the surface, the paper's feet lifted on 1.4% of
 # steps, at a_n up to 2.9 m/s^2 and N / D down to 0.2 m/s^2. 'default': MuJoCo's own (0.02 s, 0.9/0.95), far
 # softer, as a real foot pad is.
-FOOT_CONTACTS = {"stiff": ("0.004 1", "0.7 0.99 0.0001"), "default": ("0.02 1", "0.9 0.95 0.001")}
-# The tip-plate contact is stiff, so that the plate's spring alone is the environment's compliance.
-TIP_CONTACT = ("0.002 1", "0.99 0.999 0.001")
+FOOT_CONTACTS = {"stiff": ("0.004 1", "0.6 0.99 0.00003"), "default": ("0.02 1", "0.9 0.95 0.001")}
+# The tip-plate contact is the stiff one too, so that the plate's spring is nearly all of the environment's
+# compliance. With d = 0.99 at the surface a lightly pressed tip sliding on the plate lifted off it for a step and
+# hit it again, as the feet did: one-step force spikes of up to 1.4x.
+TIP_CONTACT = FOOT_CONTACTS["stiff"]
 ROOT_JOINT = "root_joint"
 _FOOT_BITS = 30  # contype bits 0..29 pair each foot with its own ground; bit 30 pairs the tip with the plate
 _TIP_BIT = 1 << 30
@@ -59,7 +61,7 @@ class SceneOptions:
     plate_mass: float = 0.05        # mass of the compliant plate (kg), its weight compensated
     plate_damping: float = 1.0      # damping of the plate's slide joint (N s/m): settles it, 1% of k at 1 cm/s
     noslip_iterations: int = 20     # MuJoCo's no-slip solver passes: holds a static foot without creep
-    impratio: float = 10.0          # friction-to-normal impedance ratio of elliptic cones
+    impratio: float = 100.0         # friction-to-normal impedance ratio of elliptic cones
     stick_radius: float = 0.015     # radius of the visual sticks drawn along the links (m)
 
 

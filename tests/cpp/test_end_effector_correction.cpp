@@ -64,7 +64,7 @@ TEST(EndEffectorCorrection, PositionLoopIntegratesTheErrorAtRestOnly) {
   EXPECT_LT((c.offset() - 10 * 1e-3 * 5.0 * (r_des - f.cd.r_D)).norm(), 1e-15);
 }
 
-TEST(EndEffectorCorrection, ForceLoopBacksOffDuringTheMoveAndBothWaysAtRest) {
+TEST(EndEffectorCorrection, ForceLoopBacksOffFastAndPressesInAtRestOnly) {
   Fixture f(PaperScene().q0);
   const Model& m = f.scene.model;
   EndEffectorCorrection c(m, f.plane.frame(), gains(0.0, 4.0));
@@ -78,7 +78,11 @@ TEST(EndEffectorCorrection, ForceLoopBacksOffDuringTheMoveAndBothWaysAtRest) {
   EXPECT_LT((c.offset() - expect).norm(), 1e-15);
   f.v_des.setZero();
   for (int i = 0; i < 50 / 4; ++i) f.apply(c, F_des - 3.0);  // at rest, too soft: back in at force_gain
-  EXPECT_LT((c.offset() - f.plane.normal() * (1e-3 * (50.0 - 12 * 4.0) * 3.0 / f.plane.stiffness())).norm(), 1e-15);
+  const Vector3 at_rest = f.plane.normal() * (1e-3 * (50.0 - 12 * 4.0) * 3.0 / f.plane.stiffness());
+  EXPECT_LT((c.offset() - at_rest).norm(), 1e-15);
+  // At rest, too hard: out again at backoff_gain, not force_gain (the arm settling into the wall is undone fast).
+  f.apply(c, F_des + 3.0);
+  EXPECT_LT((c.offset() - at_rest - f.plane.normal() * (1e-3 * 50.0 * 3.0 / f.plane.stiffness())).norm(), 1e-15);
 }
 
 TEST(EndEffectorCorrection, JointOffsetMovesTheEndEffectorByTheOffsetWithTheBaseOnTheStance) {

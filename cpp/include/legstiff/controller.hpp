@@ -61,8 +61,8 @@ struct ControllerSettings {
   double ee_position_gain = 0.0;     // 1/s: integral re-targeting toward r_D(q_des) once the reference is at rest
                                      // (end_effector_correction.hpp); 0 is off, as in the paper
   double ee_force_gain = 0.0;        // 1/s: integral loop on the measured plane force along the normal; 0 is off
-  double ee_backoff_gain = 50.0;     // 1/s: during the move the force loop only backs off, this fast (needs
-                                     // ee_force_gain > 0)
+  double ee_backoff_gain = 50.0;     // 1/s: the force loop backs off this fast, during the move (where it only
+                                     // backs off) and at rest (needs ee_force_gain > 0)
   double ee_max_offset = 0.05;       // m: bound on the end-effector offset the two loops may build up
   double control_period = 0.0;       // s: the period of update(), for the integral loops (> 0 when they are on)
   bool estimate_environment = false;  // estimate k and n online from the measured force (plane_estimator.hpp)

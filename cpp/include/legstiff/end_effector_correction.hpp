@@ -23,8 +23,9 @@ struct EndEffectorCorrectionSettings {
   double position_gain = 0.0;  // 1/s: delta' = gain (r_des - r_D) along the plane (all axes without a force
                                // measurement); 0 is off (the paper)
   double force_gain = 0.0;     // 1/s: delta' = gain (F - F_des) / k along the normal, with the measured force F
-  double backoff_gain = 50.0;  // 1/s: the same law during the move, only while F > F_des (backing off); fast, so
-                               // that soft feet sinking under the press do not push the force over its target
+  double backoff_gain = 50.0;  // 1/s: the same law while F > F_des (backing off), during the move and at rest,
+                               // where the slow force_gain then acts only while F < F_des; fast, so that soft
+                               // feet sinking under the press do not push the force over its target
   double control_period = 0.0; // s: the period of update(); needed when a gain is > 0
   double max_offset = 0.05;    // m: bound on |delta|, so that a lost contact cannot wind it up without limit
   double damping = 1e-4;       // m: damping of the pseudo-inverse, J^T (J J^T + damping^2 I)^-1
