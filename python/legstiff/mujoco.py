@@ -330,20 +330,22 @@ class Scene:
                 break
         return v6[3:] + np.cross(v6[:3], point - centre)
 
-    def lift_margin(self, q, v) -> np.ndarray:
-        """Per foot, N - D a_n (N): the load beyond what keeps the foot down in MuJoCo's soft contact. MuJoCo
-        drives J qacc, not J qacc + Jdot v, to its reference, so a foot whose velocity-product acceleration a_n
-        (Jdot v along the normal, > 0 away from the ground) exceeds N / D, D = 1/R of its normal row, comes to
-        rest above the ground and lifts off although loaded. NaN out of contact."""
+    def lift_margin(self) -> np.ndarray:
+        """Per foot, N - D a_n (N), all from MuJoCo: the load beyond what keeps the foot down in its soft contact.
+        MuJoCo drives J qacc, not J qacc + Jdot qvel, to the contact's reference acceleration, so a foot whose
+        velocity-product acceleration along the normal, a_n = n^T Jdot qvel (> 0 away from the ground), exceeds
+        N / D, D = 1/R of its normal row, comes to rest above the ground and lifts off although loaded. NaN out of
+        contact."""
         mm, d = self.mj_model, self.mj_data
         out = np.full(self.stance.size, np.nan)
         N, _, _ = self.contact_forces()
+        jacp = np.zeros((3, mm.nv))
         for c in range(d.ncon):
             con = d.contact[c]
             for i, g in enumerate(self.foot_geoms):
                 if g in (con.geom1, con.geom2):
-                    foot = self.stance.feet[i]
-                    a_n = _as3(foot.normal) @ np.asarray(self.model.frame_bias_acceleration(q, v, foot.frame_name))
+                    mj.mj_jacDot(mm, d, jacp, None, d.site_xpos[self.foot_sites[i]], mm.geom_bodyid[g])
+                    a_n = _as3(self.stance.feet[i].normal) @ (jacp @ d.qvel)
                     out[i] = N[i] - d.efc_D[con.efc_address] * a_n
         return out
 
@@ -458,7 +460,7 @@ def simulate(scene: Scene, controller, reference, duration: float, rate: float, 
         rec["disp"].append(scene.plate_displacement())
         rec["height"].append([normals[i] @ (d.site_xpos[scene.foot_sites[i]] - anchors[i]) for i in range(s)])
         rec["ratio"].append(np.divide(ft, N, out=np.zeros(s), where=N > 0))
-        rec["margin"].append(scene.lift_margin(*scene.state()))
+        rec["margin"].append(scene.lift_margin())
         slips.append(np.linalg.norm(slip, axis=1))
     per_foot = {k: np.array(rec[k]).reshape(-1, s) for k in ("N", "ratio", "height", "margin")}
     per_foot["slip"] = np.array(slips).reshape(-1, s)  # (0, s) when it diverged in the settle

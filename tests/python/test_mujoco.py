@@ -73,6 +73,38 @@ def test_b1_holds_the_force_on_mujoco_default_soft_feet():
     assert abs(plain.metrics["controller"]["plate_force_error"]) > 0.02
 
 
+@pytest.mark.parametrize("name", ["paper", "anymal_ur5_wall.toml"])
+def test_every_claim_holds_in_mujoco_on_stiff_feet(name):
+    # The two scenarios whose loaded feet left the ground before the contact impedance was chosen by the margin.
+    r = mujoco_result(name)
+    assert r.passed, [(x.name, x.value) for x in r.claims if not x.passed]
+    c = r.metrics["controller"]
+    assert max(c["out_of_contact_fraction"].values()) == 0.0 and min(c["min_lift_margin_N"].values()) > 0.0
+
+
+def test_loaded_feet_lift_off_where_mujocos_contact_omits_jdot_v(monkeypatch):
+    # With d = 0.99 at the surface the paper's loaded feet leave the ground for single steps. Every such step
+    # follows, within 20 ms, a step where N < D a_n: the contact's rest point was above the ground.
+    monkeypatch.setitem(lm.FOOT_CONTACTS, "stiff", ("0.002 1", "0.99 0.999 0.001"))
+    log = mujoco_result("paper").logs["controller"]
+    out = log.normal_force <= 0.0
+    assert out.sum() > 20  # the case is reached
+    negative = log.lift_margin < 0.0
+    assert all(negative[max(0, k - 40):k, i].any() for k, i in zip(*np.nonzero(out)))
+    # In contact and far from any lift-off, the margin is positive: it is no sign that is always negative.
+    assert np.nanmax(log.lift_margin) > 10.0
+
+
+def test_campaign_variants_that_pass_in_legstiff_pass_in_mujoco():
+    from legstiff import campaign
+
+    own = campaign.run("paper", 10, seed=0, workers=1)
+    mj_rows = {r["index"]: r for r in campaign.run("paper", 10, seed=0, workers=1, engine="mujoco")}
+    passed = [r["index"] for r in own if r["class"] == "passed"]
+    assert len(passed) >= 5  # enough variants reach the closed loop for the comparison to mean something
+    assert [(i, mj_rows[i]["reason"]) for i in passed if mj_rows[i]["class"] != "passed"] == []
+
+
 @pytest.mark.parametrize("engine", [{"stiffness_scale": 2.0}, {"stiffness_scale": 0.5}, {"normal_tilt_deg": 10.0}])
 def test_force_goal_holds_in_an_unknown_environment(engine):
     sc = load("b1_z1_wall.toml")
