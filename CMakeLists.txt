@@ -41,7 +41,7 @@ endif()
 get_filename_component(LEGSTIFF_EIQUADPROG_PREFIX "${eiquadprog_DIR}/../../.." ABSOLUTE)
 message(STATUS "legstiff: eiquadprog ${eiquadprog_VERSION} from ${LEGSTIFF_EIQUADPROG_PREFIX}")
 
-set(LEGSTIFF_PLANNING_SOURCES planner urdf path_check)
+set(LEGSTIFF_PLANNING_SOURCES planner planner_ipopt planner_nlopt urdf path_check)
 file(GLOB LEGSTIFF_ALL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
 set(LEGSTIFF_CONTROL_SOURCES ${LEGSTIFF_ALL_SOURCES})
 set(LEGSTIFF_PLANNING_FILES)

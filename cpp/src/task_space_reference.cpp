@@ -126,7 +126,9 @@ TaskSpaceReference::TaskSpaceReference(const Model& model, const Stance& stance,
     max_closure_v_ = std::max(max_closure_v_, cv);
     max_closure_a_ = std::max(max_closure_a_, ca);
     forward_kinematics(model_, data_, q);
-    max_path_error_ = std::max(max_path_error_, (get_frame_placement(model_, data_, ee_).p - pd).head(d).norm());
+    const Vector3 path_error = get_frame_placement(model_, data_, ee_).p - pd;
+    // Fixed-size heads: GCC 12 misreads a dynamic head of a 3-vector as out of bounds (-Warray-bounds).
+    max_path_error_ = std::max(max_path_error_, d == 2 ? path_error.head<2>().norm() : path_error.norm());
     if (k == K) break;
     // Semi-implicit step, then back onto the stance.
     dq_ = h_ * v + (0.5 * h_ * h_) * a;

@@ -2,6 +2,8 @@
 // Vectors are ordered [linear; angular], as in Pinocchio.
 #pragma once
 
+#include <cmath>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -20,6 +22,21 @@ inline Matrix3 skew(const Vector3& w) {
   Matrix3 S;
   S << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
   return S;
+}
+
+// log of a rotation: phi with R = exp(skew(phi)), |phi| <= pi.
+inline Vector3 log3(const Matrix3& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+// Inverse right Jacobian of SO(3): d log3(R) = Jr^-1(phi) w_local, t = |phi|. Written with cot(t/2), which
+// avoids the cancellation of the textbook (1 + cos t) / sin t near a half turn.
+inline Matrix3 right_jacobian_inverse(const Vector3& phi) {
+  const double t = phi.norm();
+  const Matrix3 P = skew(phi);
+  const double c = t < 1e-6 ? 1.0 / 12.0 : 1.0 / (t * t) - std::cos(0.5 * t) / (2.0 * t * std::sin(0.5 * t));
+  return Matrix3::Identity() + 0.5 * P + c * P * P;
 }
 
 // Placement of a child frame in a parent frame: x_parent = R * x_child + p.
