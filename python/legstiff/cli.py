@@ -146,7 +146,8 @@ def _engine_options(p):
                    help="simulate in legstiff's own RK4 simulator (default) or closed-loop in MuJoCo "
                         "(pip install 'legstiff[mujoco]'); the scenario's [mujoco] table sets the latter")
     p.add_argument("--foot-contact", choices=["stiff", "default"], default=None,
-                   help="MuJoCo foot contacts: 'stiff' (tens of um of sinking; see legstiff.mujoco.FOOT_CONTACTS) or MuJoCo's 'default' (soft, about 0.5 to 2 mm); "
+                   help="MuJoCo foot contacts: 'stiff' (tens of um of sinking; legstiff.mujoco.FOOT_CONTACTS) "
+                        "or MuJoCo's 'default' (soft, 0.5 to 2 mm); "
                         "overrides mujoco.foot_contact")
     p.add_argument("--video", action="store_true",
                    help="with --engine mujoco: render the run offscreen to run.mp4 (or run.gif), contact forces "
