@@ -63,6 +63,7 @@ class SceneOptions:
     noslip_iterations: int = 20     # MuJoCo's no-slip solver passes: holds a static foot without creep
     impratio: float = 100.0         # friction-to-normal impedance ratio of elliptic cones
     stick_radius: float = 0.015     # radius of the visual sticks drawn along the links (m)
+    visual_meshes: tuple = ()       # the URDF's meshes MuJoCo reads (legstiff.urdf_visuals), drawn, never colliding
 
 
 def _vec(x) -> str:
@@ -153,7 +154,7 @@ def scene_xml(model, stance, plane, options: SceneOptions = SceneOptions()) -> s
         _inertial(e, body.inertia)
         if body.parent >= 0:
             # A visual stick from the parent's origin to this joint (no collisions, no mass): any model gets a
-            # picture, also one built in code; URDF meshes are mostly COLLADA, which MuJoCo does not read.
+            # picture, also one built in code; MuJoCo reads none of the COLLADA meshes of B1 and ANYmal.
             p = np.asarray(body.placement.p, float)
             if np.linalg.norm(p) > 1e-6:
                 ET.SubElement(elems[body.parent], "geom", type="capsule", fromto=_vec(np.r_[np.zeros(3), p]),
@@ -170,6 +171,13 @@ def scene_xml(model, stance, plane, options: SceneOptions = SceneOptions()) -> s
                           pos=_vec(p), contype=str(1 << i), conaffinity="0", condim="3",
                           friction=f"{foot.friction:.17g} 0 0", solref=foot_ref, solimp=foot_imp, rgba="1 0.3 0.2 1")
             ET.SubElement(e, "site", name=f"foot_{i}", pos=_vec(p), size="0.01")
+    if options.visual_meshes:
+        asset = ET.SubElement(root, "asset")
+        for k, vm in enumerate(options.visual_meshes):
+            ET.SubElement(asset, "mesh", name=f"visual_{k}", file=vm.file, scale=_vec(vm.scale))
+            ET.SubElement(elems[vm.body], "geom", type="mesh", mesh=f"visual_{k}", pos=_vec(vm.position),
+                          quat=_vec(_quat_wxyz(np.reshape(vm.rotation, (3, 3)))), contype="0", conaffinity="0",
+                          group="1", rgba="0.55 0.6 0.7 1")
     for i, foot in enumerate(stance.feet):
         n = _as3(foot.normal)
         # Each ground plane passes one radius below its anchor, so the sphere centre sits on the anchor.

@@ -11,7 +11,7 @@ import math
 import os
 import time
 from dataclasses import dataclass, field, fields
-from typing import Dict, List
+from typing import Dict, List, Optional
 
 import numpy as np
 
@@ -20,6 +20,7 @@ from . import mujoco as lm
 from .pipeline import Claim
 from .report import write_atomic
 from .scenario import Scenario, ScenarioError, rotate, tilt_axis
+from .urdf_visuals import urdf_visuals
 
 # Claims in MuJoCo (issue "an independent engine"): relative force error at the end, foot slip, the fraction of
 # steps with a foot out of contact, and the friction ratio's p99.5 (<= zeta) and maximum (<= zeta + this).
@@ -73,6 +74,8 @@ class MujocoResult:
     dynamics_check: Dict[str, float]
     claims: List[Claim] = field(default_factory=list)
     timing: Dict[str, float] = field(default_factory=dict)
+    visuals: Dict[str, object] = field(default_factory=dict)  # URDF meshes drawn, and those MuJoCo cannot read
+    options: Optional[lm.SceneOptions] = None  # how the scenes of this run were built (the video rebuilds one)
 
     @property
     def passed(self) -> bool:
@@ -97,7 +100,8 @@ def run(sc: Scenario, progress=None) -> MujocoResult:
     true_plane = _core.CompliantPlane(m, sc.end_effector, np.array(plane.point),
                                       tilted(plane.normal, es.normal_tilt_deg, planar),
                                       plane.stiffness * es.stiffness_scale)
-    options = lm.SceneOptions(timestep=es.timestep, foot_contact=es.foot_contact)
+    meshes, left_out = urdf_visuals(m, sc.urdf_files)
+    options = lm.SceneOptions(timestep=es.timestep, foot_contact=es.foot_contact, visual_meshes=tuple(meshes))
     dyn = lm.check_dynamics(lm.Scene(m, stance, true_plane, options), samples=3)
     duration = sc_run.sim_duration + es.extra_duration
     logs, timing = {}, dict(prep.timing)
@@ -109,7 +113,8 @@ def run(sc: Scenario, progress=None) -> MujocoResult:
                                   progress=lambda f, label=label: progress("mujoco " + label, f))
         timing[f"mujoco_{label}_s"] = time.perf_counter() - t0
     metrics = {k: measure(log, sc, prep.target) for k, log in logs.items()}
-    r = MujocoResult(sc_run, prep, es, true_plane, logs, metrics, dyn, timing=timing)
+    r = MujocoResult(sc_run, prep, es, true_plane, logs, metrics, dyn, timing=timing,
+                     visuals={"meshes": len(meshes), "left_out": left_out}, options=options)
     r.claims = claims(r)
     return r
 
@@ -184,6 +189,7 @@ def summary(r: MujocoResult) -> dict:
             "true_plane": {"normal": [float(x) for x in r.true_plane.normal],
                            "stiffness_N_per_m": float(r.true_plane.stiffness)},
             "dynamics_check": r.dynamics_check,
+            "visual_meshes": r.visuals,
             "controller": r.metrics["controller"],
             "baseline": r.metrics["baseline"],
             "joint_order": sc.model.joint_names(),

@@ -8,7 +8,7 @@ import math
 import os
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, distribution
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -153,6 +153,7 @@ class Scenario:
     ee_force_gain: float = 5.0     # 1/s: integral loop on a measured plane force (where an engine measures one)
     estimate_environment: bool = False  # estimate k and n online from the measured force
     mujoco: Dict[str, Any] = field(default_factory=dict)  # the [mujoco] table; see legstiff.mujoco_run
+    urdf_files: List[Tuple[str, str]] = field(default_factory=list)  # (resolved path, link prefix) of each URDF
 
     @property
     def press_force(self) -> float:
@@ -220,11 +221,12 @@ def _resolve_urdf(robot: dict, base_dir: str, source: str, what: str = "robot.ur
 
 
 def _load_robot(robot: dict, base_dir: str, source: str):
-    """The robot's model; with [robot.arm], the arm's URDF mounted on the base's by a fixed joint first."""
+    """The robot's model and its URDF files as (path, link prefix); with [robot.arm], the arm's URDF mounted on the
+    base's by a fixed joint first."""
     path = _resolve_urdf(robot, base_dir, source)
     base = robot.get("floating_base", "spatial")
     if "arm" not in robot:
-        return _core.Model.from_urdf(path, base)
+        return _core.Model.from_urdf(path, base), [(path, "")]
     arm = dict(robot["arm"])
     arm.setdefault("urdf_package", robot.get("urdf_package"))
     if arm["urdf_package"] is None:
@@ -236,7 +238,7 @@ def _load_robot(robot: dict, base_dir: str, source: str):
                                 arm.get("rpy", (0, 0, 0)), arm.get("prefix", ""))
         except robots.AssemblyError as e:
             raise ScenarioError(f"{source}: robot.arm: {e}") from None
-    return _core.Model.from_urdf_string(xml, base)
+    return _core.Model.from_urdf_string(xml, base), [(path, ""), (arm_path, arm.get("prefix", ""))]
 
 
 def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: str = "scenario") -> Scenario:
@@ -245,13 +247,14 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
     robot = doc["robot"]
     if ("urdf" in robot) == ("builtin" in robot):
         raise ScenarioError(f"{source}: give exactly one of robot.urdf or robot.builtin")
+    urdf_files: List[Tuple[str, str]] = []
     if "builtin" in robot:
         model = _core.paper_quadruped()
         if robot.get("floating_base", "planar") != "planar":
             raise ScenarioError(f"{source}: robot.floating_base must be 'planar' for the builtin paper_quadruped")
     else:
         try:
-            model = _load_robot(robot, base_dir, source)
+            model, urdf_files = _load_robot(robot, base_dir, source)
         except ValueError as e:
             raise ScenarioError(f"{source}: robot.urdf: {e}") from None
     for f in robot["feet"] + [robot["end_effector"]]:
@@ -318,7 +321,7 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
     lim, ctl, sim, pl = doc.get("limits", {}), doc.get("control", {}), doc.get("simulation", {}), doc.get("planner", {})
     sc = Scenario(name=name, model=model, q0=q0, feet=list(robot["feet"]), end_effector=robot["end_effector"],
                   ground_normals=normals, plane_normal=pn, stiffness=k, slide=slide, depth=depth,
-                  orientation=orientation, orientation_frame=oframe, torque_limit=tl)
+                  orientation=orientation, orientation_frame=oframe, torque_limit=tl, urdf_files=urdf_files)
     for attr, src, key in [("min_normal_force", lim, "min_normal_force"), ("friction_ratio", lim, "friction_ratio"),
                            ("friction_facets", lim, "friction_facets"), ("stability_margin", lim, "stability_margin"),
                            ("kp", ctl, "kp"), ("kd", ctl, "kd"), ("rate", ctl, "rate"),

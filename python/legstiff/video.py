@@ -21,7 +21,8 @@ def write(result, out: str, stream) -> str:
         stream.write("legstiff: --video needs --engine mujoco; skipped\n")
         return ""
     prep, sc = result.prepared, result.scenario
-    options = lm.SceneOptions(timestep=result.settings.timestep, foot_contact=result.settings.foot_contact)
+    options = result.options or lm.SceneOptions(timestep=result.settings.timestep,
+                                                foot_contact=result.settings.foot_contact)
     scene = lm.Scene(sc.model, prep.stance, result.true_plane, options)
     try:
         renderer = mj.Renderer(scene.mj_model, *SIZE)

@@ -182,3 +182,31 @@ def test_a_run_that_diverges_before_the_reference_starts_is_measured_not_raised(
     assert ctrl["diverged_at_s"] is None and abs(ctrl["plate_force_error"]) <= 0.02
     stable = next(c for c in r.claims if c.name.startswith("MuJoCo's simulation stays stable"))
     assert stable.passed
+
+
+def test_urdf_meshes_are_resolved_drawn_and_massless(tmp_path):
+    from legstiff import urdf_visuals as uv
+
+    # package:// resolution and the ROS visual/collision layout, on a tree of our own.
+    pkg = tmp_path / "share" / "my_robot"
+    (pkg / "urdf").mkdir(parents=True)
+    (pkg / "meshes" / "visual").mkdir(parents=True)
+    (pkg / "meshes" / "collision").mkdir(parents=True)
+    (pkg / "meshes" / "visual" / "arm.dae").write_text("")
+    (pkg / "meshes" / "collision" / "arm.STL").write_text("")
+    urdf = str(pkg / "urdf" / "r.urdf")
+    found = uv.resolve_mesh("package://my_robot/meshes/visual/arm.dae", urdf)
+    assert found == str(pkg / "meshes" / "visual" / "arm.dae")
+    assert uv.readable(found) == str(pkg / "meshes" / "collision" / "arm.STL")
+    assert uv.resolve_mesh("package://my_robot/meshes/visual/none.dae", urdf) is None
+    assert uv.resolve_mesh("../meshes/visual/arm.dae", urdf) == os.path.join(str(pkg / "urdf"), "../meshes/visual/arm.dae")
+    # B1+Z1: the Z1's meshes are drawn, B1's COLLADA-only ones are named as left out; M and h do not change.
+    sc = load("b1_z1_wall.toml")
+    meshes, left_out = uv.urdf_visuals(sc.model, sc.urdf_files)
+    assert len(meshes) >= 9 and all(os.path.exists(m.file) and m.file.lower().endswith(".stl") for m in meshes)
+    assert any("trunk.dae" in x for x in left_out)
+    stance, plane, _, _ = sc.build()
+    scene = lm.Scene(sc.model, stance, plane, lm.SceneOptions(visual_meshes=tuple(meshes)))
+    assert scene.mj_model.nmesh == len(meshes)
+    err = lm.check_dynamics(scene, samples=2, seed=1)
+    assert err["mass_matrix"] <= 1e-9 and err["bias_forces"] <= 1e-9
