@@ -1,7 +1,10 @@
 #include "legstiff/model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+
+#include <Eigen/Eigenvalues>
 
 #include "legstiff/error.hpp"
 
@@ -60,8 +63,28 @@ VectorX Model::neutral() const {
   return q;
 }
 
+namespace {
+
+// Every body's inertia, the root's and a fixed body's included: finite, mass >= 0, a symmetric positive
+// semi-definite rotational part. A fixed body's is merged into its host's, so only the sum has to be definite
+// (B1's 1 ug `base` link is fine there; MuJoCo, which keeps it as a body, would reject it).
+void check_inertia(const Inertia& I, const std::string& body) {
+  if (!std::isfinite(I.mass) || !(I.mass >= 0.0))
+    throw Error("body '" + body + "': mass must be finite and non-negative, got " + std::to_string(I.mass));
+  if (!I.com.allFinite() || !I.rotational.allFinite())
+    throw Error("body '" + body + "': centre of mass and rotational inertia must be finite");
+  const double scale = std::max(1.0, I.rotational.norm());
+  if ((I.rotational - I.rotational.transpose()).norm() > 1e-9 * scale)
+    throw Error("body '" + body + "': rotational inertia is not symmetric");
+  if (Eigen::SelfAdjointEigenSolver<Matrix3>(I.rotational).eigenvalues().minCoeff() < -1e-12 * scale)
+    throw Error("body '" + body + "': rotational inertia is not positive semi-definite");
+}
+
+}  // namespace
+
 ModelBuilder::ModelBuilder(const std::string& model_name, FloatingBase base,
                            const std::string& root_body, const Inertia& root_inertia) {
+  check_inertia(root_inertia, root_body);
   model_.name_ = model_name;
   model_.floating_base_ = base;
   Body b;
@@ -114,8 +137,7 @@ int ModelBuilder::add_joint(const std::string& joint_name, JointType type, const
                 " > upper " + std::to_string(limits.upper));
   if (limits.velocity < 0.0 || limits.effort < 0.0)
     throw Error("joint '" + joint_name + "': velocity and effort limits must be non-negative");
-  if (!(inertia.mass >= 0.0) || !inertia.com.allFinite() || !inertia.rotational.allFinite())
-    throw Error("body '" + body_name + "': mass must be non-negative and inertia finite");
+  check_inertia(inertia, body_name);
 
   Body b;
   b.name = body_name;
@@ -150,7 +172,7 @@ void ModelBuilder::add_fixed_body(const std::string& parent, const SE3& placemen
                                   const std::string& body_name, const Inertia& inertia) {
   const Frame pf = find_parent(parent, ("fixed body '" + body_name + "'").c_str());
   check_unique_frame(model_, body_name);
-  if (!(inertia.mass >= 0.0)) throw Error("body '" + body_name + "': mass must be non-negative");
+  check_inertia(inertia, body_name);
   const SE3 M = pf.placement * placement;
   Body& host = model_.bodies_[pf.body];
   host.inertia = host.inertia + inertia.transformed(M);

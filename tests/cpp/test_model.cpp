@@ -79,3 +79,28 @@ TEST(Model, ObjectsOfAnotherModelAreRejectedNamingBoth) {
   msg = error_of([&] { Controller(heavier, paper.stance, std::nullopt); });
   EXPECT_NE(msg.find("a different tree of the same name"), std::string::npos) << msg;
 }
+
+TEST(Model, EveryBodysInertiaIsValidatedTheRootsAndFixedBodiesIncluded) {
+  const Inertia good(1.0, Vector3::Zero(), Matrix3::Identity() * 0.01);
+  Inertia nan_root = good;
+  nan_root.rotational(0, 0) = std::nan("");
+  std::string msg = error_of([&] { ModelBuilder("m", FloatingBase::Spatial, "trunk", nan_root); });
+  EXPECT_NE(msg.find("body 'trunk'"), std::string::npos) << msg;
+  Inertia indefinite = good;
+  indefinite.rotational(2, 2) = -0.5;
+  msg = error_of([&] { ModelBuilder("m", FloatingBase::Spatial, "trunk", indefinite); });
+  EXPECT_NE(msg.find("positive semi-definite"), std::string::npos) << msg;
+  Inertia skewed = good;
+  skewed.rotational(0, 1) = 0.005;  // not mirrored in (1, 0)
+  ModelBuilder b("m", FloatingBase::Spatial, "trunk", good);
+  msg = error_of([&] { b.add_fixed_body("trunk", SE3(), "bracket", skewed); });
+  EXPECT_NE(msg.find("body 'bracket'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("not symmetric"), std::string::npos) << msg;
+  Inertia far = good;
+  far.com.x() = std::numeric_limits<double>::infinity();
+  msg = error_of([&] { b.add_fixed_body("trunk", SE3(), "bracket", far); });
+  EXPECT_NE(msg.find("finite"), std::string::npos) << msg;
+  // A valid fixed body is merged into its host: the model is built, with the host's mass the sum.
+  b.add_fixed_body("trunk", SE3(), "bracket", good);
+  EXPECT_NEAR(b.build().total_mass(), 2.0, 1e-15);
+}
