@@ -342,15 +342,28 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
     return sc
 
 
+def loads_toml(text: str, source: str) -> dict:
+    """The parsed TOML document in text; ScenarioError, naming source, when it is not TOML or nests too deeply for
+    the parser (tomllib recurses once per level: fuzzing found a file of inline tables nested thousands deep)."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError(f"{source}: not valid TOML: {e}") from None
+    except RecursionError:
+        raise ScenarioError(f"{source}: not read: tables or arrays nested too deeply") from None
+
+
 def read_toml(path: str, what: str = "scenario") -> dict:
-    """The parsed TOML document at path; ScenarioError when it is missing or not TOML."""
+    """The parsed TOML document at path; ScenarioError when it is missing, not UTF-8, or not TOML."""
     if not os.path.exists(path):
         raise ScenarioError(f"{what} file not found: '{path}'")
     with open(path, "rb") as fh:
-        try:
-            return tomllib.load(fh)
-        except tomllib.TOMLDecodeError as e:
-            raise ScenarioError(f"{path}: not valid TOML: {e}") from None
+        data = fh.read()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{path}: not valid TOML: not UTF-8 ({e})") from None
+    return loads_toml(text, path)
 
 
 def rotate(v, axis, angle: float) -> np.ndarray:

@@ -10,18 +10,11 @@ import atheris
 with atheris.instrument_imports():
     from legstiff import scenario
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python < 3.11
-    import tomli as tomllib
-
 
 def one(data: bytes) -> None:
+    # Through the library's own reader, as `legstiff run FILE` reads a file.
     try:
-        doc = tomllib.loads(data.decode("utf-8", errors="replace"))
-    except tomllib.TOMLDecodeError:
-        return
-    try:
+        doc = scenario.loads_toml(data.decode("utf-8", errors="replace"), "<fuzz>")
         sc = scenario.from_dict(doc, ".", "<fuzz>", "fuzz")
         sc.build()
     except scenario.ScenarioError:

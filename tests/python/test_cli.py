@@ -218,3 +218,19 @@ def test_public_steps_compose_into_what_run_tracks():
         sc.q0, np.zeros(sc.model.nv), ctrl)
     assert log.status == legstiff.SimulationStatus.COMPLETED
     assert np.linalg.norm(log.end_effector[log.samples - 1] - target) < 1e-3
+
+
+def test_scenario_files_the_toml_parser_cannot_take_are_clear_errors(tmp_path, capsys):
+    # Fuzzing found it: inline tables nested thousands deep made tomllib recurse past Python's limit, and
+    # `legstiff run` ended in a RecursionError traceback. The seed is in the scenario corpus.
+    seed = os.path.join(os.path.dirname(__file__), "..", "fuzz", "corpus", "scenario", "nested_inline_tables.toml")
+    with pytest.raises(scenario.ScenarioError, match="nested too deeply"):
+        scenario.load(seed)
+    deep = tmp_path / "deep.toml"
+    deep.write_text("a = " + "[" * 5000 + "]" * 5000 + "\n")
+    assert cli.main(["run", str(deep), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    assert "nested too deeply" in capsys.readouterr().err
+    latin1 = tmp_path / "latin1.toml"
+    latin1.write_bytes(b"name = '\xe9'\n")
+    with pytest.raises(scenario.ScenarioError, match="not UTF-8"):
+        scenario.load(str(latin1))
