@@ -35,9 +35,9 @@ from . import _core
 # Foot contact impedance (solref, solimp). MuJoCo drives the contact's J qacc, without Jdot v, to its reference
 # acceleration, so a foot whose velocity-product acceleration along the normal, a_n, exceeds N / D (D = 1/R of the
 # normal row, d/(1-d) over the inverse effective mass) comes to rest above the ground and lifts off although loaded
-# (Scene.lift_margin measures N - D a_n). 'stiff': a 4 ms time constant, and an impedance d that rises from 0.7 at
-# the surface, where a small D keeps a loaded foot down, to 0.99 within 0.1 mm, where a large one holds friction
-# without creep: 20 to 80 um of sinking under load. With d = 0.99 at the surface, the paper's feet lifted on 1.4% of
+# (Scene.lift_margin measures N - D a_n). 'stiff': a 4 ms time constant, and an impedance d that rises from 0.6 at
+# the surface, where a small D keeps a loaded foot down, to 0.99 within 30 um, where a large one holds the load and
+# friction: 20 to 60 um of sinking under load. With d = 0.99 at the surface, the paper's feet lifted on 1.4% of
 # steps, at a_n up to 2.9 m/s^2 and N / D down to 0.2 m/s^2. 'default': MuJoCo's own (0.02 s, 0.9/0.95), far
 # softer, as a real foot pad is.
 FOOT_CONTACTS = {"stiff": ("0.004 1", "0.6 0.99 0.00003"), "default": ("0.02 1", "0.9 0.95 0.001")}
