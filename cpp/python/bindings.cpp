@@ -134,6 +134,8 @@ void bind_all(py::module_& m) {
       .def_property_readonly("upper_position_limit", &Model::upper_position_limit, "(nq,)")
       .def_property_readonly("velocity_limit", &Model::velocity_limit, "(nv,)")
       .def_property_readonly("effort_limit", &Model::effort_limit, "(nv,), N m or N; inf where unbounded")
+      .def_property_readonly("notes", &Model::notes,
+                             "list of str: what building the model assumed that its description left open")
       .def("frame_names", &Model::frame_names)
       .def("joint_names", &Model::joint_names, "joints in q/v order, the floating base ('root_joint') first")
       .def("actuated_joint_names", &Model::actuated_joint_names)

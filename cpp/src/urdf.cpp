@@ -137,6 +137,10 @@ void add_subtree(const Ctx& c, ModelBuilder& b, const std::string& link,
         if (eff > 0.0) lim.effort = eff;
         if (vel > 0.0) lim.velocity = vel;
       }
+      // Pinocchio reads effort="0" as a zero bound; here 0 or no effort is "not given", and the model says so.
+      if (std::isinf(lim.effort))
+        b.add_note("joint '" + j->name + "': no effort limit in the URDF (0 or none), read as unbounded; bound it "
+                   "with tau_min/tau_max of the controller and the planner, or a scenario's robot.torque_limits");
       b.add_joint(j->name, j->type == "prismatic" ? JointType::Prismatic : JointType::Revolute, link, placement, axis,
                   j->child, inertia, lim);
     } else {

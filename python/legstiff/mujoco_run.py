@@ -184,6 +184,7 @@ def summary(r: MujocoResult) -> dict:
     return {
         "scenario": sc.name,
         "engine": "mujoco",
+        "model_notes": list(sc.model.notes),
         "mujoco": {
             "settings": {f.name: getattr(r.settings, f.name) for f in fields(EngineSettings)},
             "true_plane": {"normal": [float(x) for x in r.true_plane.normal],

@@ -501,6 +501,7 @@ def summary(r: RunResult) -> dict:
     times = r.logs["controller"].controller_time * 1e6
     return {
         "scenario": r.scenario.name,
+        "model_notes": list(r.scenario.model.notes),  # what loading the robot assumed (e.g. unbounded efforts)
         "controller": r.metrics["controller"],
         "baseline": r.metrics["baseline"],
         **({"task_space": r.metrics["task_space"]} if "task_space" in r.metrics else {}),

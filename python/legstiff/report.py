@@ -194,6 +194,7 @@ def write_report(r: RunResult, out: str) -> dict:
                  f"{r.metrics['task_space']['plane_force_max_N']:.4g} N (fig13)." if "task_space" in r.metrics else ""),
               f"- Simulation: {r.scenario.sim_duration:g} s, RK4 step {r.scenario.sim_step:g} s, control "
               f"{r.scenario.rate:g} Hz, wall {s['timing']['simulation_wall_s'] * 1e3:.1f} ms.",
+              *[f"- Model: {n}." for n in r.scenario.model.notes],
               "", "## Figures", ""]
     lines += [f"![{f}]({f})" for f in figs]
     write_atomic(os.path.join(out, "report.md"), "\n".join(lines) + "\n")

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "legstiff/error.hpp"
 #include "legstiff/urdf.hpp"
 
@@ -60,4 +62,16 @@ TEST(Urdf, NamesWhatIsWrong) {
   const std::string cyc = message(cycle);
   EXPECT_NE(cyc.find("'a', 'b'"), std::string::npos) << cyc;
   EXPECT_NE(cyc.find("cycle"), std::string::npos) << cyc;
+}
+
+TEST(Urdf, AnEffortOfZeroIsUnboundedAndTheModelSaysSo) {
+  const Model given = model_from_urdf_string(kArm, FloatingBase::Fixed);
+  EXPECT_TRUE(given.notes().empty());
+  std::string zero = kArm;
+  zero.replace(zero.find("effort=\"30\""), 11, "effort=\"0\" ");
+  const Model m = model_from_urdf_string(zero, FloatingBase::Fixed);
+  EXPECT_TRUE(std::isinf(m.effort_limit()[0]));
+  ASSERT_EQ(m.notes().size(), 1u);
+  EXPECT_NE(m.notes()[0].find("joint 'j1'"), std::string::npos) << m.notes()[0];
+  EXPECT_NE(m.notes()[0].find("unbounded"), std::string::npos) << m.notes()[0];
 }

@@ -4,8 +4,10 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
+import legstiff
 from legstiff import cli, scenario
 
 EXAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples")
@@ -234,3 +236,17 @@ def test_scenario_files_the_toml_parser_cannot_take_are_clear_errors(tmp_path, c
     latin1.write_bytes(b"name = '\xe9'\n")
     with pytest.raises(scenario.ScenarioError, match="not UTF-8"):
         scenario.load(str(latin1))
+
+
+def test_an_unbounded_urdf_effort_is_named_by_the_model(tmp_path, b1_z1_path):
+    # effort="0" reads as unbounded (Pinocchio would read a zero bound): Model.notes says so, and summary.json
+    # and report.md carry the notes.
+    text = open(b1_z1_path).read()
+    i = text.index('name="FR_hip_joint"')
+    j = text.index('effort="', i)
+    k = text.index('"', j + len('effort="'))
+    urdf = tmp_path / "b1.urdf"
+    urdf.write_text(text[:j] + 'effort="0' + text[k:])
+    m = legstiff.Model.from_urdf(str(urdf))
+    assert np.isinf(m.effort_limit[m.nv - m.na + m.actuated_joint_names().index("FR_hip_joint")])
+    assert len(m.notes) == 1 and "FR_hip_joint" in m.notes[0]

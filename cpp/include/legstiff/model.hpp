@@ -102,6 +102,9 @@ class Model {
   VectorX neutral() const;
   // Total mass of the robot (kg).
   double total_mass() const { return total_mass_; }
+  // What building it assumed that its description left open, one line each, for example a URDF effort limit
+  // of 0 read as unbounded. Empty for a model that needed no assumption.
+  const std::vector<std::string>& notes() const { return notes_; }
 
  private:
   friend class ModelBuilder;
@@ -114,6 +117,7 @@ class Model {
   VectorX lower_, upper_, velocity_limit_, effort_limit_;
   double total_mass_ = 0.0;
   std::uint64_t signature_ = 0;
+  std::vector<std::string> notes_;
 };
 
 // Assembles a Model body by body. Bodies must be added parent first.
@@ -133,6 +137,8 @@ class ModelBuilder {
   // Attaches a named frame to a body or to an existing frame.
   void add_frame(const std::string& name, const std::string& parent, const SE3& placement);
   void set_gravity(const Vector3& g);
+  // Records an assumption the model is built on (Model::notes).
+  void add_note(const std::string& note) { model_.notes_.push_back(note); }
 
   // Validates the tree (names, inertias, limits) and returns the model.
   Model build() const;
