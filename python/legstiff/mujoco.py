@@ -37,7 +37,7 @@ from . import _core
 # normal row, d/(1-d) over the inverse effective mass) comes to rest above the ground and lifts off although loaded
 # (Scene.lift_margin measures N - D a_n). 'stiff': a 4 ms time constant, and an impedance d that rises from 0.6 at
 # the surface, where a small D keeps a loaded foot down, to 0.99 within 30 um, where a large one holds the load and
-# friction: 20 to 60 um of sinking under load. With d = 0.99 at the surface, the paper's feet lifted on 1.4% of
+# friction: 20 to 30 um of sinking under load. With d = 0.99 at the surface, the paper's feet lifted on 1.4% of
 # steps, at a_n up to 2.9 m/s^2 and N / D down to 0.2 m/s^2. 'default': MuJoCo's own (0.02 s, 0.9/0.95), far
 # softer, as a real foot pad is.
 FOOT_CONTACTS = {"stiff": ("0.004 1", "0.6 0.99 0.00003"), "default": ("0.02 1", "0.9 0.95 0.001")}
