@@ -338,15 +338,14 @@ class Scene:
                 break
         return v6[3:] + np.cross(v6[:3], point - centre)
 
-    def lift_margin(self) -> np.ndarray:
-        """Per foot, N - D a_n (N), all from MuJoCo: the load beyond what keeps the foot down in its soft contact.
+    def lift_margin(self, N: np.ndarray) -> np.ndarray:
+        """Per foot, N - D a_n (N), with N from contact_forces(), all from MuJoCo: the load beyond what keeps the foot down in its soft contact.
         MuJoCo drives J qacc, not J qacc + Jdot qvel, to the contact's reference acceleration, so a foot whose
         velocity-product acceleration along the normal, a_n = n^T Jdot qvel (> 0 away from the ground), exceeds
         N / D, D = 1/R of its normal row, comes to rest above the ground and lifts off although loaded. NaN out of
         contact."""
         mm, d = self.mj_model, self.mj_data
         out = np.full(self.stance.size, np.nan)
-        N, _, _ = self.contact_forces()
         jacp = np.zeros((3, mm.nv))
         for c in range(d.ncon):
             con = d.contact[c]
@@ -468,7 +467,7 @@ def simulate(scene: Scene, controller, reference, duration: float, rate: float, 
         rec["disp"].append(scene.plate_displacement())
         rec["height"].append([normals[i] @ (d.site_xpos[scene.foot_sites[i]] - anchors[i]) for i in range(s)])
         rec["ratio"].append(np.divide(ft, N, out=np.zeros(s), where=N > 0))
-        rec["margin"].append(scene.lift_margin())
+        rec["margin"].append(scene.lift_margin(N))
         slips.append(np.linalg.norm(slip, axis=1))
     per_foot = {k: np.array(rec[k]).reshape(-1, s) for k in ("N", "ratio", "height", "margin")}
     per_foot["slip"] = np.array(slips).reshape(-1, s)  # (0, s) when it diverged in the settle

@@ -11,7 +11,7 @@ import math
 import os
 import time
 from dataclasses import dataclass, field, fields
-from typing import Dict, List, Optional
+from typing import Dict, List
 
 import numpy as np
 
@@ -72,10 +72,10 @@ class MujocoResult:
     logs: Dict[str, lm.MujocoLog]
     metrics: Dict[str, dict]
     dynamics_check: Dict[str, float]
+    options: lm.SceneOptions  # how the scenes of this run were built (the video rebuilds one)
     claims: List[Claim] = field(default_factory=list)
     timing: Dict[str, float] = field(default_factory=dict)
     visuals: Dict[str, object] = field(default_factory=dict)  # URDF meshes drawn, and those MuJoCo cannot read
-    options: Optional[lm.SceneOptions] = None  # how the scenes of this run were built (the video rebuilds one)
 
     @property
     def passed(self) -> bool:
@@ -113,8 +113,8 @@ def run(sc: Scenario, progress=None) -> MujocoResult:
                                   progress=lambda f, label=label: progress("mujoco " + label, f))
         timing[f"mujoco_{label}_s"] = time.perf_counter() - t0
     metrics = {k: measure(log, sc, prep.target) for k, log in logs.items()}
-    r = MujocoResult(sc_run, prep, es, true_plane, logs, metrics, dyn, timing=timing,
-                     visuals={"meshes": len(meshes), "left_out": left_out}, options=options)
+    r = MujocoResult(sc_run, prep, es, true_plane, logs, metrics, dyn, options, timing=timing,
+                     visuals={"meshes": len(meshes), "left_out": left_out})
     r.claims = claims(r)
     return r
 

@@ -176,7 +176,8 @@ def _vec3(x):
     return np.r_[x, 0.0] if x.size == 2 else x
 
 
-def _rpy(r, p, y):
+def rpy_matrix(r, p, y):
+    """The rotation of URDF roll-pitch-yaw angles (rad): Rz(y) Ry(p) Rx(r)."""
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
     return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
                      [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
@@ -317,7 +318,7 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
             raise ScenarioError(f"{source}: task.orientation_rpy needs task.orientation_frame")
         if not model.has_frame(oframe):
             raise ScenarioError(f"{source}: task.orientation_frame '{oframe}' is not in the model")
-        orientation = _rpy(*task["orientation_rpy"])
+        orientation = rpy_matrix(*task["orientation_rpy"])
     lim, ctl, sim, pl = doc.get("limits", {}), doc.get("control", {}), doc.get("simulation", {}), doc.get("planner", {})
     sc = Scenario(name=name, model=model, q0=q0, feet=list(robot["feet"]), end_effector=robot["end_effector"],
                   ground_normals=normals, plane_normal=pn, stiffness=k, slide=slide, depth=depth,

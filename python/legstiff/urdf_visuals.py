@@ -6,13 +6,14 @@ collision meshes when MuJoCo reads them, else with the scene's sticks alone (B1'
 only)."""
 from __future__ import annotations
 
-import math
 import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
+
+from .scenario import rpy_matrix
 
 READABLE = (".stl", ".obj")
 
@@ -24,13 +25,6 @@ class VisualMesh:
     position: tuple      # mesh origin in the body frame (m)
     rotation: tuple      # its orientation in the body frame, a row-major 3x3 rotation
     scale: tuple         # per-axis scale of the mesh file
-
-
-def _rpy(r: float, p: float, y: float) -> np.ndarray:
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
 
 
 def resolve_mesh(filename: str, urdf_path: str) -> Optional[str]:
@@ -109,7 +103,7 @@ def urdf_visuals(model, urdf_files: Sequence[Tuple[str, str]]) -> Tuple[List[Vis
                 xyz = _vec(origin.get("xyz") if origin is not None else None, (0, 0, 0))
                 rpy = _vec(origin.get("rpy") if origin is not None else None, (0, 0, 0))
                 R_f, p_f = np.asarray(frame.placement.R), np.asarray(frame.placement.p)
-                R = R_f @ _rpy(*rpy)
+                R = R_f @ rpy_matrix(*rpy)
                 meshes.append(VisualMesh(frame.body, usable, tuple(p_f + R_f @ xyz), tuple(R.ravel()),
                                          tuple(_vec(element.find("geometry/mesh").get("scale"), (1, 1, 1)))))
     return meshes, skipped

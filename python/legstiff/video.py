@@ -21,9 +21,7 @@ def write(result, out: str, stream) -> str:
         stream.write("legstiff: --video needs --engine mujoco; skipped\n")
         return ""
     prep, sc = result.prepared, result.scenario
-    options = result.options or lm.SceneOptions(timestep=result.settings.timestep,
-                                                foot_contact=result.settings.foot_contact)
-    scene = lm.Scene(sc.model, prep.stance, result.true_plane, options)
+    scene = lm.Scene(sc.model, prep.stance, result.true_plane, result.options)
     try:
         renderer = mj.Renderer(scene.mj_model, *SIZE)
     except Exception as e:  # no display, no EGL/OSMesa: any failure to make a GL context
