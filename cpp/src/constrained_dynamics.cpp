@@ -17,7 +17,6 @@ ContactData::ContactData(const Model& model, const Stance& stance)
       Minv_At(MatrixX::Zero(model.nv(), stance.rows())),
       AMinvAt(MatrixX::Zero(stance.rows(), stance.rows())),
       AMinvAt_llt(stance.rows()),
-      Minv_h(VectorX::Zero(model.nv())),
       B1(MatrixX::Zero(stance.rows(), model.na())),
       B2(VectorX::Zero(stance.rows())),
       normal_map(MatrixX::Zero(stance.size(), model.na())),
@@ -34,24 +33,15 @@ ContactData::ContactData(const Model& model, const Stance& stance)
   AMinvAt_llt.compute(MatrixX::Identity(stance.rows(), stance.rows()));
 }
 
-namespace {
-
-// Cholesky of M and of the operational-space inverse A M^-1 A^T, with M^-1 A^T kept.
-bool factorize_constraints(const Data& data, ContactData& cd) {
-  // With M = L^T L: Y = L^-T A^T keeps each foot's column on that foot's ancestors, A M^-1 A^T = Y^T Y and
-  // M^-1 A^T = L^-1 Y.
+bool factorize_contact_constraints(const Data& data, ContactData& cd) {
+  // With M = L^T L: Y = L^-T A^T keeps each foot's column on that foot's ancestors, and A M^-1 A^T = Y^T Y.
   if (!cd.M_factor.compute(data.M)) return false;
   cd.Y = cd.A.transpose();
   for (Eigen::Index c = 0; c < cd.Y.cols(); ++c) cd.M_factor.solve_lt(cd.Y.col(c));
   cd.AMinvAt.noalias() = cd.Y.transpose() * cd.Y;
-  cd.Minv_At = cd.Y;
-  for (Eigen::Index c = 0; c < cd.Minv_At.cols(); ++c) cd.M_factor.solve_l(cd.Minv_At.col(c));
   cd.AMinvAt_llt.compute(cd.AMinvAt);
-  if (cd.AMinvAt_llt.info() != Eigen::Success) return false;
-  return true;
+  return cd.AMinvAt_llt.info() == Eigen::Success;
 }
-
-}  // namespace
 
 void compute_constraint_terms(const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane,
                               ContactData& cd) {
@@ -84,9 +74,10 @@ void split_contact_forces(const Stance& stance, const VectorX& lambda, VectorX& 
   }
 }
 
-bool compute_contact_maps(const Model& model, const Data& data, const Stance& stance, ContactData& cd) {
+void contact_maps_from_factors(const Model& model, const Stance& stance, ContactData& cd) {
   const int na = model.na(), d = stance.dim();
-  if (!factorize_constraints(data, cd)) return false;
+  cd.Minv_At = cd.Y;  // M^-1 A^T = L^-1 Y
+  for (Eigen::Index c = 0; c < cd.Minv_At.cols(); ++c) cd.M_factor.solve_l(cd.Minv_At.col(c));
   // B1 = -(A M^-1 A^T)^-1 A M^-1 B, and A M^-1 B is the last na columns of (M^-1 A^T)^T.
   cd.B1 = -cd.Minv_At.bottomRows(na).transpose();
   cd.AMinvAt_llt.solveInPlace(cd.B1);
@@ -105,7 +96,34 @@ bool compute_contact_maps(const Model& model, const Data& data, const Stance& st
       cd.tangent_offset[(d - 1) * i + t] = tv.dot(cd.B2.segment(d * i, d));
     }
   }
+}
+
+bool compute_contact_maps(const Model& model, const Data& data, const Stance& stance, ContactData& cd) {
+  if (!factorize_contact_constraints(data, cd)) return false;
+  contact_maps_from_factors(model, stance, cd);
   return true;
+}
+
+namespace {
+
+// lambda from cd.rhs_v = B tau - h_k: (A M^-1 A^T) lambda = rhs - A M^-1 rhs_v, with A M^-1 x = Y^T L^-T x.
+// Leaves L^-T rhs_v in cd.rhs_v.
+void solve_reactions(ContactData& cd) {
+  cd.M_factor.solve_lt(cd.rhs_v);
+  cd.rhs.noalias() -= cd.Y.transpose() * cd.rhs_v;
+  cd.lambda = cd.rhs;
+  cd.AMinvAt_llt.solveInPlace(cd.lambda);
+}
+
+}  // namespace
+
+void contact_reactions(const Model& model, const Stance& stance, ContactData& cd, const VectorX& tau) {
+  const int na = model.na();
+  cd.rhs_v = -cd.h_k;
+  cd.rhs_v.tail(na) += tau;
+  cd.rhs = -cd.dA_v;
+  solve_reactions(cd);
+  split_contact_forces(stance, cd.lambda, cd.N, cd.f);
 }
 
 namespace detail {
@@ -115,22 +133,21 @@ bool forward_dynamics_unchecked(const Model& model, Data& data, const Stance& st
                                 const Baumgarte& baumgarte) {
   compute_all_terms_unchecked(model, data, q, v);
   compute_constraint_terms(model, data, stance, plane, cd);
-  if (!factorize_constraints(data, cd)) return false;
-  // Free acceleration M^-1 (B tau - h_k), then lambda enforcing A qdd = -dA v - kd A v - kp c1.
+  if (!factorize_contact_constraints(data, cd)) return false;
+  // lambda enforcing A qdd = -dA v - kd A v - kp c1, then qdd = M^-1 (B tau - h_k + A^T lambda).
   const int na = model.na();
   cd.rhs_v = -cd.h_k;
   cd.rhs_v.tail(na) += Eigen::Map<const VectorX>(tau, na);
-  cd.M_factor.solve_in_place(cd.rhs_v);
   cd.rhs = -cd.dA_v;
   if (baumgarte.enabled) {
     cd.rhs.noalias() -= baumgarte.kd * (cd.A * Eigen::Map<const VectorX>(v, model.nv()));
     cd.rhs -= baumgarte.kp * cd.c1;
   }
-  cd.rhs.noalias() -= cd.A * cd.rhs_v;
-  cd.lambda = cd.rhs;
-  cd.AMinvAt_llt.solveInPlace(cd.lambda);
+  solve_reactions(cd);
+  // L^-T (B tau - h_k + A^T lambda) = L^-T (B tau - h_k) + Y lambda.
   cd.ddq = cd.rhs_v;
-  cd.ddq.noalias() += cd.Minv_At * cd.lambda;
+  cd.ddq.noalias() += cd.Y * cd.lambda;
+  cd.M_factor.solve_l(cd.ddq);
   split_contact_forces(stance, cd.lambda, cd.N, cd.f);
   return true;
 }

@@ -5,7 +5,6 @@
 #include "legstiff/dynamics.hpp"
 #include "legstiff/error.hpp"
 #include "legstiff/friction_cone.hpp"
-#include "legstiff/householder.hpp"
 
 namespace legstiff {
 
@@ -46,7 +45,7 @@ VectorX per_item(const VectorX& given, double fallback, int n, const char* name,
 Controller::Controller(const Model& model, const Stance& stance, std::optional<CompliantPlane> plane,
                        const ControllerSettings& settings, std::unique_ptr<DenseQPSolver> solver)
     : model_(model), stance_(stance), plane_(std::move(plane)), settings_(settings), solver_(std::move(solver)),
-      data_(model_), cd_(model_, stance_), in_(model_), out_(model_, stance_) {
+      data_(model_), cd_(model_, stance_), projection_(model_, stance_), in_(model_), out_(model_, stance_) {
   if (plane_) check_same_model(model_, plane_->model_tag(), "the compliant plane");
   goal_plane_ = plane_;
   const int na = model_.na(), nv = model_.nv(), s = stance_.size(), d = stance_.dim();
@@ -144,15 +143,13 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
     qp_relaxed_.CI(row, j) = sg;
     qp_relaxed_.ci0[row] = qp_.ci0[row];
   }
-  // The tracking equality is eliminated before the solver sees the QP: tau = tau_p + Z z with B^ Z = 0.
+  // The tracking equality is eliminated before the solver sees the QP: tau = tau_p + Z z, with tau_p the
+  // least-effort solution of B^ tau = rhs and Z scaled so that the effort is |z|^2 plus a constant.
   nz_ = na - dof_;
   if (nz_ > 0) {
     qp_reduced_.resize(nz_, 0, n_in);
-    Bt_.setZero(na, dof_);
-    bqr_coeffs_.setZero(dof_);
+    qp_reduced_.H.setIdentity();
     Z_.setZero(na, nz_);
-    Q_.setZero(na, na);
-    WZ_.setZero(na, nz_);
     tau_p_.setZero(na);
     z_.setZero(nz_);
     solver_->reserve(nz_, 0, n_in);
@@ -161,7 +158,6 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   }
   solver_relaxed_ = make_eiquadprog_solver();
   solver_relaxed_->reserve(na + dof_, dof_, n_in);
-  BWinv_.setZero(dof_, na);
   ineq_.setZero(n_in);
   x_.setZero(na);
   x_relaxed_.setZero(na + dof_);
@@ -172,16 +168,6 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   AoTAo_llt_.compute(MatrixX::Identity(np, np));  // sizes it; LLT(size) would leave its info unset
   rhs_o_.setZero(m_);
   u_o_.setZero(np);
-  At_.setZero(nv, m_);
-  qr_coeffs_.setZero(m_);
-  C_.setZero(nv, dof_);
-  Bhat_.setZero(dof_, na);
-  Mu_.setZero(nv);
-  rhs_.setZero(dof_);
-  const int bb = std::min(dof_, na);
-  BBt_.setZero(bb, bb);
-  BBt_llt_.compute(MatrixX::Identity(bb, bb));
-  y_.setZero(std::max(dof_, na));
 }
 
 void Controller::set_reference(std::shared_ptr<const Reference> reference) {
@@ -228,42 +214,9 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
 }
 
 bool Controller::stage_projection(const VectorX& u) noexcept {
-  const int na = model_.na();
-  At_ = cd_.A.transpose();
-  householder_qr_in_place(At_, qr_coeffs_);
-  if (!householder_full_rank(At_, m_, 1e-10)) return false;  // redundant or singular contacts
-  // C = Q [0; I]: the last nv - m columns of Q span the null space of A.
-  C_.setZero();
-  C_.bottomRows(dof_).setIdentity();
-  apply_householder_q(At_, qr_coeffs_, C_);
-  Bhat_ = C_.bottomRows(na).transpose();
-  Mu_ = cd_.h_k;
-  Mu_.noalias() += data_.M * u;
-  rhs_.noalias() = C_.transpose() * Mu_;
-  return Bhat_.allFinite() && rhs_.allFinite();
-}
-
-bool Controller::solve_min_norm(const MatrixX& Bhat, const VectorX& rhs, const VectorX& w_inv,
-                                VectorX& tau) noexcept {
-  const int na = model_.na();
-  if (dof_ <= na) {
-    // tau = W^-1 B^T (B W^-1 B^T)^-1 rhs: the solution of B tau = rhs of least tau^T W tau.
-    BWinv_ = Bhat * w_inv.asDiagonal();
-    BBt_.noalias() = BWinv_ * Bhat.transpose();
-    BBt_llt_.compute(BBt_);
-    if (BBt_llt_.info() != Eigen::Success) return false;
-    y_.head(dof_) = rhs;
-    BBt_llt_.solveInPlace(y_.head(dof_));
-    tau.noalias() = BWinv_.transpose() * y_.head(dof_);
-  } else {
-    // More equations than actuators: least squares.
-    BBt_.noalias() = Bhat.transpose() * Bhat;
-    BBt_llt_.compute(BBt_);
-    if (BBt_llt_.info() != Eigen::Success) return false;
-    tau.noalias() = Bhat.transpose() * rhs;
-    BBt_llt_.solveInPlace(tau);
-  }
-  return tau.allFinite();
+  if (!projection_.compute_basis(cd_.A)) return false;  // redundant or singular contacts
+  projection_.project(data_.M, u, cd_.h_k);
+  return projection_.actuation().allFinite() && projection_.rhs().allFinite();
 }
 
 void Controller::fill_inequalities(DenseQP& qp, bool with_margins) const noexcept {
@@ -281,6 +234,15 @@ void Controller::fill_inequalities(DenseQP& qp, bool with_margins) const noexcep
     qp.ci0.segment(row, per).noalias() = G * cd_.B2.segment(d * i, d);
     row += per;
   }
+}
+
+void Controller::pose_qp() const noexcept {
+  if (qp_posed_ || !factors_valid_) return;  // posed already, or the update stopped before (26)
+  contact_maps_from_factors(model_, stance_, cd_);
+  qp_.CE = projection_.actuation();
+  qp_.ce0 = -projection_.rhs();
+  fill_inequalities(qp_);
+  qp_posed_ = true;
 }
 
 int Controller::families_of_active(const DenseQPSolver& s, int n_eq, int* binding) const noexcept {
@@ -303,44 +265,22 @@ int Controller::families_of_active(const DenseQPSolver& s, int n_eq, int* bindin
   return families;
 }
 
-bool Controller::reduce_equality() noexcept {
-  // B^T = Q R: tau_p = Q [R^-T rhs; 0] solves B^ tau = rhs with least norm; Z = Q [0; I] spans its null space.
-  Bt_ = Bhat_.transpose();
-  householder_qr_in_place(Bt_, bqr_coeffs_);
-  if (!householder_full_rank(Bt_, dof_, 1e-10)) return false;  // B^ lost rank: go to the relaxed problem
-  // Q is formed once as a matrix, so that tau_p and Z are two products.
-  Q_.setIdentity();
-  apply_householder_q(Bt_, bqr_coeffs_, Q_);
-  y_.head(dof_) = rhs_;
-  Bt_.topLeftCorner(dof_, dof_).triangularView<Eigen::Upper>().transpose().solveInPlace(y_.head(dof_));
-  tau_p_.noalias() = Q_.leftCols(dof_) * y_.head(dof_);
-  Z_ = Q_.rightCols(nz_);
-  WZ_ = weight_.asDiagonal() * Z_;
-  qp_reduced_.H.noalias() = Z_.transpose() * WZ_;
-  qp_reduced_.g.noalias() = WZ_.transpose() * tau_p_;
-  qp_reduced_.CI.noalias() = qp_.CI * Z_;
-  qp_reduced_.ci0 = qp_.ci0;
-  qp_reduced_.ci0.noalias() += qp_.CI * tau_p_;
-  return qp_reduced_.H.allFinite() && qp_reduced_.CI.allFinite() && qp_reduced_.ci0.allFinite();
-}
-
-void Controller::predict_forces(const VectorX& tau, ControllerOutput& out) const noexcept {
-  out.normal_force = cd_.normal_offset;
-  out.normal_force.noalias() += cd_.normal_map * tau;
-  out.tangential_force = cd_.tangent_offset;
-  out.tangential_force.noalias() += cd_.tangent_map * tau;
+void Controller::predict_forces(const VectorX& tau, ControllerOutput& out) noexcept {
+  contact_reactions(model_, stance_, cd_, tau);
+  out.normal_force = cd_.N;
+  out.tangential_force = cd_.f;
 }
 
 void Controller::safe_output(ControllerOutput& out, bool state_valid) noexcept {
   out.tau.setZero();
-  if (state_valid && settings_.fallback == Fallback::StaticHold && C_.allFinite()) {
+  if (state_valid && settings_.fallback == Fallback::StaticHold) {
     // Static hold: B^ tau = C^T h_k, clipped to the limits.
-    rhs_.noalias() = C_.transpose() * cd_.h_k;
-    if (!solve_min_norm(Bhat_, rhs_, ones_na_, out.tau)) out.tau.setZero();
+    projection_.project_bias(cd_.h_k);
+    if (!projection_.min_norm(ones_na_, out.tau)) out.tau.setZero();
     out.tau = out.tau.cwiseMax(tau_min_).cwiseMin(tau_max_);
     if (!out.tau.allFinite()) out.tau.setZero();
   }
-  if (state_valid && cd_.normal_map.allFinite()) {
+  if (state_valid) {
     predict_forces(out.tau, out);
   } else {
     out.normal_force.setZero();
@@ -348,13 +288,23 @@ void Controller::safe_output(ControllerOutput& out, bool state_valid) noexcept {
   }
 }
 
-bool Controller::interior_solution() noexcept {
-  // tau = W^-1 B^T (B W^-1 B^T)^-1 rhs minimises tau^T W tau on B^ tau = rhs. If no inequality binds there,
-  // it is the solution of (26) (strictly convex, every multiplier zero).
-  if (dof_ > model_.na() || !solve_min_norm(Bhat_, rhs_, weight_inv_, x_)) return false;
-  ineq_ = qp_.ci0;
-  ineq_.noalias() += qp_.CI * x_;
-  return x_.allFinite() && (ineq_.array() >= 0.0).all();
+bool Controller::interior_solution(const VectorX& tau) noexcept {
+  // tau minimises tau^T W tau on B^ tau = rhs. If no inequality binds there, it is the solution of (26)
+  // (strictly convex, every multiplier zero). The rows of (26) are checked on the reactions of this one tau,
+  // without the maps B1, B2, which only a QP that has to move tau needs.
+  for (int r = 0; r < n_torque_; ++r) {
+    const int row = n_normal_ + n_friction_ + r;
+    if (!(torque_row_sign_[r] * tau[torque_row_index_[r]] + qp_.ci0[row] >= 0.0)) return false;
+  }
+  contact_reactions(model_, stance_, cd_, tau);
+  const int d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
+  for (int i = 0; i < stance_.size(); ++i) {
+    if (!(cd_.N[i] - n_min_qp_[i] >= 0.0)) return false;
+    const auto G = friction_G_.middleRows(per * i, per);
+    for (int k = 0; k < per; ++k)
+      if (!(G.row(k).dot(cd_.lambda.segment(d * i, d)) >= 0.0)) return false;
+  }
+  return true;
 }
 
 bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noexcept {
@@ -387,8 +337,8 @@ Status Controller::solve_relaxed_once(ControllerOutput& out) noexcept {
   ControllerDiagnostics& dg = out.diagnostics;
   const int na = model_.na();
   last_relaxed_ = true;
-  qp_relaxed_.CE.leftCols(na) = Bhat_;
-  qp_relaxed_.ce0 = -rhs_;
+  qp_relaxed_.CE.leftCols(na) = projection_.actuation();
+  qp_relaxed_.ce0 = -projection_.rhs();
   qp_relaxed_.CI.topRows(n_normal_ + n_friction_).leftCols(na) = qp_.CI.topRows(n_normal_ + n_friction_);
   qp_relaxed_.ci0.head(n_normal_ + n_friction_) = qp_.ci0.head(n_normal_ + n_friction_);
   const QPStatus st = solver_relaxed_->solve(qp_relaxed_, x_relaxed_);
@@ -407,27 +357,36 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
   ControllerDiagnostics& dg = out.diagnostics;
   last_relaxed_ = false;
   if (settings_.mode == ControllerMode::Baseline) {
-    if (!solve_min_norm(Bhat_, rhs_, ones_na_, out.tau)) return Status::Failed;
+    if (!projection_.min_norm(ones_na_, out.tau)) return Status::Failed;
     predict_forces(out.tau, out);
     return Status::Baseline;
   }
-  qp_.CE = Bhat_;
-  qp_.ce0 = -rhs_;
-  fill_inequalities(qp_);
-  if (interior_solution()) {
+  // The least-effort solution of the tracking equality alone, tau_p.
+  const bool have_tau_p = dof_ <= model_.na() && projection_.min_norm(weight_inv_, x_);
+  if (have_tau_p && interior_solution(x_)) {
     dg.active_set_size = dof_;
     out.tau = x_;
-    predict_forces(out.tau, out);
+    out.normal_force = cd_.N;
+    out.tangential_force = cd_.f;
     return Status::Optimal;
   }
+  pose_qp();
   QPStatus st = QPStatus::Error;
   int n_eq = dof_;
   if (nz_ > 0) {
-    if (reduce_equality()) {
-      st = solver_->solve(qp_reduced_, z_);
-      x_ = tau_p_;
-      x_.noalias() += Z_ * z_;
-      n_eq = 0;
+    if (have_tau_p) {
+      // tau = tau_p + Z z: (26) becomes min |z|^2 over the contact and torque rows alone.
+      tau_p_ = x_;
+      projection_.equality_null_space(weight_inv_, Z_);
+      qp_reduced_.CI.noalias() = qp_.CI * Z_;
+      qp_reduced_.ci0 = qp_.ci0;
+      qp_reduced_.ci0.noalias() += qp_.CI * tau_p_;
+      if (qp_reduced_.CI.allFinite() && qp_reduced_.ci0.allFinite()) {
+        st = solver_->solve(qp_reduced_, z_);
+        x_ = tau_p_;
+        x_.noalias() += Z_ * z_;
+        n_eq = 0;
+      }
     }
   } else {
     st = solver_->solve(qp_, x_);
@@ -450,6 +409,7 @@ Status Controller::update(const ControllerInput& in, ControllerOutput& out) noex
     return out.status = Status::InvalidInput;  // cannot be written without allocating
   }
   out.diagnostics = ControllerDiagnostics();
+  qp_posed_ = factors_valid_ = false;
   auto finish = [&](Status s) {
     out.status = s;
     if (correction_) out.diagnostics.ee_offset = correction_->offset();
@@ -464,7 +424,6 @@ Status Controller::update(const ControllerInput& in, ControllerOutput& out) noex
                         in.a_des.size() == model_.nv();
   if (!sizes_ok || !is_valid_state(model_, in.q, in.v) || !in.q_des.allFinite() || !in.v_des.allFinite() ||
       !in.a_des.allFinite()) {
-    C_.setConstant(std::numeric_limits<double>::quiet_NaN());
     safe_output(out, false);
     out.u.setZero();
     return finish(Status::InvalidInput);
@@ -479,13 +438,13 @@ Status Controller::update(const ControllerInput& in, ControllerOutput& out) noex
     cd_.dA_v.noalias() += settings_.closure_kd * (cd_.A * in.v);
     cd_.dA_v += settings_.closure_kp * cd_.c1;
   }
-  const bool maps_ok = compute_contact_maps(model_, data_, stance_, cd_);
+  const bool factors_ok = factorize_contact_constraints(data_, cd_);
   stage_desired_accelerations(in, out.u);
-  if (!maps_ok || !out.u.allFinite() || !stage_projection(out.u)) {
-    C_.setConstant(std::numeric_limits<double>::quiet_NaN());
+  if (!factors_ok || !out.u.allFinite() || !stage_projection(out.u)) {
     safe_output(out, false);
     return finish(Status::Failed);
   }
+  factors_valid_ = true;
   const Status s = stage_qp(out);
   if (s == Status::Failed) safe_output(out, true);
   return finish(s);

@@ -54,4 +54,10 @@ void apply_householder_q(const MatrixX& qr, const VectorX& coeffs, MatrixX& x) n
   }
 }
 
+void apply_householder_q(const MatrixX& qr, const VectorX& coeffs, VectorX& x) noexcept {
+  const Eigen::Index rows = qr.rows();
+  for (Eigen::Index k = coeffs.size() - 1; k >= 0; --k)
+    if (coeffs[k] != 0.0) reflect(qr.col(k).data() + k, rows - k, coeffs[k], x.data() + k);
+}
+
 }  // namespace legstiff

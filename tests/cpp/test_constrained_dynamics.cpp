@@ -2,6 +2,7 @@
 
 #include "alloc_counter.hpp"
 #include "legstiff/constrained_dynamics.hpp"
+#include "legstiff/dynamics.hpp"
 #include "legstiff/error.hpp"
 #include "legstiff/sample_models.hpp"
 #include "test_support.hpp"
@@ -26,6 +27,15 @@ TEST(ConstrainedDynamics, MultipliersSatisfyTheConstraintAndDynamics) {
     EXPECT_LT((d.M * cd.ddq + cd.h_k - Btau - cd.A.transpose() * cd.lambda).norm(), 1e-9);
     ASSERT_TRUE(compute_contact_maps(s.model, d, s.stance, cd));
     EXPECT_LT((cd.B1 * tau + cd.B2 - cd.lambda).norm(), 1e-9);
+    // The reactions of one torque, without the maps, are the same.
+    const VectorX lambda = cd.lambda;
+    Data d2(s.model);
+    ContactData cd2(s.model, s.stance);
+    compute_all_terms(s.model, d2, q, v);
+    compute_constraint_terms(s.model, d2, s.stance, &s.plane, cd2);
+    ASSERT_TRUE(factorize_contact_constraints(d2, cd2));
+    contact_reactions(s.model, s.stance, cd2, tau);
+    EXPECT_LT((cd2.lambda - (cd.B1 * tau + cd.B2)).norm(), 1e-9);
   }
 }
 

@@ -35,10 +35,9 @@ struct ContactData {
 
   MassFactorization M_factor;      // tree-sparse M = L^T L
   MatrixX Y;                       // L^-T A^T (nv x d*s): A M^-1 A^T = Y^T Y
-  MatrixX Minv_At;                 // M^-1 A^T (nv x d*s)
+  MatrixX Minv_At;                 // M^-1 A^T (nv x d*s), by contact_maps_from_factors
   MatrixX AMinvAt;                 // A M^-1 A^T (d*s x d*s)
   Eigen::LLT<MatrixX> AMinvAt_llt;
-  VectorX Minv_h;                  // M^-1 h_k
   MatrixX B1;                      // lambda = B1 tau + B2, eq. (15) (d*s x na)
   VectorX B2;
   MatrixX normal_map;              // N = normal_map tau + normal_offset, eq. (25) (s x na)
@@ -58,9 +57,16 @@ struct ContactData {
 void compute_constraint_terms(const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane,
                               ContactData& cd);
 
-// After compute_constraint_terms: factorises M and A M^-1 A^T and fills B1, B2 and the per-foot maps.
-// Returns false when A M^-1 A^T is singular (feet at a kinematic singularity).
+// After compute_constraint_terms: factorises M = L^T L and A M^-1 A^T (M_factor, Y, AMinvAt, AMinvAt_llt).
+// Returns false when M or A M^-1 A^T is not positive definite (feet at a kinematic singularity).
+bool factorize_contact_constraints(const Data& data, ContactData& cd);
+// After factorize_contact_constraints: Minv_At, B1, B2 and the per-foot maps, eqs. (15) and (25).
+void contact_maps_from_factors(const Model& model, const Stance& stance, ContactData& cd);
+// After compute_constraint_terms: both of the above. Returns false when the factorisation fails.
 bool compute_contact_maps(const Model& model, const Data& data, const Stance& stance, ContactData& cd);
+// After factorize_contact_constraints: the reactions lambda, N and f that torques tau (na) give, eq. (14), at the
+// cost of one solve with M instead of the na columns of B1.
+void contact_reactions(const Model& model, const Stance& stance, ContactData& cd, const VectorX& tau);
 
 // Splits stacked reactions into normal forces N and tangential forces f per foot.
 void split_contact_forces(const Stance& stance, const VectorX& lambda, VectorX& N, VectorX& f);

@@ -19,6 +19,7 @@
 
 #include "legstiff/constrained_dynamics.hpp"
 #include "legstiff/end_effector_correction.hpp"
+#include "legstiff/null_space_projection.hpp"
 #include "legstiff/plane_estimator.hpp"
 #include "legstiff/qp_solver.hpp"
 #include "legstiff/reference_mailbox.hpp"
@@ -132,7 +133,11 @@ class Controller : public TorqueController {
   const std::optional<CompliantPlane>& plane() const { return plane_; }
 
   // The QP of the last update as solved (the relaxed one when RELAXED), in DenseQP form: x = tau or [tau; sigma].
-  const DenseQP& last_qp() const { return last_relaxed_ ? qp_relaxed_ : qp_; }
+  // When the update decided OPTIMAL at the least-effort candidate, no QP was needed: this call poses it then.
+  const DenseQP& last_qp() const {
+    pose_qp();
+    return last_relaxed_ ? qp_relaxed_ : qp_;
+  }
   bool last_qp_relaxed() const { return last_relaxed_; }
   // The solver's x for last_qp(): tau, or [tau; sigma] when relaxed.
   const VectorX& last_qp_solution() const { return last_relaxed_ ? x_relaxed_ : x_; }
@@ -142,10 +147,14 @@ class Controller : public TorqueController {
   int num_torque_rows() const { return n_torque_; }
 
   // Stage outputs of the last update, for inspection and for later stages' extensions.
-  const MatrixX& null_space_basis() const { return C_; }   // C (nv x nv-m)
-  const MatrixX& projected_actuation() const { return Bhat_; }  // B^ (nv-m x na)
-  const VectorX& projected_rhs() const { return rhs_; }   // M^ u + h^_k (nv-m)
-  const ContactData& contact_data() const { return cd_; }
+  const MatrixX& null_space_basis() const { return projection_.basis(); }       // C (nv x nv-m)
+  const MatrixX& projected_actuation() const { return projection_.actuation(); }  // B^ (nv-m x na)
+  const VectorX& projected_rhs() const { return projection_.rhs(); }             // M^ u + h^_k (nv-m)
+  // The constrained terms of the last update, with the maps B1, B2 of (15) (formed here if the update needed none).
+  const ContactData& contact_data() const {
+    pose_qp();
+    return cd_;
+  }
   const Model& model() const { return model_; }
   const Stance& stance() const { return stance_; }
   const ControllerSettings& settings() const { return settings_; }
@@ -168,13 +177,14 @@ class Controller : public TorqueController {
   Status solve_relaxed_once(ControllerOutput& out) noexcept;
   // CI x + ci0 >= 0 to a relative tolerance, for a solution the solver reported optimal.
   bool satisfies_inequalities(const DenseQP& qp, const VectorX& x) noexcept;
-  // B tau = rhs with least tau^T W tau, W = diag(1 / w_inv); least squares when B has more rows than columns.
-  bool solve_min_norm(const MatrixX& Bhat, const VectorX& rhs, const VectorX& w_inv, VectorX& tau) noexcept;
+  // The maps of (15) and the rows of (26) with the tracking equality, once per update and only when needed.
+  void pose_qp() const noexcept;
   void safe_output(ControllerOutput& out, bool state_valid) noexcept;
-  void predict_forces(const VectorX& tau, ControllerOutput& out) const noexcept;
+  // The reactions and the per-foot forces that tau gives (one solve with M).
+  void predict_forces(const VectorX& tau, ControllerOutput& out) noexcept;
   int families_of_active(const DenseQPSolver& s, int n_eq, int* binding) const noexcept;
-  bool reduce_equality() noexcept;
-  bool interior_solution() noexcept;
+  // Whether tau (the least-effort solution of the tracking equality) satisfies every row of (26).
+  bool interior_solution(const VectorX& tau) noexcept;
   Status solve_relaxed(ControllerOutput& out) noexcept;
 
   Model model_;
@@ -190,7 +200,7 @@ class Controller : public TorqueController {
   VectorX q_des_corrected_, v_des_corrected_;
 
   Data data_;
-  ContactData cd_;
+  mutable ContactData cd_;  // mutable: the maps of (15) are formed on demand (pose_qp)
   VectorX kp_, kd_, n_min_, zeta_, n_min_qp_, zeta_qp_, tau_min_, tau_max_, weight_;
   VectorX weight_inv_, ones_na_;  // W^-1 of the effort cost, and the identity's diagonal for (24) and the hold
   int m_ = 0, dof_ = 0, n_normal_ = 0, n_friction_ = 0, n_torque_ = 0;
@@ -204,21 +214,17 @@ class Controller : public TorqueController {
   Eigen::LLT<MatrixX> AoTAo_llt_;
   MatrixX AoTAo_;
   VectorX rhs_o_, u_o_;
-  MatrixX At_;          // A^T, factorised in place (householder.hpp)
-  VectorX qr_coeffs_;
-  MatrixX C_, Bhat_;
-  VectorX Mu_, rhs_;
-  MatrixX BBt_;
-  Eigen::LLT<MatrixX> BBt_llt_;
-  VectorX y_;
-  DenseQP qp_, qp_relaxed_, qp_reduced_;
-  MatrixX BWinv_;  // B^ W^-1 (nv-m x na), in the minimum-norm solution
-  VectorX ineq_;   // CI tau + ci0 of the interior candidate
+  NullSpaceProjection projection_;  // C, B^ and the projected dynamics, eqs. (16)-(20)
+  mutable DenseQP qp_;  // (26) as posed, filled by pose_qp
+  DenseQP qp_relaxed_, qp_reduced_;
+  VectorX ineq_;   // CI x of a solution being checked
   int nz_ = 0;  // na - (nv - m): directions of tau left free by B^ tau = rhs
-  MatrixX Bt_, Q_, Z_, WZ_;  // Bt_: B^T factorised in place
-  VectorX tau_p_, z_, bqr_coeffs_;
+  MatrixX Z_;   // tau = tau_p + Z z (na x nz)
+  VectorX tau_p_, z_;
   VectorX x_, x_relaxed_;
   bool last_relaxed_ = false;
+  mutable bool qp_posed_ = false;  // qp_ holds (26) of the last update
+  bool factors_valid_ = false;     // the last update reached (26): its factorisations and projection hold
 
   ControllerInput in_;
   ControllerOutput out_;

@@ -16,6 +16,7 @@ void householder_qr_in_place(MatrixX& a, VectorX& coeffs) noexcept;
 
 // x <- Q x, with Q = H_0 H_1 ... H_{k-1} from householder_qr_in_place.
 void apply_householder_q(const MatrixX& qr, const VectorX& coeffs, MatrixX& x) noexcept;
+void apply_householder_q(const MatrixX& qr, const VectorX& coeffs, VectorX& x) noexcept;
 
 // Whether every diagonal entry of R is above tol times the largest: full column rank.
 inline bool householder_full_rank(const MatrixX& qr, Eigen::Index k, double tol) noexcept {
