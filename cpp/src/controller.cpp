@@ -150,6 +150,8 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
     qp_reduced_.resize(nz_, 0, n_in);
     qp_reduced_.H.setIdentity();
     Z_.setZero(na, nz_);
+    BZ_.setZero(nv, nz_);
+    dlambda_.setZero(m_, nz_);
     tau_p_.setZero(na);
     z_.setZero(nz_);
     solver_->reserve(nz_, 0, n_in);
@@ -288,23 +290,48 @@ void Controller::safe_output(ControllerOutput& out, bool state_valid) noexcept {
   }
 }
 
-bool Controller::interior_solution(const VectorX& tau) noexcept {
-  // tau minimises tau^T W tau on B^ tau = rhs. If no inequality binds there, it is the solution of (26)
-  // (strictly convex, every multiplier zero). The rows of (26) are checked on the reactions of this one tau,
-  // without the maps B1, B2, which only a QP that has to move tau needs.
+bool Controller::meets_rows(const VectorX& tau, double rel_tol) const noexcept {
+  // The rows of (26) on tau and on the reactions cd_.lambda it gives, each to rel_tol of its own magnitude.
   for (int r = 0; r < n_torque_; ++r) {
-    const int row = n_normal_ + n_friction_ + r;
-    if (!(torque_row_sign_[r] * tau[torque_row_index_[r]] + qp_.ci0[row] >= 0.0)) return false;
+    const int j = torque_row_index_[r];
+    const double bound = qp_.ci0[n_normal_ + n_friction_ + r];  // -tau_min or tau_max, constant
+    if (!(torque_row_sign_[r] * tau[j] + bound >= -rel_tol * (1.0 + std::abs(bound) + std::abs(tau[j])))) return false;
   }
-  contact_reactions(model_, stance_, cd_, tau);
   const int d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
   for (int i = 0; i < stance_.size(); ++i) {
-    if (!(cd_.N[i] - n_min_qp_[i] >= 0.0)) return false;
+    const auto lambda = cd_.lambda.segment(d * i, d);
+    const double tol = rel_tol * (1.0 + n_min_qp_[i] + lambda.norm());
+    if (!(cd_.N[i] - n_min_qp_[i] >= -tol)) return false;
     const auto G = friction_G_.middleRows(per * i, per);
     for (int k = 0; k < per; ++k)
-      if (!(G.row(k).dot(cd_.lambda.segment(d * i, d)) >= 0.0)) return false;
+      if (!(G.row(k).dot(lambda) >= -tol)) return false;
   }
   return true;
+}
+
+void Controller::reduce_rows() noexcept {
+  // With tau = tau_p + Z z the reactions are lambda_p + L_z z, L_z = -(A M^-1 A^T)^-1 A M^-1 B Z: nz solves
+  // with M, where the maps B1, B2 of (15) would take m. cd_.lambda holds lambda_p.
+  const int np = model_.root_nv(), d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
+  BZ_.topRows(np).setZero();
+  BZ_.bottomRows(model_.na()) = Z_;
+  for (int c = 0; c < nz_; ++c) cd_.M_factor.solve_lt(BZ_.col(c));
+  dlambda_.noalias() = -cd_.Y.transpose() * BZ_;
+  cd_.AMinvAt_llt.solveInPlace(dlambda_);
+  DenseQP& qp = qp_reduced_;
+  for (int i = 0; i < stance_.size(); ++i) {
+    const auto n = stance_.feet()[i].normal.head(d);
+    qp.CI.row(i).noalias() = n.transpose() * dlambda_.middleRows(d * i, d);
+    qp.ci0[i] = cd_.N[i] - n_min_qp_[i];
+    const auto G = friction_G_.middleRows(per * i, per);
+    qp.CI.middleRows(n_normal_ + per * i, per).noalias() = G * dlambda_.middleRows(d * i, d);
+    qp.ci0.segment(n_normal_ + per * i, per).noalias() = G * cd_.lambda.segment(d * i, d);
+  }
+  for (int r = 0; r < n_torque_; ++r) {
+    const int row = n_normal_ + n_friction_ + r, j = torque_row_index_[r];
+    qp.CI.row(row) = torque_row_sign_[r] * Z_.row(j);
+    qp.ci0[row] = torque_row_sign_[r] * tau_p_[j] + qp_.ci0[row];
+  }
 }
 
 bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noexcept {
@@ -332,8 +359,8 @@ Status Controller::solve_relaxed(ControllerOutput& out) noexcept {
 
 Status Controller::solve_relaxed_once(ControllerOutput& out) noexcept {
   // Relaxed: B^ tau - sigma = rhs, with the contact and torque rows unchanged and sigma penalised. The equality
-  // stays in the problem: substituting sigma makes the Hessian W + w B^T B^, whose conditioning (w = 1e6) costs
-  // the constraints about 1e-9 of accuracy, where the diagonal Hessian of this form costs none.
+  // stays in the problem: substituting sigma (in any coordinates) leaves w = 1e6 beside the effort in one Hessian,
+  // and eiquadprog's answers then lost about 1e-5 of the objective against this form, whose Hessian is diagonal.
   ControllerDiagnostics& dg = out.diagnostics;
   const int na = model_.na();
   last_relaxed_ = true;
@@ -361,44 +388,52 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     predict_forces(out.tau, out);
     return Status::Baseline;
   }
-  // The least-effort solution of the tracking equality alone, tau_p.
+  // The least-effort solution of the tracking equality alone, tau_p: (26)'s answer when no row binds there
+  // (strictly convex, every multiplier zero). Its rows are checked on its reactions alone, without the maps.
   const bool have_tau_p = dof_ <= model_.na() && projection_.min_norm(weight_inv_, x_);
-  if (have_tau_p && interior_solution(x_)) {
-    dg.active_set_size = dof_;
+  if (have_tau_p) {
+    contact_reactions(model_, stance_, cd_, x_);
+    if (meets_rows(x_, 0.0)) {
+      dg.active_set_size = dof_;
+      out.tau = x_;
+      out.normal_force = cd_.N;
+      out.tangential_force = cd_.f;
+      return Status::Optimal;
+    }
+  }
+  QPStatus st = QPStatus::Error;
+  bool checked = false;
+  if (nz_ > 0 && have_tau_p) {
+    // tau = tau_p + Z z: (26) becomes min |z|^2 over the contact and torque rows alone.
+    tau_p_ = x_;
+    projection_.equality_null_space(weight_inv_, Z_);
+    reduce_rows();
+    if (qp_reduced_.CI.allFinite() && qp_reduced_.ci0.allFinite()) {
+      st = solver_->solve(qp_reduced_, z_);
+      x_ = tau_p_;
+      x_.noalias() += Z_ * z_;
+      // The solver's answer is checked, not trusted: with extreme inputs its arithmetic loses the rows.
+      cd_.lambda.noalias() += dlambda_ * z_;
+      split_contact_forces(stance_, cd_.lambda, cd_.N, cd_.f);
+      checked = st == QPStatus::Optimal && x_.allFinite() && meets_rows(x_, 1e-7);
+    }
+    dg.active_set_size = solver_->active_set_size() + dof_;
+  } else if (nz_ <= 0) {
+    pose_qp();
+    st = solver_->solve(qp_, x_);
+    checked = st == QPStatus::Optimal && x_.allFinite() && satisfies_inequalities(qp_, x_);
+    if (checked) contact_reactions(model_, stance_, cd_, x_);
+    dg.active_set_size = solver_->active_set_size();
+  }
+  dg.qp_iterations = solver_->iterations();
+  if (checked) {
     out.tau = x_;
+    dg.active_families = families_of_active(*solver_, nz_ > 0 ? 0 : dof_, nullptr);
     out.normal_force = cd_.N;
     out.tangential_force = cd_.f;
     return Status::Optimal;
   }
   pose_qp();
-  QPStatus st = QPStatus::Error;
-  int n_eq = dof_;
-  if (nz_ > 0) {
-    if (have_tau_p) {
-      // tau = tau_p + Z z: (26) becomes min |z|^2 over the contact and torque rows alone.
-      tau_p_ = x_;
-      projection_.equality_null_space(weight_inv_, Z_);
-      qp_reduced_.CI.noalias() = qp_.CI * Z_;
-      qp_reduced_.ci0 = qp_.ci0;
-      qp_reduced_.ci0.noalias() += qp_.CI * tau_p_;
-      if (qp_reduced_.CI.allFinite() && qp_reduced_.ci0.allFinite()) {
-        st = solver_->solve(qp_reduced_, z_);
-        x_ = tau_p_;
-        x_.noalias() += Z_ * z_;
-        n_eq = 0;
-      }
-    }
-  } else {
-    st = solver_->solve(qp_, x_);
-  }
-  dg.qp_iterations = solver_->iterations();
-  dg.active_set_size = solver_->active_set_size() + (n_eq == 0 ? dof_ : 0);
-  if (st == QPStatus::Optimal && x_.allFinite() && satisfies_inequalities(qp_, x_)) {
-    out.tau = x_;
-    dg.active_families = families_of_active(*solver_, n_eq, nullptr);
-    predict_forces(out.tau, out);
-    return Status::Optimal;
-  }
   return solve_relaxed(out);
 }
 
@@ -428,7 +463,7 @@ Status Controller::update(const ControllerInput& in, ControllerOutput& out) noex
     out.u.setZero();
     return finish(Status::InvalidInput);
   }
-  detail::compute_all_terms_unchecked(model_, data_, in.q.data(), in.v.data());
+  detail::compute_all_terms_unchecked(model_, data_, in.q.data(), in.v.data(), false);
   if (estimator_ && in.plane_force.allFinite() &&
       estimator_->update(data_.oMf[plane_->frame()].p, in.plane_force) && estimator_->ready())
     plane_->set_geometry(estimator_->point(), estimator_->normal(), estimator_->stiffness());

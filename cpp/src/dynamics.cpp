@@ -77,11 +77,11 @@ void com_pass(const Model& model, Data& data) {
   }
 }
 
-void compute_all_terms_unchecked(const Model& model, Data& data, const double* q, const double* v) {
+void compute_all_terms_unchecked(const Model& model, Data& data, const double* q, const double* v, bool with_com) {
   kinematics_pass(model, data, q, v, nullptr);
   joint_jacobians_pass(model, data);
   crba_pass(model, data);
-  com_pass(model, data);
+  if (with_com) com_pass(model, data);
   rnea_pass(model, data, true, data.nle);
 }
 

@@ -251,3 +251,38 @@ TEST(Controller, RejectsBadConfiguration) {
   s.tau_max = VectorX::Constant(6, -1.0);
   EXPECT_THROW(make(s), Error);
 }
+
+// The reduced QP (min |z|^2 over the rows alone, its rows from the reactions' response to z) against the explicit
+// form of (26) that last_qp() reports, solved by a fresh eiquadprog: the same torques.
+TEST(Controller, ReducedQPGivesTheExplicitFormsSolution) {
+  std::mt19937 rng(21);
+  for (const Case& c : cases()) {
+    int reduced = 0;
+    for (double load_share : {0.75, 0.8, 0.85, 0.9}) {  // N_L as a share of the weight per foot: binds on a foot
+      ControllerSettings s;
+      s.friction_ratio = 0.5;
+      s.min_normal_force = load_share * c.model.total_mass() * 9.81 / c.stance.size();
+      if (c.model.name() == "paper_quadruped") s.min_normal_force = 10.0, s.friction_ratio = 0.15 + 0.1 * load_share;
+      Controller ctrl(c.model, c.stance, c.plane, s);
+      ControllerInput in(c.model);
+      ControllerOutput out(c.model, c.stance);
+      std::uniform_real_distribution<double> noise(-1.0, 1.0);
+      for (int k = 0; k < 25; ++k) {
+        in.q = c.q0;
+        in.q_des = c.q0;
+        for (int j = 0; j < c.model.nv(); ++j) in.v[j] = 0.01 * noise(rng), in.a_des[j] = 0.5 * noise(rng);
+        const Status st = ctrl.update(in, out);
+        if (st != Status::Optimal || out.diagnostics.qp_iterations == 0) continue;
+        const DenseQP& qp = ctrl.last_qp();
+        auto solver = make_eiquadprog_solver();
+        solver->reserve(qp.n(), qp.n_eq(), qp.n_in());
+        VectorX x = VectorX::Zero(qp.n());
+        ASSERT_EQ(solver->solve(qp, x), QPStatus::Optimal) << c.model.name() << " " << k;
+        EXPECT_LT((x - out.tau).norm(), 1e-7 * (1.0 + x.norm())) << c.model.name() << " " << k;
+        EXPECT_LT((ctrl.last_qp_solution() - out.tau).norm(), 0.0 + 1e-300);
+        ++reduced;
+      }
+    }
+    EXPECT_GE(reduced, 5) << c.model.name();  // the reduced QP was reached, not only the candidate
+  }
+}

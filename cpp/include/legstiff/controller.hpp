@@ -183,8 +183,10 @@ class Controller : public TorqueController {
   // The reactions and the per-foot forces that tau gives (one solve with M).
   void predict_forces(const VectorX& tau, ControllerOutput& out) noexcept;
   int families_of_active(const DenseQPSolver& s, int n_eq, int* binding) const noexcept;
-  // Whether tau (the least-effort solution of the tracking equality) satisfies every row of (26).
-  bool interior_solution(const VectorX& tau) noexcept;
+  // Whether tau, with the reactions cd_.lambda it gives, satisfies every row of (26) to rel_tol.
+  bool meets_rows(const VectorX& tau, double rel_tol) const noexcept;
+  // The reduced QP's rows in z, from tau_p_, Z_ and the reactions of tau_p in cd_.
+  void reduce_rows() noexcept;
   Status solve_relaxed(ControllerOutput& out) noexcept;
 
   Model model_;
@@ -220,6 +222,7 @@ class Controller : public TorqueController {
   VectorX ineq_;   // CI x of a solution being checked
   int nz_ = 0;  // na - (nv - m): directions of tau left free by B^ tau = rhs
   MatrixX Z_;   // tau = tau_p + Z z (na x nz)
+  MatrixX BZ_, dlambda_;  // L^-T B Z (nv x nz) and the reactions' response to z (m x nz)
   VectorX tau_p_, z_;
   VectorX x_, x_relaxed_;
   bool last_relaxed_ = false;

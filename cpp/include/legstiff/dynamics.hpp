@@ -25,7 +25,8 @@ void rnea_pass(const Model& model, Data& data, bool with_motion, VectorX& out);
 void composite_inertia_pass(const Model& model, Data& data);
 void crba_pass(const Model& model, Data& data);
 void com_pass(const Model& model, Data& data);
-void compute_all_terms_unchecked(const Model& model, Data& data, const double* q, const double* v);
+// with_com = false skips the centre of mass, which the control loop does not read.
+void compute_all_terms_unchecked(const Model& model, Data& data, const double* q, const double* v, bool with_com = true);
 }  // namespace detail
 
 }  // namespace legstiff
