@@ -130,10 +130,14 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
 
   qp_.resize(na, dof_, n_in);
   qp_.H.diagonal() = weight_;
-  qp_relaxed_.resize(na + dof_, dof_, n_in);
+  // The relaxed QP keeps a slack only on the rows of B^ tau = rhs that act on the feet's dofs (dk of them): a dof
+  // that moves no foot has the row tau_j - sigma_j = rhs_j, and substituting it only adds w to W_jj.
+  const int dk = projection_.equations_on_feet();
+  qp_relaxed_.resize(na + dk, dk, n_in);
   qp_relaxed_.H.diagonal().head(na) = weight_;
-  qp_relaxed_.H.diagonal().tail(dof_).setConstant(settings.slack_weight);
-  qp_relaxed_.CE.rightCols(dof_) = -MatrixX::Identity(dof_, dof_);
+  for (int j : projection_.free_actuators()) qp_relaxed_.H(j, j) += settings.slack_weight;
+  qp_relaxed_.H.diagonal().tail(dk).setConstant(settings.slack_weight);
+  qp_relaxed_.CE.rightCols(dk) = -MatrixX::Identity(dk, dk);
   for (int r = 0; r < n_torque_; ++r) {
     const int j = torque_row_index_[r];
     const double sg = torque_row_sign_[r];
@@ -159,10 +163,10 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
     solver_->reserve(na, dof_, n_in);
   }
   solver_relaxed_ = make_eiquadprog_solver();
-  solver_relaxed_->reserve(na + dof_, dof_, n_in);
+  solver_relaxed_->reserve(na + dk, dk, n_in);
   ineq_.setZero(n_in);
   x_.setZero(na);
-  x_relaxed_.setZero(na + dof_);
+  x_relaxed_.setZero(na + dk);
 
   const int np = model_.root_nv();
   A_o_.setZero(m_, np);
@@ -358,24 +362,29 @@ Status Controller::solve_relaxed(ControllerOutput& out) noexcept {
 }
 
 Status Controller::solve_relaxed_once(ControllerOutput& out) noexcept {
-  // Relaxed: B^ tau - sigma = rhs, with the contact and torque rows unchanged and sigma penalised. The equality
-  // stays in the problem: substituting sigma (in any coordinates) leaves w = 1e6 beside the effort in one Hessian,
-  // and eiquadprog's answers then lost about 1e-5 of the objective against this form, whose Hessian is diagonal.
+  // Relaxed: B^ tau - sigma = rhs, with the contact and torque rows unchanged and sigma penalised. On the feet's
+  // dofs the equality stays in the problem: substituting sigma there puts w = 1e6 beside the effort in one dense
+  // Hessian, and eiquadprog's answers then lost about 1e-5 of the objective against this form's diagonal one.
   ControllerDiagnostics& dg = out.diagnostics;
-  const int na = model_.na();
+  const int na = model_.na(), dk = projection_.equations_on_feet();
+  const VectorX& rhs = projection_.rhs();
   last_relaxed_ = true;
-  qp_relaxed_.CE.leftCols(na) = projection_.actuation();
-  qp_relaxed_.ce0 = -projection_.rhs();
+  qp_relaxed_.CE.leftCols(na) = projection_.actuation().topRows(dk);
+  qp_relaxed_.ce0 = -rhs.head(dk);
+  const std::vector<int>& free = projection_.free_actuators();
+  for (std::size_t j = 0; j < free.size(); ++j) qp_relaxed_.g[free[j]] = -settings_.slack_weight * rhs[dk + j];
   qp_relaxed_.CI.topRows(n_normal_ + n_friction_).leftCols(na) = qp_.CI.topRows(n_normal_ + n_friction_);
   qp_relaxed_.ci0.head(n_normal_ + n_friction_) = qp_.ci0.head(n_normal_ + n_friction_);
   const QPStatus st = solver_relaxed_->solve(qp_relaxed_, x_relaxed_);
   dg.qp_iterations += solver_relaxed_->iterations();
-  dg.active_set_size = solver_relaxed_->active_set_size();
+  dg.active_set_size = solver_relaxed_->active_set_size() + static_cast<int>(free.size());
   if (st != QPStatus::Optimal || !x_relaxed_.allFinite() || !satisfies_inequalities(qp_relaxed_, x_relaxed_))
     return Status::Failed;
   out.tau = x_relaxed_.head(na);
-  dg.slack_norm = x_relaxed_.tail(dof_).norm();
-  dg.active_families = families_of_active(*solver_relaxed_, dof_, &dg.binding_family);
+  double slack2 = x_relaxed_.tail(dk).squaredNorm();
+  for (std::size_t j = 0; j < free.size(); ++j) slack2 += std::pow(out.tau[free[j]] - rhs[dk + j], 2);
+  dg.slack_norm = std::sqrt(slack2);
+  dg.active_families = families_of_active(*solver_relaxed_, dk, &dg.binding_family);
   predict_forces(out.tau, out);
   return Status::Relaxed;
 }

@@ -2,13 +2,15 @@
 //
 // One update runs three separable stages:
 //   1. desired accelerations: PD law (23) on the actuated coordinates, passive ones from A u = -dA v (4);
-//   2. projection: C spans the null space of A (QR), M^ = C^T M, h^_k = C^T h_k, B^ = C^T B (16)-(20);
+//   2. projection: C spans the null space of A (QR), M^ = C^T M, h^_k = C^T h_k, B^ = C^T B (16)-(20)
+//      (null_space_projection.hpp: a QR over the dofs that move a foot only);
 //   3. QP (26): min tau^T W tau s.t. B^ tau = M^ u + h^_k, N_i >= N_L, |f_i| <= zeta N_i, tau limits,
 //      relaxed with a penalised tracking slack when infeasible. Or the unconstrained baseline (24).
-//      First the W-weighted minimum-norm solution of B^ tau = rhs is tried: when it satisfies every inequality it
-//      is the QP's unique solution, with no active set (most ticks). Otherwise the solver receives (26) with its
-//      equality eliminated, tau = tau_p + Z z (B^ tau_p = rhs, B^ Z = 0), on na - (nv - m) variables.
-//      last_qp() and last_qp_solution() still report (26) as posed.
+//      First the W-weighted minimum-norm solution tau_p of B^ tau = rhs is tried, its rows checked on its
+//      reactions alone: when it satisfies every inequality it is the QP's unique solution, with no active set and
+//      no maps B1, B2 (most ticks). Otherwise the solver receives (26) with its equality eliminated,
+//      tau = tau_p + Z z (B^ Z = 0, Z^T W Z = I), as min |z|^2 on na - (nv - m) variables.
+//      last_qp() and last_qp_solution() still report (26) as posed (formed on request when it was not needed).
 #pragma once
 
 #include <chrono>
@@ -132,14 +134,15 @@ class Controller : public TorqueController {
   // The plane model in use: the given one, or the online estimate.
   const std::optional<CompliantPlane>& plane() const { return plane_; }
 
-  // The QP of the last update as solved (the relaxed one when RELAXED), in DenseQP form: x = tau or [tau; sigma].
+  // The QP of the last update (the relaxed one when RELAXED), in DenseQP form: x = tau or [tau; sigma_K].
   // When the update decided OPTIMAL at the least-effort candidate, no QP was needed: this call poses it then.
   const DenseQP& last_qp() const {
     pose_qp();
     return last_relaxed_ ? qp_relaxed_ : qp_;
   }
   bool last_qp_relaxed() const { return last_relaxed_; }
-  // The solver's x for last_qp(): tau, or [tau; sigma] when relaxed.
+  // The solver's x for last_qp(): tau, or [tau; sigma_K] when relaxed, sigma_K the slack of the rows of
+  // B^ tau = rhs on the dofs that move a foot (a dof that moves none has its slack tau_j - rhs_j substituted).
   const VectorX& last_qp_solution() const { return last_relaxed_ ? x_relaxed_ : x_; }
   // Inequality row ranges of the QP: normal [0, s), friction [s, s + nf), torque limits after.
   int num_normal_rows() const { return n_normal_; }

@@ -35,6 +35,9 @@ class NullSpaceProjection {
   // tau^T W tau = |W^1/2 tau_min_norm|^2 + |z|^2. Rows of Z on dofs that move no foot are zero.
   void equality_null_space(const VectorX& w_inv, MatrixX& Z) noexcept;
 
+  int equations_on_feet() const { return dk_; }  // dk: rows of B^ tau = rhs on the dofs that move a foot, first
+  const std::vector<int>& free_actuators() const { return free_actuated_; }  // actuators that move no foot, in
+                                                                            // the order of the last rows of B^
   int rows() const { return m_; }             // m, rows of A
   int dof() const { return dk_ + nf_; }       // nv - m: columns of C, rows of B^
   int free_directions() const { return nz_; }  // nz = na - (nv - m): directions of tau that B^ tau = rhs leaves
