@@ -3,7 +3,9 @@
 //   bench_controller [--seconds S]
 // Each round times a batch of single updates of one case, then a batch of Pinocchio sets; rounds alternate over
 // all cases until the time is spent. It prints, per case, the status reached, median, p99 and p99.9 (us), and
-// ratio_to_pinocchio_set = median / median of Pinocchio's set; and per path the ratio to the OPTIMAL median.
+// ratio_to_pinocchio_set: the median over rounds of (the case's batch median / the Pinocchio batch median right
+// after it), so that a slow spell of a shared machine scales both sides of a ratio; and per path the ratio to the
+// OPTIMAL median, taken the same way.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -62,11 +64,12 @@ struct Case {
   std::unique_ptr<ControllerInput> in;
   std::unique_ptr<ControllerOutput> out;
   std::vector<double> us;
+  std::vector<double> batch_medians, pin_ratios;  // per round: this case's median, and its ratio to Pinocchio's
   Status status = Status::Failed;
 };
 
 Case make_case(const std::string& name, const Robot& r, Path path) {
-  Case c{name, path, nullptr, nullptr, nullptr, nullptr, {}, Status::Failed};
+  Case c{name, path, nullptr, nullptr, nullptr, nullptr, {}, {}, {}, Status::Failed};
   c.stance = std::make_unique<Stance>(Stance::at_configuration(r.model, r.q0, r.feet));
   Data d(r.model);
   forward_kinematics(r.model, d, r.q0);
@@ -133,10 +136,18 @@ int main(int argc, char** argv) {
   const int batch = 200;
   const auto end = Clock::now() + std::chrono::duration<double>(seconds);
   for (Case& c : cases) c.ctrl->update(*c.in, *c.out);  // warm
+  std::vector<double> round;
+  round.reserve(batch);
+  auto tail_median = [&](const std::vector<double>& all) {
+    round.assign(all.end() - batch, all.end());
+    return quantile(round, 0.5);
+  };
   while (Clock::now() < end) {
     for (Case& c : cases) {
       time_batch(batch, c.us, [&] { c.ctrl->update(*c.in, *c.out); });
+      c.batch_medians.push_back(tail_median(c.us));
       pin_batch(batch);
+      if (!pin_us.empty()) c.pin_ratios.push_back(c.batch_medians.back() / tail_median(pin_us));
     }
   }
   const double pin_median = quantile(pin_us, 0.5);
@@ -144,13 +155,16 @@ int main(int argc, char** argv) {
               pin_median, quantile(pin_us, 0.99), quantile(pin_us, 0.999), pin_us.size());
   std::printf("%-7s %-9s %-14s %9s %9s %9s %10s %24s %17s\n", "robot", "path", "status", "median_us", "p99_us",
               "p999_us", "p999/med", "ratio_to_pinocchio_set", "ratio_to_optimal");
-  double optimal_median = NAN;
+  const Case* optimal = nullptr;
   for (const Case& c : cases) {
     const double med = quantile(c.us, 0.5), p999 = quantile(c.us, 0.999);
-    if (c.path == Path::Optimal) optimal_median = med;
+    if (c.path == Path::Optimal) optimal = &c;
+    std::vector<double> to_optimal;  // round by round, against the same robot's OPTIMAL batch of that round
+    for (std::size_t k = 0; k < c.batch_medians.size(); ++k)
+      to_optimal.push_back(c.batch_medians[k] / optimal->batch_medians[k]);
     std::printf("%-7s %-9s %-14s %9.2f %9.2f %9.2f %10.2f %24.3f %17.2f\n", c.robot.c_str(), path_name(c.path),
-                to_string(c.status), med, quantile(c.us, 0.99), p999, p999 / med, med / pin_median,
-                med / optimal_median);
+                to_string(c.status), med, quantile(c.us, 0.99), p999, p999 / med,
+                c.pin_ratios.empty() ? NAN : quantile(c.pin_ratios, 0.5), quantile(to_optimal, 0.5));
   }
   bool ok = true;
   for (const Case& c : cases) {
