@@ -280,7 +280,12 @@ TEST(Controller, ReducedQPGivesTheExplicitFormsSolution) {
         ASSERT_EQ(solver->solve(qp, x), QPStatus::Optimal) << c.model.name() << " " << k;
         EXPECT_LT((x - out.tau).norm(), 1e-7 * (1.0 + x.norm())) << c.model.name() << " " << k;
         EXPECT_LT((ctrl.last_qp_solution() - out.tau).norm(), 0.0 + 1e-300);
-        ++reduced;
+        if (reduced++ == 0) {  // the reduced path allocates nothing either
+          AllocationGuard guard;
+          const Status again = ctrl.update(in, out);
+          EXPECT_EQ(guard.count(), 0u) << c.model.name();
+          EXPECT_TRUE(again == Status::Optimal && out.diagnostics.qp_iterations > 0);
+        }
       }
     }
     EXPECT_GE(reduced, 5) << c.model.name();  // the reduced QP was reached, not only the candidate
