@@ -1,0 +1,231 @@
+// Stage 3 of Controller::update: QP (26), from the least-effort candidate to the relaxed problem, and the safe
+// output. Stages 1 and 2, construction and update() itself are in controller.cpp.
+#include <cmath>
+
+#include "legstiff/controller.hpp"
+#include "legstiff/friction_cone.hpp"
+
+namespace legstiff {
+
+void Controller::fill_inequalities(DenseQP& qp, bool with_margins) const noexcept {
+  const int na = model_.na(), d = stance_.dim();
+  for (int i = 0; i < stance_.size(); ++i) {
+    qp.CI.row(i).head(na) = cd_.normal_map.row(i);
+    qp.ci0[i] = cd_.normal_offset[i] - (with_margins ? n_min_qp_[i] : n_min_[i]);
+  }
+  // Friction rows G lambda_i >= 0 with lambda_i = B1_i tau + B2_i.
+  int row = n_normal_;
+  const int per = friction_rows_per_foot(d, settings_.friction_facets);
+  for (int i = 0; i < stance_.size(); ++i) {
+    const auto G = (with_margins ? friction_G_ : friction_G_exact_).middleRows(row - n_normal_, per);
+    qp.CI.block(row, 0, per, na).noalias() = G * cd_.B1.middleRows(d * i, d);
+    qp.ci0.segment(row, per).noalias() = G * cd_.B2.segment(d * i, d);
+    row += per;
+  }
+}
+
+void Controller::pose_qp() const noexcept {
+  if (qp_posed_ || !factors_valid_) return;  // posed already, or the update stopped before (26)
+  contact_maps_from_factors(model_, stance_, cd_);
+  qp_.CE = projection_.actuation();
+  qp_.ce0 = -projection_.rhs();
+  fill_inequalities(qp_);
+  qp_posed_ = true;
+}
+
+int Controller::families_of_active(const DenseQPSolver& s, int n_eq, int* binding) const noexcept {
+  double weight[3] = {0.0, 0.0, 0.0};
+  int families = kNoFamily;
+  const int n_active = s.active_set_size() - n_eq;
+  for (int k = 0; k < n_active; ++k) {
+    const int idx = s.active_inequality(k);
+    const double mult = std::abs(s.active_multiplier(k));
+    const int f = idx < n_normal_ ? 0 : idx < n_normal_ + n_friction_ ? 1 : 2;
+    weight[f] += mult;
+    families |= 1 << f;
+  }
+  if (binding) {
+    int best = -1;
+    for (int f = 0; f < 3; ++f)
+      if (weight[f] > 0.0 && (best < 0 || weight[f] > weight[best])) best = f;
+    *binding = best < 0 ? kNoFamily : 1 << best;
+  }
+  return families;
+}
+
+void Controller::predict_forces(const VectorX& tau, ControllerOutput& out) noexcept {
+  contact_reactions(model_, stance_, cd_, tau);
+  out.normal_force = cd_.N;
+  out.tangential_force = cd_.f;
+}
+
+void Controller::safe_output(ControllerOutput& out, bool state_valid) noexcept {
+  out.tau.setZero();
+  if (state_valid && settings_.fallback == Fallback::StaticHold) {
+    // Static hold: B^ tau = C^T h_k, clipped to the limits.
+    projection_.project_bias(cd_.h_k);
+    if (!projection_.min_norm(ones_na_, out.tau)) out.tau.setZero();
+    out.tau = out.tau.cwiseMax(tau_min_).cwiseMin(tau_max_);
+    if (!out.tau.allFinite()) out.tau.setZero();
+  }
+  if (state_valid) {
+    predict_forces(out.tau, out);
+  } else {
+    out.normal_force.setZero();
+    out.tangential_force.setZero();
+  }
+}
+
+bool Controller::meets_rows(const VectorX& tau, double rel_tol) const noexcept {
+  // The rows of (26) on tau and on the reactions cd_.lambda it gives, each to rel_tol of its own magnitude.
+  for (int r = 0; r < n_torque_; ++r) {
+    const int j = torque_row_index_[r];
+    const double bound = qp_.ci0[n_normal_ + n_friction_ + r];  // -tau_min or tau_max, constant
+    if (!(torque_row_sign_[r] * tau[j] + bound >= -rel_tol * (1.0 + std::abs(bound) + std::abs(tau[j])))) return false;
+  }
+  const int d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
+  for (int i = 0; i < stance_.size(); ++i) {
+    const auto lambda = cd_.lambda.segment(d * i, d);
+    const double tol = rel_tol * (1.0 + n_min_qp_[i] + lambda.norm());
+    if (!(cd_.N[i] - n_min_qp_[i] >= -tol)) return false;
+    const auto G = friction_G_.middleRows(per * i, per);
+    for (int k = 0; k < per; ++k)
+      if (!(G.row(k).dot(lambda) >= -tol)) return false;
+  }
+  return true;
+}
+
+void Controller::reduce_rows() noexcept {
+  // With tau = tau_p + Z z the reactions are lambda_p + L_z z, L_z = -(A M^-1 A^T)^-1 A M^-1 B Z: nz solves
+  // with M, where the maps B1, B2 of (15) would take m. cd_.lambda holds lambda_p.
+  const int np = model_.root_nv(), d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
+  BZ_.topRows(np).setZero();
+  BZ_.bottomRows(model_.na()) = Z_;
+  for (int c = 0; c < nz_; ++c) cd_.M_factor.solve_lt(BZ_.col(c));
+  dlambda_.noalias() = -cd_.Y.transpose() * BZ_;
+  cd_.AMinvAt_llt.solveInPlace(dlambda_);
+  DenseQP& qp = qp_reduced_;
+  for (int i = 0; i < stance_.size(); ++i) {
+    const auto n = stance_.feet()[i].normal.head(d);
+    qp.CI.row(i).noalias() = n.transpose() * dlambda_.middleRows(d * i, d);
+    qp.ci0[i] = cd_.N[i] - n_min_qp_[i];
+    const auto G = friction_G_.middleRows(per * i, per);
+    qp.CI.middleRows(n_normal_ + per * i, per).noalias() = G * dlambda_.middleRows(d * i, d);
+    qp.ci0.segment(n_normal_ + per * i, per).noalias() = G * cd_.lambda.segment(d * i, d);
+  }
+  for (int r = 0; r < n_torque_; ++r) {
+    const int row = n_normal_ + n_friction_ + r, j = torque_row_index_[r];
+    qp.CI.row(row) = torque_row_sign_[r] * Z_.row(j);
+    qp.ci0[row] = torque_row_sign_[r] * tau_p_[j] + qp_.ci0[row];
+  }
+}
+
+bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noexcept {
+  // The solver's answer is checked, not trusted: with extreme inputs (a joint 1e9 rad off its reference) its
+  // arithmetic loses the constraints, and a torque past its limit must not reach the robot.
+  ineq_.noalias() = qp.CI * x;
+  const double scale = 1.0 + x.head(model_.na()).lpNorm<Eigen::Infinity>();  // the rows act on tau alone
+  for (int i = 0; i < ineq_.size(); ++i) {
+    const double tol = 1e-7 * (1.0 + std::abs(qp.ci0[i]) + qp.CI.row(i).lpNorm<Eigen::Infinity>() * scale);
+    if (!(ineq_[i] + qp.ci0[i] >= -tol)) return false;
+  }
+  return true;
+}
+
+Status Controller::solve_relaxed(ControllerOutput& out) noexcept {
+  const Status s = solve_relaxed_once(out);
+  if (s != Status::Failed || settings_.bound_margin == 0.0) return s;
+  // FAILED is kept for when no torque within the limits can hold the stance: retry without the margin, which
+  // only guards the time between samples.
+  fill_inequalities(qp_, false);
+  const Status retry = solve_relaxed_once(out);
+  out.diagnostics.margins_dropped = retry == Status::Relaxed;
+  return retry;
+}
+
+Status Controller::solve_relaxed_once(ControllerOutput& out) noexcept {
+  // Relaxed: B^ tau - sigma = rhs, with the contact and torque rows unchanged and sigma penalised. On the feet's
+  // dofs the equality stays in the problem: substituting sigma there puts w = 1e6 beside the effort in one dense
+  // Hessian, and eiquadprog's answers then lost about 1e-5 of the objective against this form's diagonal one.
+  ControllerDiagnostics& dg = out.diagnostics;
+  const int na = model_.na(), dk = projection_.equations_on_feet();
+  const VectorX& rhs = projection_.rhs();
+  last_relaxed_ = true;
+  qp_relaxed_.CE.leftCols(na) = projection_.actuation().topRows(dk);
+  qp_relaxed_.ce0 = -rhs.head(dk);
+  const std::vector<int>& free = projection_.free_actuators();
+  for (std::size_t j = 0; j < free.size(); ++j) qp_relaxed_.g[free[j]] = -settings_.slack_weight * rhs[dk + j];
+  qp_relaxed_.CI.topRows(n_normal_ + n_friction_).leftCols(na) = qp_.CI.topRows(n_normal_ + n_friction_);
+  qp_relaxed_.ci0.head(n_normal_ + n_friction_) = qp_.ci0.head(n_normal_ + n_friction_);
+  const QPStatus st = solver_relaxed_->solve(qp_relaxed_, x_relaxed_);
+  dg.qp_iterations += solver_relaxed_->iterations();
+  dg.active_set_size = solver_relaxed_->active_set_size() + static_cast<int>(free.size());
+  if (st != QPStatus::Optimal || !x_relaxed_.allFinite() || !satisfies_inequalities(qp_relaxed_, x_relaxed_))
+    return Status::Failed;
+  out.tau = x_relaxed_.head(na);
+  double slack2 = x_relaxed_.tail(dk).squaredNorm();
+  for (std::size_t j = 0; j < free.size(); ++j) slack2 += std::pow(out.tau[free[j]] - rhs[dk + j], 2);
+  dg.slack_norm = std::sqrt(slack2);
+  dg.active_families = families_of_active(*solver_relaxed_, dk, &dg.binding_family);
+  predict_forces(out.tau, out);
+  return Status::Relaxed;
+}
+
+Status Controller::stage_qp(ControllerOutput& out) noexcept {
+  ControllerDiagnostics& dg = out.diagnostics;
+  last_relaxed_ = false;
+  if (settings_.mode == ControllerMode::Baseline) {
+    if (!projection_.min_norm(ones_na_, out.tau)) return Status::Failed;
+    predict_forces(out.tau, out);
+    return Status::Baseline;
+  }
+  // The least-effort solution of the tracking equality alone, tau_p: (26)'s answer when no row binds there
+  // (strictly convex, every multiplier zero). Its rows are checked on its reactions alone, without the maps.
+  const bool have_tau_p = dof_ <= model_.na() && projection_.min_norm(weight_inv_, x_);
+  if (have_tau_p) {
+    contact_reactions(model_, stance_, cd_, x_);
+    if (meets_rows(x_, 0.0)) {
+      dg.active_set_size = dof_;
+      out.tau = x_;
+      out.normal_force = cd_.N;
+      out.tangential_force = cd_.f;
+      return Status::Optimal;
+    }
+  }
+  QPStatus st = QPStatus::Error;
+  bool checked = false;
+  if (nz_ > 0 && have_tau_p) {
+    // tau = tau_p + Z z: (26) becomes min |z|^2 over the contact and torque rows alone.
+    tau_p_ = x_;
+    projection_.equality_null_space(weight_inv_, Z_);
+    reduce_rows();
+    if (qp_reduced_.CI.allFinite() && qp_reduced_.ci0.allFinite()) {
+      st = solver_->solve(qp_reduced_, z_);
+      x_ = tau_p_;
+      x_.noalias() += Z_ * z_;
+      // The solver's answer is checked, not trusted: with extreme inputs its arithmetic loses the rows.
+      cd_.lambda.noalias() += dlambda_ * z_;
+      split_contact_forces(stance_, cd_.lambda, cd_.N, cd_.f);
+      checked = st == QPStatus::Optimal && x_.allFinite() && meets_rows(x_, 1e-7);
+    }
+    dg.active_set_size = solver_->active_set_size() + dof_;
+  } else if (nz_ <= 0) {
+    pose_qp();
+    st = solver_->solve(qp_, x_);
+    checked = st == QPStatus::Optimal && x_.allFinite() && satisfies_inequalities(qp_, x_);
+    if (checked) contact_reactions(model_, stance_, cd_, x_);
+    dg.active_set_size = solver_->active_set_size();
+  }
+  dg.qp_iterations = solver_->iterations();
+  if (checked) {
+    out.tau = x_;
+    dg.active_families = families_of_active(*solver_, nz_ > 0 ? 0 : dof_, nullptr);
+    out.normal_force = cd_.N;
+    out.tangential_force = cd_.f;
+    return Status::Optimal;
+  }
+  pose_qp();
+  return solve_relaxed(out);
+}
+
+}  // namespace legstiff
