@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include <Eigen/Eigenvalues>
@@ -264,6 +265,17 @@ Model ModelBuilder::build() const {
     if (!moves_mass && !rotates_inertia)
       throw Error("body '" + b.name + "' and everything below it have no inertia, so joint '" + b.joint_name +
                   "' would have a singular mass matrix; give the link an <inertial>");
+  }
+  // On each body as merged, which is what the dynamics and MuJoCo see: no rigid body has a principal moment above
+  // the sum of the other two. The dynamics stay defined, so it is a note; MuJoCo rejects such a body.
+  for (const Body& b : m.bodies_) {
+    const Vector3 moments = Eigen::SelfAdjointEigenSolver<Matrix3>(b.inertia.rotational).eigenvalues();
+    if (moments[0] + moments[1] >= moments[2] - 1e-9 * moments[2] - 1e-12) continue;  // 1e-12 kg m^2: round-off
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "principal moments %.4g, %.4g, %.4g kg m^2 break the triangle inequality",
+                  moments[0], moments[1], moments[2]);
+    m.notes_.push_back("body '" + b.name + "' (its fixed links merged): " + buf +
+                       "; no rigid body has them, and MuJoCo rejects the body");
   }
   if (m.floating_base_ == FloatingBase::Spatial && m.bodies_[0].inertia.rotational.norm() == 0.0 &&
       sub_rot[0] == 0.0)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -22,6 +23,9 @@ using tinyxml2::XMLElement;
 
 struct Ctx {
   std::string source;
+  UrdfOptions options;
+  std::vector<std::string> notes;  // what the repair changed, for Model::notes
+  std::map<std::string, Inertia> inertias;  // each link's, parsed once
   std::string where(const XMLElement* e) const { return source + " line " + std::to_string(e->GetLineNum()); }
 };
 
@@ -74,10 +78,11 @@ const char* required_name(const Ctx& c, const XMLElement* e) {
   return n;
 }
 
-Inertia parse_inertial(const Ctx& c, const XMLElement* link) {
+Inertia parse_inertial(Ctx& c, const XMLElement* link) {
   const XMLElement* in = link->FirstChildElement("inertial");
   const std::string name = link->Attribute("name");
   if (!in) return Inertia();
+  if (const auto it = c.inertias.find(name); it != c.inertias.end()) return it->second;
   const XMLElement* mass_el = in->FirstChildElement("mass");
   const XMLElement* inertia_el = in->FirstChildElement("inertia");
   if (!mass_el) throw Error(c.where(in) + ": link '" + name + "' <inertial> has no <mass>");
@@ -89,10 +94,24 @@ Inertia parse_inertial(const Ctx& c, const XMLElement* link) {
   for (int k = 0; k < 6; ++k) v[k] = parse_number(c, inertia_el, keys[k], 0.0, true);
   Matrix3 I;
   I << v[0], v[1], v[2], v[1], v[3], v[4], v[2], v[4], v[5];
-  if (Eigen::SelfAdjointEigenSolver<Matrix3>(I).eigenvalues().minCoeff() < -1e-12)
-    throw Error(c.where(inertia_el) + ": link '" + name + "' has an inertia tensor that is not positive semi-definite");
+  const Eigen::SelfAdjointEigenSolver<Matrix3> eig(I);
+  const double lowest = eig.eigenvalues()[0];
+  if (lowest < -1e-12) {
+    char moment[32];
+    std::snprintf(moment, sizeof moment, "%.3g", lowest);
+    const std::string what = c.where(inertia_el) + ": link '" + name + "' has an inertia tensor that is not positive " +
+                             "semi-definite (principal moment " + moment + " kg m^2)";
+    if (!c.options.repair)
+      throw Error(what + "; the opt-in repair (UrdfOptions::repair, Python repair=True) clamps moments down to -" +
+                  std::to_string(c.options.inertia_round_off) + " kg m^2");
+    if (lowest < -c.options.inertia_round_off)
+      throw Error(what + ", beyond what the repair clamps (" + std::to_string(c.options.inertia_round_off) +
+                  " kg m^2): the file needs fixing");
+    I = eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).asDiagonal() * eig.eigenvectors().transpose();
+    c.notes.push_back("repair: link '" + name + "': principal moment " + moment + " kg m^2 clamped to 0");
+  }
   const SE3 M = parse_origin(c, in);
-  return Inertia(m, M.p, M.R * I * M.R.transpose());
+  return c.inertias.emplace(name, Inertia(m, M.p, M.R * I * M.R.transpose())).first->second;
 }
 
 struct JointInfo {
@@ -100,7 +119,18 @@ struct JointInfo {
   std::string name, type, parent, child;
 };
 
-void add_subtree(const Ctx& c, ModelBuilder& b, const std::string& link,
+// The mass and rotational inertia carried by a link and everything below it, as ModelBuilder::build judges a
+// joint's subtree (a massless subtree makes the mass matrix singular).
+void subtree_inertia(Ctx& c, const std::string& link, const std::multimap<std::string, JointInfo>& by_parent,
+                     const std::map<std::string, const XMLElement*>& links, double& mass, double& rotational) {
+  const Inertia I = parse_inertial(c, links.at(link));
+  mass += I.mass;
+  rotational += I.rotational.norm();
+  for (auto it = by_parent.lower_bound(link); it != by_parent.upper_bound(link); ++it)
+    subtree_inertia(c, it->second.child, by_parent, links, mass, rotational);
+}
+
+void add_subtree(Ctx& c, ModelBuilder& b, const std::string& link,
                  const std::multimap<std::string, JointInfo>& by_parent,
                  const std::map<std::string, const XMLElement*>& links) {
   std::vector<const JointInfo*> children;
@@ -141,8 +171,23 @@ void add_subtree(const Ctx& c, ModelBuilder& b, const std::string& link,
       if (std::isinf(lim.effort))
         b.add_note("joint '" + j->name + "': no effort limit in the URDF (0 or none), read as unbounded; bound it "
                    "with tau_min/tau_max of the controller and the planner, or a scenario's robot.torque_limits");
-      b.add_joint(j->name, j->type == "prismatic" ? JointType::Prismatic : JointType::Revolute, link, placement, axis,
-                  j->child, inertia, lim);
+      double mass = 0.0, rotational = 0.0;
+      if (c.options.repair) subtree_inertia(c, j->child, by_parent, links, mass, rotational);
+      if (c.options.repair && !(mass > 0.0) && !(j->type != "prismatic" && rotational > 0.0)) {
+        // Locked where the joint's range allows, nearest 0: the subtree carries nothing the dynamics could see.
+        const double at = std::min(std::max(0.0, lim.lower), lim.upper);
+        const Vector3 u = axis.normalized();
+        const SE3 motion = j->type == "prismatic" ? SE3(Matrix3::Identity(), u * at)
+                                                  : SE3(Eigen::AngleAxisd(at, u).toRotationMatrix(), Vector3::Zero());
+        b.add_fixed_body(link, placement * motion, j->child, inertia);
+        char at_text[32];
+        std::snprintf(at_text, sizeof at_text, "%g", at);
+        c.notes.push_back("repair: joint '" + j->name + "' locked at " + at_text + ": link '" + j->child +
+                          "' and everything below it have no inertia");
+      } else {
+        b.add_joint(j->name, j->type == "prismatic" ? JointType::Prismatic : JointType::Revolute, link, placement,
+                    axis, j->child, inertia, lim);
+      }
     } else {
       throw Error(c.where(j->el) + ": joint '" + j->name + "' has type '" + j->type +
                   "'; only revolute, continuous, prismatic and fixed joints are supported");
@@ -154,8 +199,8 @@ void add_subtree(const Ctx& c, ModelBuilder& b, const std::string& link,
 }  // namespace
 
 Model model_from_urdf_string(const std::string& xml, FloatingBase base, const Vector3& gravity,
-                             const std::string& source) {
-  Ctx c{source};
+                             const std::string& source, const UrdfOptions& options) {
+  Ctx c{source, options, {}, {}};
   tinyxml2::XMLDocument doc;
   if (doc.Parse(xml.c_str(), xml.size()) != tinyxml2::XML_SUCCESS)
     throw Error("malformed URDF " + source + ": " + (doc.ErrorStr() ? doc.ErrorStr() : "XML parse error"));
@@ -223,15 +268,17 @@ Model model_from_urdf_string(const std::string& xml, FloatingBase base, const Ve
   ModelBuilder b(robot_name, base, root, parse_inertial(c, root_el));
   b.set_gravity(gravity);
   add_subtree(c, b, root, by_parent, links);
+  for (const std::string& note : c.notes) b.add_note(note);
   return b.build();
 }
 
-Model model_from_urdf(const std::string& path, FloatingBase base, const Vector3& gravity) {
+Model model_from_urdf(const std::string& path, FloatingBase base, const Vector3& gravity,
+                      const UrdfOptions& options) {
   std::ifstream in(path);
   if (!in) throw Error("URDF file not found or unreadable: '" + path + "'");
   std::stringstream ss;
   ss << in.rdbuf();
-  return model_from_urdf_string(ss.str(), base, gravity, "'" + path + "'");
+  return model_from_urdf_string(ss.str(), base, gravity, "'" + path + "'", options);
 }
 
 }  // namespace legstiff

@@ -104,3 +104,16 @@ TEST(Model, EveryBodysInertiaIsValidatedTheRootsAndFixedBodiesIncluded) {
   b.add_fixed_body("trunk", SE3(), "bracket", good);
   EXPECT_NEAR(b.build().total_mass(), 2.0, 1e-15);
 }
+
+TEST(Model, AnInertiaNoRigidBodyHasIsNotedNamingTheBody) {
+  // diag(0.1, 0.1, 0.5): Izz above Ixx + Iyy, which no distribution of mass gives. A cube's (all equal) is fine.
+  const Inertia cube(1.0, Vector3::Zero(), Matrix3::Identity() * 0.1);
+  const Inertia impossible(1.0, Vector3::Zero(), Vector3(0.1, 0.1, 0.5).asDiagonal());
+  ModelBuilder b("m", FloatingBase::Spatial, "trunk", cube);
+  b.add_joint("hinge", JointType::Revolute, "trunk", SE3(), Vector3::UnitZ(), "paddle", impossible);
+  const Model m = b.build();
+  ASSERT_EQ(m.notes().size(), 1u);
+  EXPECT_NE(m.notes()[0].find("body 'paddle'"), std::string::npos) << m.notes()[0];
+  EXPECT_NE(m.notes()[0].find("triangle inequality"), std::string::npos) << m.notes()[0];
+  EXPECT_EQ(m.nv(), 7);  // still built: the dynamics are defined
+}

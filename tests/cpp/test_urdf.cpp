@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <Eigen/Eigenvalues>
+
 #include "legstiff/error.hpp"
 #include "legstiff/urdf.hpp"
 
@@ -74,4 +76,46 @@ TEST(Urdf, AnEffortOfZeroIsUnboundedAndTheModelSaysSo) {
   ASSERT_EQ(m.notes().size(), 1u);
   EXPECT_NE(m.notes()[0].find("joint 'j1'"), std::string::npos) << m.notes()[0];
   EXPECT_NE(m.notes()[0].find("unbounded"), std::string::npos) << m.notes()[0];
+}
+
+TEST(Urdf, TheOptInRepairLocksMasslessSubtreesAndClampsRoundOffAndSaysSo) {
+  // kArm with a massless finger on a revolute joint (limits [0.2, 1]: locked at 0.2), and the base's inertia
+  // given a product of inertia that makes it indefinite by 1e-9 kg m^2.
+  std::string xml = kArm;
+  xml.replace(xml.find("</robot>"), 8,
+              "<link name='finger'/><joint name='flex' type='revolute'><parent link='tool'/><child link='finger'/>"
+              "<axis xyz='0 0 1'/><limit lower='0.2' upper='1' effort='1' velocity='1'/></joint></robot>");
+  const std::string indefinite = "ixx=\"0.95e-8\" ixy=\"1.05e-8\" ixz=\"0\" iyy=\"0.95e-8\" iyz=\"0\" izz=\"2e-8\"";
+  const std::string base_inertia = "ixx=\"0.1\" ixy=\"0\" ixz=\"0\" iyy=\"0.1\" iyz=\"0\" izz=\"0.1\"";
+  xml.replace(xml.find(base_inertia), base_inertia.size(), indefinite);
+  std::string off;
+  try {
+    model_from_urdf_string(xml, FloatingBase::Fixed);
+  } catch (const Error& e) {
+    off = e.what();
+  }
+  EXPECT_NE(off.find("link 'base'"), std::string::npos) << off;
+  EXPECT_NE(off.find("repair"), std::string::npos) << off;  // the message points at the opt-in
+  UrdfOptions repair;
+  repair.repair = true;
+  const Model m = model_from_urdf_string(xml, FloatingBase::Fixed, Vector3(0, 0, -9.81), "<arm>", repair);
+  EXPECT_EQ(m.nv(), 1);  // j1 only: flex is locked
+  ASSERT_EQ(m.notes().size(), 2u);
+  EXPECT_NE(m.notes()[0].find("link 'base'"), std::string::npos) << m.notes()[0];
+  EXPECT_NE(m.notes()[1].find("joint 'flex' locked at 0.2"), std::string::npos) << m.notes()[1];
+  // The clamp projects onto the PSD cone: eigenvalues (-1e-9, 2e-8, 2e-8) become (0, 2e-8, 2e-8).
+  const Matrix3 I = m.bodies()[0].inertia.rotational;
+  const Vector3 moments = Eigen::SelfAdjointEigenSolver<Matrix3>(I).eigenvalues();
+  EXPECT_NEAR(moments[0], 0.0, 1e-18);
+  EXPECT_NEAR(moments[1], 2e-8, 1e-18);
+  EXPECT_NEAR(moments[2], 2e-8, 1e-18);
+  // Beyond the round-off bound the repair refuses: the file needs fixing.
+  repair.inertia_round_off = 5e-10;
+  off.clear();
+  try {
+    model_from_urdf_string(xml, FloatingBase::Fixed, Vector3(0, 0, -9.81), "<arm>", repair);
+  } catch (const Error& e) {
+    off = e.what();
+  }
+  EXPECT_NE(off.find("needs fixing"), std::string::npos) << off;
 }
