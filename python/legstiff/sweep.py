@@ -17,7 +17,7 @@ from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
-from . import _core, pipeline, scenario
+from . import _core, pipeline, scenario, timing
 from .study import Study, apply
 
 CLASSES = ("infeasible", "no_timing", "feasible", "passed", "failed_closed_loop", "invalid", "error")
@@ -85,7 +85,7 @@ def run_cell(p: dict) -> dict:
         else:
             prep = pipeline.prepare(sc)
             T = float(prep.scenario.trajectory_duration)
-            states = [prep.trajectory.sample(float(t)) for t in np.linspace(0.0, T, pipeline.PATH_SAMPLES)]
+            states = [prep.trajectory.sample(float(t)) for t in np.linspace(0.0, T, timing.PATH_SAMPLES)]
             row.update({"cost": float(prep.plan.cost), "duration_s": T,
                         **_margins(prep.scenario, stance, plane, states)})
             if p["stage"] == "path_check":

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import legstiff
-from legstiff import pipeline, scenario
+from legstiff import pipeline, scenario, timing
 
 EXAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples")
 
@@ -107,10 +107,10 @@ def test_auto_duration_finds_the_shortest_feasible_timing():
     t_star = min(d for d, ok in tried.items() if ok)
     shorter = [d for d in tried if d < t_star]
     assert shorter and not any(tried[d] for d in shorter)
-    assert t_star - max(shorter) <= pipeline.AUTO_DURATION_RESOLUTION * t_star + 1e-12
-    assert T == pytest.approx(pipeline.AUTO_DURATION_SLACK * t_star)
+    assert t_star - max(shorter) <= timing.AUTO_DURATION_RESOLUTION * t_star + 1e-12
+    assert T == pytest.approx(timing.AUTO_DURATION_SLACK * t_star)
     assert r.passed, [(c.name, c.value) for c in r.claims if not c.passed]
-    assert r.scenario.sim_duration >= T + pipeline.AUTO_SETTLE - 1e-12
+    assert r.scenario.sim_duration >= T + timing.AUTO_SETTLE - 1e-12
 
 
 def test_controller_recovers_from_a_push(b1_runs, b1_wall):
