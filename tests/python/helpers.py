@@ -77,3 +77,8 @@ def finite_difference(f, x, eps=1e-6, plus=None, dim=None):
         dx[k] = eps
         cols.append((np.atleast_1d(f(plus(x, dx))) - np.atleast_1d(f(plus(x, -dx)))) / (2 * eps))
     return np.array(cols).T
+
+
+def examples(default):
+    """Hypothesis examples per property: `default` in the test run; LEGSTIFF_PROPERTY_EXAMPLES for a long run."""
+    return int(os.environ.get("LEGSTIFF_PROPERTY_EXAMPLES", default))
