@@ -160,6 +160,9 @@ bool forward_dynamics(const Model& model, Data& data, const Stance& stance, cons
   check_configuration(model, q);
   check_velocity(model, v);
   check_vector(tau, model.na(), "tau");
+  check_data(model, data);
+  check_same_model(model, stance.model_tag(), "the stance");
+  check_same_model(model, cd.model_tag, "the ContactData");
   if (cd.A.rows() != stance.rows() || cd.A.cols() != model.nv())
     throw Error("ContactData was built for another model or stance");
   return detail::forward_dynamics_unchecked(model, data, stance, plane, cd, q.data(), v.data(), tau.data(), baumgarte);

@@ -34,4 +34,6 @@ Data::Data(const Model& model)
   }
 }
 
+void check_data(const Model& model, const Data& data) { check_same_model(model, data.model_tag, "the Data"); }
+
 }  // namespace legstiff

@@ -112,6 +112,7 @@ const MatrixX& crba(const Model& model, Data& data, ConstVectorRef q) {
 }
 
 void compute_all_terms(const Model& model, Data& data, ConstVectorRef q, ConstVectorRef v) {
+  check_data(model, data);
   check_configuration(model, q);
   check_velocity(model, v);
   detail::compute_all_terms_unchecked(model, data, q.data(), v.data());

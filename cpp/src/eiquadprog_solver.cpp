@@ -36,7 +36,10 @@ class EiquadprogSolver final : public DenseQPSolver {
     const EiquadprogFast_status st = solver_.solve_quadprog(qp.H, qp.g, qp.CE, qp.ce0, qp.CI, qp.ci0, x);
     switch (st) {
       case eiquadprog::solvers::EIQUADPROG_FAST_OPTIMAL: return QPStatus::Optimal;
-      case eiquadprog::solvers::EIQUADPROG_FAST_INFEASIBLE: return QPStatus::Infeasible;
+      // H is positive definite, so the primal is never unbounded: UNBOUNDED is eiquadprog's unbounded dual step,
+      // i.e. no point meets the rows (x >= 1 with -x >= 1 gives it).
+      case eiquadprog::solvers::EIQUADPROG_FAST_INFEASIBLE:
+      case eiquadprog::solvers::EIQUADPROG_FAST_UNBOUNDED: return QPStatus::Infeasible;
       case eiquadprog::solvers::EIQUADPROG_FAST_MAX_ITER_REACHED: return QPStatus::MaxIterations;
       default: return QPStatus::Error;
     }

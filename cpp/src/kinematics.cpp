@@ -130,17 +130,20 @@ void joint_jacobians_pass(const Model& model, Data& data) {
 }  // namespace detail
 
 void forward_kinematics(const Model& model, Data& data, ConstVectorRef q) {
+  check_data(model, data);
   check_configuration(model, q);
   detail::kinematics_pass(model, data, q.data(), nullptr, nullptr);
 }
 
 void forward_kinematics(const Model& model, Data& data, ConstVectorRef q, ConstVectorRef v) {
+  check_data(model, data);
   check_configuration(model, q);
   check_velocity(model, v);
   detail::kinematics_pass(model, data, q.data(), v.data(), nullptr);
 }
 
 void forward_kinematics(const Model& model, Data& data, ConstVectorRef q, ConstVectorRef v, ConstVectorRef a) {
+  check_data(model, data);
   check_configuration(model, q);
   check_velocity(model, v);
   check_velocity(model, a, "a");
@@ -148,6 +151,7 @@ void forward_kinematics(const Model& model, Data& data, ConstVectorRef q, ConstV
 }
 
 const SE3& get_frame_placement(const Model& model, Data& data, int frame) {
+  check_data(model, data);
   check_frame(model, frame);
   const Frame& f = model.frames()[frame];
   data.oMf[frame] = data.oMi[f.body] * f.placement;
@@ -200,6 +204,7 @@ const Matrix3X& get_frame_jacobian_translation(const Model& model, Data& data, i
 }
 
 const Vector6& get_frame_bias_acceleration(const Model& model, Data& data, int frame, ReferenceFrame ref) {
+  check_data(model, data);
   check_frame(model, frame);
   const Frame& f = model.frames()[frame];
   const Vector6& v = data.v[f.body];

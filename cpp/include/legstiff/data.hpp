@@ -38,4 +38,8 @@ struct Data {
   VectorX q_work;  // integrate/difference scratch (nq)
 };
 
+// Throws Error, naming both models, when `data` was not built for `model`: its workspaces would be the wrong size.
+void check_data(const Model& model, const Data& data);
+
+
 }  // namespace legstiff
