@@ -241,7 +241,15 @@ void bind_contact(py::module_& m) {
       LOG_FIELD(penetration, "(K,), m")
       LOG_FIELD(plane_force, "(K,), N")
       LOG_FIELD(closure_residual, "(K,), max |c1|, m")
-      LOG_FIELD(controller_status, "(K,) controller Status codes")
+      LOG_FIELD(controller_status, "(K,) controller Status codes (int(Status.X)); controller_statuses names them")
+      .def_property_readonly(
+          "controller_statuses",
+          [](const SimulationLog& L) {
+            std::vector<Status> out;
+            for (int k = 0; k < L.samples; ++k) out.push_back(static_cast<Status>(L.controller_status[k]));
+            return out;
+          },
+          "list of K Status values, one per control sample")
       LOG_FIELD(controller_time, "(K,) wall time of each controller call, s")
       LOG_FIELD(lift_off, "(K, s) 1 where N < 0")
       LOG_FIELD(slip, "(K, s) 1 where |f| > mu N")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+from collections import Counter
 import time
 from dataclasses import dataclass, field
 from typing import Callable, Dict, List, Optional
@@ -91,8 +92,6 @@ def local_minima(sc: Scenario, stance, plane, target):
 
 def _metrics(sc: Scenario, log, target) -> dict:
     feet = sc.feet
-    status_names = {int(s): s.name for s in _core.Status.__members__.values()}
-    codes, counts = np.unique(log.controller_status, return_counts=True)
     final_ee = log.end_effector[-1]
     violation = (log.lift_off.any(axis=1) | log.slip.any(axis=1)).sum()
     return {
@@ -108,7 +107,8 @@ def _metrics(sc: Scenario, log, target) -> dict:
         "max_torque_limit_ratio": float(np.divide(np.abs(log.tau), sc.torque_limit,
                                                   out=np.where(np.abs(log.tau) > 0, np.inf, 0.0),
                                                   where=sc.torque_limit > 0).max()),
-        "status_counts": {status_names.get(int(c), str(c)): int(n) for c, n in zip(codes, counts)},
+        "status_counts": {s.name: n for s, n in sorted(Counter(log.controller_statuses).items(),
+                                                        key=lambda kv: int(kv[0]))},
         "max_closure_residual_m": float(log.closure_residual.max()),
         "contact_violation_samples": int(violation),
         "samples": int(log.samples),

@@ -113,6 +113,7 @@ def test_paper_closed_loop_meets_limits():
         sc.q0, np.zeros(9), c)
     assert log.status == legstiff.SimulationStatus.COMPLETED
     assert (log.controller_status == int(legstiff.Status.OPTIMAL)).all()
+    assert log.controller_statuses == [legstiff.Status.OPTIMAL] * log.samples
     assert log.normal_force.min() >= 10.0 - 1e-6
     assert np.abs(log.friction_ratio).max() <= 0.2 + 1e-6
     assert np.abs(log.tau).max() <= 10.0 + 1e-9
