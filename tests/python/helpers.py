@@ -82,3 +82,9 @@ def finite_difference(f, x, eps=1e-6, plus=None, dim=None):
 def examples(default):
     """Hypothesis examples per property: `default` in the test run; LEGSTIFF_PROPERTY_EXAMPLES for a long run."""
     return int(os.environ.get("LEGSTIFF_PROPERTY_EXAMPLES", default))
+
+
+def derandomized():
+    """The test run draws the same examples every time; a long run draws new ones, from pytest's --hypothesis-seed,
+    so that it can be split into chunks."""
+    return "LEGSTIFF_PROPERTY_EXAMPLES" not in os.environ

@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 import legstiff  # noqa: E402
-from helpers import examples, pinocchio_paper_quadruped  # noqa: E402
+from helpers import derandomized, examples, pinocchio_paper_quadruped  # noqa: E402
 from scenes import PAPER_NORMAL, paper_scene  # noqa: E402
 
 SC = paper_scene()
@@ -37,7 +37,7 @@ def pd_placement(q, fid):
     return PD.oMf[fid]
 
 
-@settings(max_examples=examples(60), deadline=None, derandomize=True,
+@settings(max_examples=examples(60), deadline=None, derandomize=derandomized(),
           suppress_health_check=[HealthCheck.too_slow])
 @given(slide=st.floats(-0.4, 0.4), depth=st.floats(-0.02, 0.06), zeta=st.floats(0.05, 0.6),
        n_min=st.floats(1.0, 40.0), tau_max=st.floats(2.0, 20.0), margin=st.floats(0.0, 0.15))

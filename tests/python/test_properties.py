@@ -15,11 +15,11 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 import legstiff  # noqa: E402
-from helpers import examples  # noqa: E402
+from helpers import derandomized, examples  # noqa: E402
 import helpers  # noqa: E402
 from scenes import B1_FEET, b1_stand_q, paper_scene  # noqa: E402
 
-SETTINGS = settings(max_examples=examples(300), deadline=None, derandomize=True,
+SETTINGS = settings(max_examples=examples(300), deadline=None, derandomize=derandomized(),
                     suppress_health_check=[HealthCheck.too_slow])
 reached = {}
 
@@ -77,7 +77,7 @@ def test_no_input_makes_non_finite_or_out_of_limit_torques(values):
     assert (tau <= CTRL.tau_max + 1e-6).all() and (tau >= CTRL.tau_min - 1e-6).all()
 
 
-@settings(max_examples=examples(60), deadline=None, derandomize=True)
+@settings(max_examples=examples(60), deadline=None, derandomize=derandomized())
 @given(theta=st.floats(-np.pi, np.pi), phi=st.floats(-1.2, 1.2), k=st.floats(100.0, 1e5), d=st.floats(-2.0, 2.0))
 def test_plane_estimate_recovers_any_plane(theta, phi, k, d):
     n = np.array([np.cos(phi) * np.cos(theta), np.cos(phi) * np.sin(theta), np.sin(phi)])
@@ -124,7 +124,7 @@ def static_hold(q, v, names, plane):
     return np.linalg.pinv(N.T @ S_T) @ (N.T @ h)
 
 
-@settings(max_examples=examples(120), deadline=None, derandomize=True,
+@settings(max_examples=examples(120), deadline=None, derandomize=derandomized(),
           suppress_health_check=[HealthCheck.too_slow])
 @given(drop=st.sampled_from([None, None, None, 0, 1, 2, 3]), zeta=st.floats(0.1, 0.8),
        n_min=st.sampled_from([0.0, 5.0, 20.0, 400.0]), limit=st.sampled_from([1e-3, 0.3, 1.0, 1.0, 1.0]),

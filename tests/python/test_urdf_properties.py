@@ -10,9 +10,9 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 import legstiff  # noqa: E402
-from helpers import examples  # noqa: E402
+from helpers import derandomized, examples  # noqa: E402
 
-SETTINGS = settings(max_examples=examples(150), deadline=None, derandomize=True,
+SETTINGS = settings(max_examples=examples(150), deadline=None, derandomize=derandomized(),
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 reached = {"revolute": 0, "prismatic": 0, "fixed": 0, "spatial": 0, "fixed_base": 0, "rotated_inertia": 0}
 
