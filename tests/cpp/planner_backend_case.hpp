@@ -2,7 +2,10 @@
 // test_planner_ipopt.cpp and test_planner_nlopt.cpp.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
+#include <vector>
 
 #include "../../cpp/src/planner_problem.hpp"
 #include "test_support.hpp"
@@ -51,5 +54,38 @@ struct BackendCase : PaperScene {
     return s;
   }
 };
+
+using BackendSolve = legstiff::planning_detail::BackendOutcome (*)(legstiff::planning_detail::Problem&,
+                                                                    legstiff::VectorX&, const legstiff::PlannerSettings&,
+                                                                    std::vector<double>&);
+
+// Handed (27) from a start far from feasible, the backend converges to a point the problem itself finds feasible,
+// and its cost history ends at that point's objective.
+inline void expect_converges_to_a_feasible_point(legstiff::PlannerBackend backend, BackendSolve solve) {
+  BackendCase c(backend);
+  legstiff::VectorX x = c.start();
+  ASSERT_GT(c.violation(x), 1.0);  // zero forces cannot hold the robot
+  std::vector<double> history;
+  const auto out = solve(c.problem, x, c.settings, history);
+  EXPECT_TRUE(out.converged) << out.message;
+  EXPECT_FALSE(out.hit_limit);
+  EXPECT_GT(out.iterations, 0);
+  EXPECT_LE(c.violation(x), 1e-8);
+  ASSERT_GE(history.size(), 2u);
+  EXPECT_NEAR(history.back(), c.problem.objective(x.data()), 1e-6 * (1.0 + history.back()));
+}
+
+// With two iterations allowed, it stops there, says so, and leaves a finite point.
+inline void expect_stops_on_its_iteration_limit(legstiff::PlannerBackend backend, BackendSolve solve) {
+  BackendCase c(backend);
+  c.settings.max_iterations = 2;
+  legstiff::VectorX x = c.start();
+  std::vector<double> history;
+  const auto out = solve(c.problem, x, c.settings, history);
+  EXPECT_FALSE(out.converged);
+  EXPECT_TRUE(out.hit_limit) << out.message;
+  EXPECT_FALSE(out.message.empty());
+  EXPECT_TRUE(x.allFinite());
+}
 
 }  // namespace legstiff_test

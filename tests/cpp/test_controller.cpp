@@ -12,37 +12,9 @@ using namespace legstiff_test;
 
 namespace {
 
-struct Case {
-  Model model;
-  VectorX q0;
-  Stance stance;
-  CompliantPlane plane;
-};
+using Case = ControllerCase;
 
-std::vector<Case> cases() {
-  std::vector<Case> out;
-  const Model paper = paper_quadruped();
-  const VectorX q0 = paper_quadruped_q0();
-  out.push_back({paper, q0, Stance::at_configuration(paper, q0, {"E", "F"}), paper_plane(paper, q0, 0.01)});
-  {  // B1+Z1 is always part of the suite (the test build requires example-robot-data)
-    const Model b1 = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);
-    VectorX q = b1.neutral();
-    q[2] = 0.5;
-    const auto names = b1.joint_names();
-    for (const char* leg : {"FR", "FL", "RR", "RL"}) {
-      q[7 + std::find(names.begin(), names.end(), std::string(leg) + "_thigh_joint") - names.begin() - 1] = 0.8;
-      q[7 + std::find(names.begin(), names.end(), std::string(leg) + "_calf_joint") - names.begin() - 1] = -1.5;
-    }
-    const Stance st = Stance::at_configuration(b1, q, {"FR_foot", "FL_foot", "RR_foot", "RL_foot"});
-    Data d(b1);
-    forward_kinematics(b1, d, q);
-    const Vector3 n = Vector3(-1.0, 0.2, 0.1).normalized();
-    const CompliantPlane pl(b1, "gripperMover", get_frame_placement(b1, d, b1.frame_id("gripperMover")).p + 0.02 * n,
-                            n, 1000.0);
-    out.push_back({b1, q, st, pl});
-  }
-  return out;
-}
+std::vector<Case> cases() { return controller_cases(); }
 
 }  // namespace
 

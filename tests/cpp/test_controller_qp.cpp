@@ -11,28 +11,9 @@ using namespace legstiff_test;
 
 namespace {
 
-struct Case {
-  Model model;
-  VectorX q0;
-  Stance stance;
-  CompliantPlane plane;
-};
+using Case = ControllerCase;
 
-// The paper's robot, and B1+Z1 standing with its gripper 2 cm into a tilted wall.
-std::vector<Case> cases() {
-  std::vector<Case> out;
-  PaperScene p;
-  out.push_back({p.model, p.q0, p.stance, paper_plane(p.model, p.q0, 0.01)});
-  const Model b1 = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);  // the suite requires example-robot-data
-  const VectorX q = b1_stand_q(b1);
-  Data d(b1);
-  forward_kinematics(b1, d, q);
-  const Vector3 n = Vector3(-1.0, 0.2, 0.1).normalized();
-  out.push_back({b1, q, Stance::at_configuration(b1, q, {"FR_foot", "FL_foot", "RR_foot", "RL_foot"}),
-                 CompliantPlane(b1, "gripperMover", get_frame_placement(b1, d, b1.frame_id("gripperMover")).p + 0.02 * n,
-                                n, 1000.0)});
-  return out;
-}
+std::vector<Case> cases() { return controller_cases(); }
 
 }  // namespace
 

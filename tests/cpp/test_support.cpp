@@ -2,6 +2,7 @@
 #include <algorithm>
 
 #include "legstiff/kinematics.hpp"
+#include "legstiff/urdf.hpp"
 
 namespace legstiff_test {
 
@@ -99,5 +100,21 @@ LargeRobot large_legged_manipulator(int arm_joints) {
 namespace legstiff_test {
 
 VectorX b1_stand_q(const Model& b1) { return legstiff::b1_z1_standing_configuration(b1); }
+
+std::vector<ControllerCase> controller_cases() {
+  using namespace legstiff;
+  std::vector<ControllerCase> out;
+  PaperScene p;
+  out.push_back({p.model, p.q0, p.stance, paper_plane(p.model, p.q0, 0.01)});
+  const Model b1 = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);  // the suite requires example-robot-data
+  const VectorX q = b1_stand_q(b1);
+  Data d(b1);
+  forward_kinematics(b1, d, q);
+  const Vector3 n = Vector3(-1.0, 0.2, 0.1).normalized();
+  out.push_back({b1, q, Stance::at_configuration(b1, q, {"FR_foot", "FL_foot", "RR_foot", "RL_foot"}),
+                 CompliantPlane(b1, "gripperMover", get_frame_placement(b1, d, b1.frame_id("gripperMover")).p + 0.02 * n,
+                                n, 1000.0)});
+  return out;
+}
 
 }  // namespace legstiff_test

@@ -4,6 +4,7 @@
 #include <functional>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "legstiff/compliant_plane.hpp"
 #include "legstiff/configuration.hpp"
@@ -57,4 +58,16 @@ LargeRobot large_legged_manipulator(int arm_joints);
 namespace legstiff_test {
 // B1+Z1 standing on bent legs, base at 0.5 m, the arm raised (the pose of the B1+Z1 tests and benchmarks).
 VectorX b1_stand_q(const Model& b1);
+
+// A robot on its stance in front of its plane, for the controller's tests.
+struct ControllerCase {
+  Model model;
+  VectorX q0;
+  legstiff::Stance stance;
+  legstiff::CompliantPlane plane;
+};
+
+// The paper's robot with D 1 cm into its plane, and B1+Z1 standing (b1_stand_q) with its gripper 2 cm into a
+// tilted wall.
+std::vector<ControllerCase> controller_cases();
 }  // namespace legstiff_test
