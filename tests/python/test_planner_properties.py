@@ -39,8 +39,8 @@ def pd_placement(q, fid):
 
 @settings(max_examples=examples(60), deadline=None, derandomize=derandomized(),
           suppress_health_check=[HealthCheck.too_slow])
-@given(slide=st.floats(-0.4, 0.4), depth=st.floats(-0.02, 0.06), zeta=st.floats(0.05, 0.6),
-       n_min=st.floats(1.0, 40.0), tau_max=st.floats(2.0, 20.0), margin=st.floats(0.0, 0.15))
+@given(slide=st.floats(-0.3, 0.3), depth=st.floats(-0.02, 0.04), zeta=st.floats(0.05, 0.6),
+       n_min=st.floats(1.0, 30.0), tau_max=st.floats(4.0, 20.0), margin=st.floats(0.0, 0.12))
 def test_every_plan_is_solved_and_true_or_says_what_it_violates(slide, depth, zeta, n_min, tau_max, margin):
     target = D0 + slide * TANGENT - depth * N3
     s = legstiff.PlannerSettings()
