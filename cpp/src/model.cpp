@@ -260,9 +260,7 @@ Model ModelBuilder::build() const {
   for (int i = 0; i < nb; ++i) {
     const Body& b = m.bodies_[i];
     if (b.nv == 0) continue;
-    const bool moves_mass = sub_mass[i] > 0.0;
-    const bool rotates_inertia = b.joint_type == JointType::Revolute && sub_rot[i] > 0.0;
-    if (!moves_mass && !rotates_inertia)
+    if (!moves_inertia(b.joint_type, sub_mass[i], sub_rot[i]))
       throw Error("body '" + b.name + "' and everything below it have no inertia, so joint '" + b.joint_name +
                   "' would have a singular mass matrix; give the link an <inertial>");
   }

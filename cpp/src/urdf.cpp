@@ -171,9 +171,10 @@ void add_subtree(Ctx& c, ModelBuilder& b, const std::string& link,
       if (std::isinf(lim.effort))
         b.add_note("joint '" + j->name + "': no effort limit in the URDF (0 or none), read as unbounded; bound it "
                    "with tau_min/tau_max of the controller and the planner, or a scenario's robot.torque_limits");
+      const JointType type = j->type == "prismatic" ? JointType::Prismatic : JointType::Revolute;
       double mass = 0.0, rotational = 0.0;
       if (c.options.repair) subtree_inertia(c, j->child, by_parent, links, mass, rotational);
-      if (c.options.repair && !(mass > 0.0) && !(j->type != "prismatic" && rotational > 0.0)) {
+      if (c.options.repair && !moves_inertia(type, mass, rotational)) {
         // Locked where the joint's range allows, nearest 0: the subtree carries nothing the dynamics could see.
         const double at = std::min(std::max(0.0, lim.lower), lim.upper);
         const Vector3 u = axis.normalized();
@@ -185,8 +186,7 @@ void add_subtree(Ctx& c, ModelBuilder& b, const std::string& link,
         c.notes.push_back("repair: joint '" + j->name + "' locked at " + at_text + ": link '" + j->child +
                           "' and everything below it have no inertia");
       } else {
-        b.add_joint(j->name, j->type == "prismatic" ? JointType::Prismatic : JointType::Revolute, link, placement,
-                    axis, j->child, inertia, lim);
+        b.add_joint(j->name, type, link, placement, axis, j->child, inertia, lim);
       }
     } else {
       throw Error(c.where(j->el) + ": joint '" + j->name + "' has type '" + j->type +

@@ -41,5 +41,4 @@ struct Data {
 // Throws Error, naming both models, when `data` was not built for `model`: its workspaces would be the wrong size.
 void check_data(const Model& model, const Data& data);
 
-
 }  // namespace legstiff

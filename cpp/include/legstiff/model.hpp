@@ -22,6 +22,12 @@ enum class FloatingBase { Fixed, Planar, Spatial };
 
 const char* to_string(JointType t);
 
+// Whether a joint moves something the dynamics see: mass below it, or rotational inertia below a revolute joint.
+// Without either its column of M is zero and M is singular.
+inline bool moves_inertia(JointType type, double subtree_mass, double subtree_rotational) {
+  return subtree_mass > 0.0 || (type == JointType::Revolute && subtree_rotational > 0.0);
+}
+
 // Position limits apply to 1-dof joints; velocity and effort limits to every dof of the joint.
 struct JointLimits {
   double lower = -std::numeric_limits<double>::infinity();     // position lower bound (rad or m)
