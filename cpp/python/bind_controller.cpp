@@ -135,7 +135,9 @@ void bind_controller(py::module_& m) {
       .def_readwrite("torque_weight", &ControllerSettings::torque_weight, "(na,) diagonal W, or empty")
       .def_readwrite("slack_weight", &ControllerSettings::slack_weight, "penalty on the relaxed tracking slack")
       .def_readwrite("mode", &ControllerSettings::mode)
-      .def_readwrite("fallback", &ControllerSettings::fallback);
+      .def_readwrite("fallback", &ControllerSettings::fallback)
+      .def_readwrite("warm_start", &ControllerSettings::warm_start,
+                     "try the last tick's active set first (the same answer, found faster)");
 
   py::class_<PlaneEstimatorSettings>(m, "PlaneEstimatorSettings", "See plane_estimator.hpp.")
       .def(py::init<>())
@@ -173,6 +175,8 @@ void bind_controller(py::module_& m) {
                              [](const ControllerDiagnostics& d) { return constraint_family_name(d.binding_family); })
       .def_readonly("margins_dropped", &ControllerDiagnostics::margins_dropped,
                     "RELAXED only once bound_margin was dropped")
+      .def_readonly("warm_started", &ControllerDiagnostics::warm_started,
+                    "the last QP was answered by the last tick's active set, verified by its KKT conditions")
       .def_readonly("ee_offset", &ControllerDiagnostics::ee_offset, "(3,) m: the integral loops' target offset")
       .def_readonly("plane_stiffness", &ControllerDiagnostics::plane_stiffness, "N/m: k of the plane model in use")
       .def_readonly("plane_normal", &ControllerDiagnostics::plane_normal, "(3,) its normal")

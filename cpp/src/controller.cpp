@@ -5,6 +5,7 @@
 #include "legstiff/dynamics.hpp"
 #include "legstiff/error.hpp"
 #include "legstiff/friction_cone.hpp"
+#include "legstiff/warm_start_qp.hpp"
 
 namespace legstiff {
 
@@ -56,6 +57,7 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
     throw Error("the stance removes every degree of freedom (" + std::to_string(m_) + " constraints on " +
                 std::to_string(nv) + " velocities)");
   if (!solver_) throw Error("no QP solver given");
+  if (settings.warm_start) solver_ = make_warm_started(std::move(solver_));
   kp_ = per_item(settings.kp_joint, settings.kp, na, settings.kp_joint.size() ? "kp_joint" : "kp", true);
   kd_ = per_item(settings.kd_joint, settings.kd, na, settings.kd_joint.size() ? "kd_joint" : "kd", true);
   n_min_ = per_item(settings.min_normal_force_foot, settings.min_normal_force, s,
@@ -163,6 +165,7 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
     solver_->reserve(na, dof_, n_in);
   }
   solver_relaxed_ = make_eiquadprog_solver();
+  if (settings.warm_start) solver_relaxed_ = make_warm_started(std::move(solver_relaxed_));
   solver_relaxed_->reserve(na + dk, dk, n_in);
   ineq_.setZero(n_in);
   x_.setZero(na);

@@ -159,6 +159,7 @@ Status Controller::solve_relaxed_once(ControllerOutput& out) noexcept {
   qp_relaxed_.ci0.head(n_normal_ + n_friction_) = qp_.ci0.head(n_normal_ + n_friction_);
   const QPStatus st = solver_relaxed_->solve(qp_relaxed_, x_relaxed_);
   dg.qp_iterations += solver_relaxed_->iterations();
+  dg.warm_started = solver_relaxed_->warm_started();
   dg.active_set_size = solver_relaxed_->active_set_size() + static_cast<int>(free.size());
   if (st != QPStatus::Optimal || !x_relaxed_.allFinite() || !satisfies_inequalities(qp_relaxed_, x_relaxed_))
     return Status::Failed;
@@ -217,6 +218,7 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     dg.active_set_size = solver_->active_set_size();
   }
   dg.qp_iterations = solver_->iterations();
+  dg.warm_started = solver_->warm_started();
   if (checked) {
     out.tau = x_;
     dg.active_families = families_of_active(*solver_, nz_ > 0 ? 0 : dof_, nullptr);

@@ -17,7 +17,7 @@ inline void reflect(const double* v, Eigen::Index len, double tau, double* x) no
 
 }  // namespace
 
-void householder_qr_in_place(MatrixX& a, VectorX& coeffs) noexcept {
+void householder_qr_in_place(Eigen::Ref<MatrixX> a, Eigen::Ref<VectorX> coeffs) noexcept {
   const Eigen::Index rows = a.rows(), cols = a.cols();
   for (Eigen::Index k = 0; k < cols; ++k) {
     double* v = a.col(k).data() + k;  // v[0] = c0, v[1..] the tail
@@ -43,7 +43,8 @@ void householder_qr_in_place(MatrixX& a, VectorX& coeffs) noexcept {
   }
 }
 
-void apply_householder_q(const MatrixX& qr, const VectorX& coeffs, MatrixX& x) noexcept {
+void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
+                         MatrixX& x) noexcept {
   const Eigen::Index rows = qr.rows();
   for (Eigen::Index k = coeffs.size() - 1; k >= 0; --k) {
     const double tau = coeffs[k];
@@ -54,9 +55,18 @@ void apply_householder_q(const MatrixX& qr, const VectorX& coeffs, MatrixX& x) n
   }
 }
 
-void apply_householder_q(const MatrixX& qr, const VectorX& coeffs, VectorX& x) noexcept {
+void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
+                         VectorX& x) noexcept {
   const Eigen::Index rows = qr.rows();
   for (Eigen::Index k = coeffs.size() - 1; k >= 0; --k)
+    if (coeffs[k] != 0.0) reflect(qr.col(k).data() + k, rows - k, coeffs[k], x.data() + k);
+}
+
+void apply_householder_qt(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
+                          VectorX& x) noexcept {
+  // Each reflector is its own inverse and transpose: Q^T = H_{k-1} ... H_0.
+  const Eigen::Index rows = qr.rows();
+  for (Eigen::Index k = 0; k < coeffs.size(); ++k)
     if (coeffs[k] != 0.0) reflect(qr.col(k).data() + k, rows - k, coeffs[k], x.data() + k);
 }
 

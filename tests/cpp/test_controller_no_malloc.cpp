@@ -65,11 +65,14 @@ void every_path(const Model& model, const VectorX& q0, const Stance& stance, con
   const VectorX v = VectorX::Zero(model.nv());
   std::vector<Status> seen;
   seen.reserve(8);
+  bool warm_relaxed = false;
   {
     Forbid forbid;
     seen.push_back(qp.update(in, out));
     in.a_des.setConstant(1e4);
     seen.push_back(qp.update(in, out));
+    seen.push_back(qp.update(in, out));  // again: the warm start's guess is tried, and kept
+    warm_relaxed = out.diagnostics.warm_started;
     in.a_des.setZero();
     seen.push_back(failed.update(in, out));
     seen.push_back(base.update(in, out));
@@ -78,9 +81,10 @@ void every_path(const Model& model, const VectorX& q0, const Stance& stance, con
     in.q = q0;
     seen.push_back(qp.compute(0.1, q0, v, tau));
   }
-  const std::vector<Status> expected{Status::Optimal, Status::Relaxed, Status::Failed,
+  const std::vector<Status> expected{Status::Optimal, Status::Relaxed, Status::Relaxed, Status::Failed,
                                      Status::Baseline, Status::InvalidInput, Status::Optimal};
   EXPECT_EQ(seen, expected) << model.name();
+  EXPECT_TRUE(warm_relaxed) << model.name();
   if (plane) corrections_and_estimate(model, q0, stance, *plane);
 }
 

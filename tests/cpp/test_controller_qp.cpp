@@ -37,7 +37,8 @@ TEST(ControllerQP, ReducedQPGivesTheExplicitFormsSolution) {
         in.q_des = c.q0;
         for (int j = 0; j < c.model.nv(); ++j) in.v[j] = 0.01 * noise(rng), in.a_des[j] = 0.5 * noise(rng);
         const Status st = ctrl.update(in, out);
-        if (st != Status::Optimal || out.diagnostics.qp_iterations == 0) continue;
+        const bool solved_qp = out.diagnostics.qp_iterations > 0 || out.diagnostics.warm_started;
+        if (st != Status::Optimal || !solved_qp) continue;
         const DenseQP& qp = ctrl.last_qp();
         auto solver = make_eiquadprog_solver();
         solver->reserve(qp.n(), qp.n_eq(), qp.n_in());
@@ -49,7 +50,9 @@ TEST(ControllerQP, ReducedQPGivesTheExplicitFormsSolution) {
           AllocationGuard guard;
           const Status again = ctrl.update(in, out);
           EXPECT_EQ(guard.count(), 0u) << c.model.name();
-          EXPECT_TRUE(again == Status::Optimal && out.diagnostics.qp_iterations > 0);
+          // The same input again: the last tick's active set answers it, as the warm start verifies.
+          EXPECT_TRUE(again == Status::Optimal && out.diagnostics.warm_started);
+          EXPECT_LT((ctrl.last_qp_solution() - x).norm(), 1e-7 * (1.0 + x.norm()));
         }
       }
     }

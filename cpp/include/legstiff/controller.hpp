@@ -76,6 +76,8 @@ struct ControllerSettings {
   double slack_weight = 1e6;         // penalty on the tracking slack of the relaxed QP (relative to W)
   ControllerMode mode = ControllerMode::Qp;  // QP (26) or the unconstrained baseline (24)
   Fallback fallback = Fallback::StaticHold;  // safe output on FAILED or INVALID_INPUT
+  bool warm_start = true;            // try the last tick's active set first, verified by its KKT conditions
+                                     // (warm_start_qp.hpp); the answer is the same, found faster
 };
 
 struct ControllerInput {
@@ -97,6 +99,7 @@ struct ControllerDiagnostics {
   int binding_family = kNoFamily;   // family with the largest multiplier when RELAXED
   int active_families = kNoFamily;  // bit set of the families with an active constraint
   bool margins_dropped = false;     // RELAXED only once bound_margin was dropped
+  bool warm_started = false;        // the last QP solved was answered by the last tick's active set
   Vector3 ee_offset = Vector3::Zero();  // the end-effector offset of the integral loops (m, world)
   double plane_stiffness = 0.0;     // k of the plane model in use (the estimate when estimating), N/m
   Vector3 plane_normal = Vector3::Zero();  // its normal

@@ -12,14 +12,20 @@ namespace legstiff {
 // Factorises a (rows x cols, rows >= cols) in place: R in the upper triangle, the reflectors' essential parts
 // below it, their coefficients in `coeffs` (cols). The same reflectors as Eigen's HouseholderQR, in plain loops
 // over contiguous columns, which at these sizes run several times faster than Eigen's dynamic-block kernels.
-void householder_qr_in_place(MatrixX& a, VectorX& coeffs) noexcept;
+// Blocks of a matrix (leading columns, say) are factorised in place too.
+void householder_qr_in_place(Eigen::Ref<MatrixX> a, Eigen::Ref<VectorX> coeffs) noexcept;
 
-// x <- Q x, with Q = H_0 H_1 ... H_{k-1} from householder_qr_in_place.
-void apply_householder_q(const MatrixX& qr, const VectorX& coeffs, MatrixX& x) noexcept;
-void apply_householder_q(const MatrixX& qr, const VectorX& coeffs, VectorX& x) noexcept;
+// x <- Q x, with Q = H_0 H_1 ... H_{k-1} from householder_qr_in_place, k = coeffs.size().
+void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
+                         MatrixX& x) noexcept;
+void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
+                         VectorX& x) noexcept;
+// x <- Q^T x.
+void apply_householder_qt(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
+                          VectorX& x) noexcept;
 
 // Whether every diagonal entry of R is above tol times the largest: full column rank.
-inline bool householder_full_rank(const MatrixX& qr, Eigen::Index k, double tol) noexcept {
+inline bool householder_full_rank(const Eigen::Ref<const MatrixX>& qr, Eigen::Index k, double tol) noexcept {
   const double scale = std::max(1.0, qr.diagonal().head(k).cwiseAbs().maxCoeff());
   for (Eigen::Index i = 0; i < k; ++i)
     if (!(std::abs(qr(i, i)) > tol * scale)) return false;

@@ -38,6 +38,8 @@ class DenseQPSolver {
   virtual int active_inequality(int k) const noexcept = 0;
   virtual double active_multiplier(int k) const noexcept = 0;
   virtual const char* name() const noexcept = 0;
+  // The last answer came from a verified guess rather than from iterating (warm_start_qp.hpp).
+  virtual bool warm_started() const noexcept { return false; }
 };
 
 // Goldfarb-Idnani dual active set (eiquadprog-fast).

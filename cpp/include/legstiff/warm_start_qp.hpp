@@ -1,0 +1,58 @@
+// A warm start for any DenseQPSolver: the active set of the last optimal solve is tried first, as one KKT solve,
+// and kept only if the KKT conditions verify it; otherwise the wrapped (cold) solver solves. A control loop's
+// consecutive problems differ little, so their active sets mostly repeat (qpOASES' "hot start" does the same).
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <Eigen/Cholesky>
+
+#include "legstiff/qp_solver.hpp"
+
+namespace legstiff {
+
+class WarmStartQPSolver final : public DenseQPSolver {
+ public:
+  explicit WarmStartQPSolver(std::unique_ptr<DenseQPSolver> cold);
+
+  void reserve(int n, int n_eq, int n_in) override;
+  // Guessed set first: x from the equality-constrained QP on CE and the guessed rows of CI, accepted only if every
+  // row of CI holds, CE holds, the guessed rows' multipliers are >= 0 and x is stationary (all to a relative
+  // 1e-9). Convexity makes that the optimum. Else the cold solver, whose active set becomes the next guess.
+  // The KKT solve is Goldfarb-Idnani's range-space one: a QR of L^-1 A^T, never the squared A H^-1 A^T, and x
+  // from the QR alone, not through the multipliers, which a relaxed QP's 1e6 slack weight makes huge.
+  QPStatus solve(const DenseQP& qp, VectorX& x) noexcept override;
+  int iterations() const noexcept override { return warm_ ? 0 : cold_->iterations(); }
+  int active_set_size() const noexcept override { return n_eq_ + static_cast<int>(active_.size()); }
+  int active_inequality(int k) const noexcept override { return active_[k]; }
+  double active_multiplier(int k) const noexcept override { return multiplier_[k]; }
+  const char* name() const noexcept override { return "warm-started"; }
+
+  bool warm_started() const noexcept { return warm_; }  // the last solve's answer came from the guessed set
+  // Forgets the guess: the next solve is cold.
+  void forget() noexcept { have_guess_ = false; }
+
+ private:
+  bool try_guess(const DenseQP& qp, VectorX& x) noexcept;
+
+  std::unique_ptr<DenseQPSolver> cold_;
+  int n_eq_ = 0;
+  std::vector<int> active_;     // guessed (after a solve: the solution's) active inequality rows, into CI
+  bool have_guess_ = false;     // the last solve was optimal, so active_ is worth trying
+  VectorX multiplier_;          // the multipliers of active_ (the cold solver's, or the KKT solve's)
+  MatrixX H_;                   // the H that H_factor_ factors; refactored only when H changes
+  Eigen::LLT<MatrixX> H_factor_;
+  bool H_valid_ = false;
+  MatrixX W_;                   // L^-1 A^T for the rows A = [CE; CI_active] (n x capacity), then its QR
+  VectorX coeffs_;              // the QR's reflector coefficients (capacity)
+  VectorX gt_, y_;              // L^-1 g, Q^T L^-1 g (n); gt_ is then the stationarity residual
+  VectorX t_, mu_;              // R^-T b, the multipliers (capacity)
+  VectorX ineq_;                // CI x + ci0 (n_in)
+  bool warm_ = false;
+};
+
+// The controller's default: eiquadprog, warm-started.
+std::unique_ptr<DenseQPSolver> make_warm_started(std::unique_ptr<DenseQPSolver> cold);
+
+}  // namespace legstiff

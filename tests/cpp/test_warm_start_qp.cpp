@@ -1,0 +1,149 @@
+// The warm start (warm_start_qp.cpp) against a fresh eiquadprog on each problem: over sequences of slowly moving
+// random QPs it must give the cold solver's answer, whether the guessed active set was kept or refused.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <random>
+
+#include "alloc_counter.hpp"
+#include "legstiff/warm_start_qp.hpp"
+
+using namespace legstiff;
+using legstiff_test::AllocationGuard;
+
+namespace {
+
+// A strictly convex QP with equalities and inequalities, feasible at x0 by construction.
+struct MovingQP {
+  DenseQP qp;
+  MatrixX H0, CE0, CI0;
+  VectorX g0, x0;
+  MovingQP(int n, int n_eq, int n_in, std::mt19937& rng) {
+    std::normal_distribution<double> u(0.0, 1.0);
+    auto rnd = [&](int r, int c) { return MatrixX(MatrixX::NullaryExpr(r, c, [&] { return u(rng); })); };
+    const MatrixX R = rnd(n, n);
+    H0 = R * R.transpose() + MatrixX::Identity(n, n);
+    CE0 = rnd(n_eq, n);
+    CI0 = rnd(n_in, n);
+    g0 = 3.0 * rnd(n, 1);
+    x0 = rnd(n, 1);
+    qp.resize(n, n_eq, n_in);
+  }
+  // Tick t: the data drift slowly, as a control loop's do; the rows stay satisfiable at x0 + 0.3 sin(t).
+  void at(double t) {
+    qp.H = H0;
+    qp.g = g0 * std::cos(0.1 * t);
+    qp.CE = CE0;
+    qp.CI = CI0;
+    qp.CI.row(0) *= 1.0 + 0.2 * std::sin(0.07 * t);
+    const VectorX xf = x0 * (1.0 + 0.3 * std::sin(0.05 * t));
+    qp.ce0 = -qp.CE * xf;
+    qp.ci0 = -qp.CI * xf + VectorX::Constant(qp.n_in(), 0.5);  // 0.5 of slack at xf: the interior is not empty
+  }
+};
+
+}  // namespace
+
+TEST(WarmStartQP, GivesTheColdSolversAnswerAlongMovingProblems) {
+  std::mt19937 rng(20261217);
+  int warm = 0, refused = 0, active = 0;
+  for (auto [n, n_eq, n_in] : {std::tuple{6, 0, 12}, {10, 3, 20}, {30, 12, 60}}) {
+    MovingQP m(n, n_eq, n_in, rng);
+    WarmStartQPSolver solver(make_eiquadprog_solver());
+    solver.reserve(n, n_eq, n_in);
+    auto cold = make_eiquadprog_solver();
+    cold->reserve(n, n_eq, n_in);
+    VectorX x(n), x_cold(n);
+    for (int t = 0; t < 200; ++t) {
+      m.at(t);
+      ASSERT_EQ(cold->solve(m.qp, x_cold), QPStatus::Optimal) << n << " " << t;
+      ASSERT_EQ(solver.solve(m.qp, x), QPStatus::Optimal) << n << " " << t;
+      EXPECT_LT((x - x_cold).lpNorm<Eigen::Infinity>(), 1e-8 * (1.0 + x_cold.lpNorm<Eigen::Infinity>()))
+          << n << " " << t << (solver.warm_started() ? " warm" : " cold");
+      // Same active set, same multipliers, in any order.
+      ASSERT_EQ(solver.active_set_size(), cold->active_set_size()) << n << " " << t;
+      for (int k = 0; k < solver.active_set_size() - n_eq; ++k) {
+        bool found = false;
+        for (int j = 0; j < cold->active_set_size() - n_eq; ++j)
+          if (cold->active_inequality(j) == solver.active_inequality(k)) {
+            found = true;
+            EXPECT_NEAR(solver.active_multiplier(k), cold->active_multiplier(j),
+                        1e-7 * (1.0 + std::abs(cold->active_multiplier(j))));
+          }
+        EXPECT_TRUE(found) << "row " << solver.active_inequality(k) << " at " << n << " " << t;
+      }
+      active += solver.active_set_size() - n_eq;
+      if (t > 0) (solver.warm_started() ? warm : refused)++;
+      EXPECT_EQ(solver.iterations() == 0, solver.warm_started());
+    }
+  }
+  // Both branches were exercised, on problems whose rows bind.
+  EXPECT_GT(warm, 300);
+  EXPECT_GT(refused, 10);
+  EXPECT_GT(active, 600);
+}
+
+TEST(WarmStartQP, AnInfeasibleProblemIsReportedAndForgetsTheGuess) {
+  DenseQP qp;
+  qp.resize(2, 0, 2);
+  qp.H.setIdentity();
+  qp.CI << 1.0, 0.0, -1.0, 0.0;  // x0 >= 1 and x0 <= 2
+  qp.ci0 << -1.0, 2.0;
+  WarmStartQPSolver solver(make_eiquadprog_solver());
+  solver.reserve(2, 0, 2);
+  VectorX x(2);
+  ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal);
+  EXPECT_NEAR(x[0], 1.0, 1e-12);
+  qp.ci0[1] = 0.5;  // x0 <= 0.5: no point; the guess {x0 >= 1} gives x0 = 1, which breaks the second row
+  EXPECT_EQ(solver.solve(qp, x), QPStatus::Infeasible);
+  EXPECT_FALSE(solver.warm_started());
+  qp.ci0[1] = 2.0;
+  ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal);
+  EXPECT_FALSE(solver.warm_started()) << "after a failure the next solve is cold";
+  ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal);
+  EXPECT_TRUE(solver.warm_started());
+}
+
+TEST(WarmStartQP, ADependentGuessOrAWrongSignIsRefusedForTheColdAnswer) {
+  // min |x - (2, 2)|^2 / 2 with x0 <= 1 and x1 <= 1: both rows active.
+  DenseQP qp;
+  qp.resize(2, 0, 3);
+  qp.H.setIdentity();
+  qp.g << -2.0, -2.0;
+  qp.CI << -1.0, 0.0, 0.0, -1.0, -1.0, -1.0;
+  qp.ci0 << 1.0, 1.0, 10.0;
+  WarmStartQPSolver solver(make_eiquadprog_solver());
+  solver.reserve(2, 0, 3);
+  VectorX x(2);
+  ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal);
+  ASSERT_EQ(solver.active_set_size(), 2);
+  // Row 1 becomes row 0 again: the guessed rows are dependent, and the answer is x = (1, 2) with one row active.
+  qp.CI.row(1) = qp.CI.row(0);
+  ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal);
+  EXPECT_FALSE(solver.warm_started());
+  EXPECT_LT((x - Eigen::Vector2d(1.0, 2.0)).norm(), 1e-12);
+  // The target moves inside x0 <= 1: the guessed row's multiplier would be negative.
+  qp.g << 0.0, -2.0;
+  ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal);
+  EXPECT_FALSE(solver.warm_started());
+  EXPECT_LT((x - Eigen::Vector2d(0.0, 2.0)).norm(), 1e-12);
+}
+
+TEST(WarmStartQP, BothBranchesAllocateNothing) {
+  std::mt19937 rng(5);
+  MovingQP m(10, 3, 20, rng);
+  WarmStartQPSolver solver(make_eiquadprog_solver());
+  solver.reserve(10, 3, 20);
+  VectorX x(10);
+  m.at(0.0);
+  ASSERT_EQ(solver.solve(m.qp, x), QPStatus::Optimal);
+  bool saw_warm = false, saw_cold = false;
+  for (int t = 1; t < 100; ++t) {
+    m.at(10.0 * t);  // large steps: the guess is refused often
+    AllocationGuard guard;
+    solver.solve(m.qp, x);
+    EXPECT_EQ(guard.count(), 0u) << t;
+    (solver.warm_started() ? saw_warm : saw_cold) = true;
+  }
+  EXPECT_TRUE(saw_warm && saw_cold);
+}
