@@ -19,6 +19,7 @@ void WarmStartQPSolver::reserve(int n, int n_eq, int n_in) {
   H_.setZero(n, n);
   H_factor_ = Eigen::LLT<MatrixX>(n);
   H_valid_ = false;
+  inv_sqrt_h_.setZero(n);
   W_.setZero(n, capacity);
   coeffs_.setZero(capacity);
   gt_.setZero(n);
@@ -30,24 +31,54 @@ void WarmStartQPSolver::reserve(int n, int n_eq, int n_in) {
   warm_ = false;
 }
 
+bool WarmStartQPSolver::factor_hessian(const MatrixX& H) noexcept {
+  H_ = H;
+  const int n = static_cast<int>(H.rows());
+  H_diagonal_ = true;
+  for (int j = 0; j < n && H_diagonal_; ++j)
+    for (int i = 0; i < n; ++i)
+      if (i != j && H(i, j) != 0.0) {
+        H_diagonal_ = false;
+        break;
+      }
+  if (H_diagonal_) {
+    H_valid_ = (H.diagonal().array() > 0.0).all();
+    if (H_valid_) inv_sqrt_h_ = H.diagonal().cwiseSqrt().cwiseInverse();
+  } else {
+    H_factor_.compute(H_);
+    H_valid_ = H_factor_.info() == Eigen::Success;
+  }
+  return H_valid_;
+}
+
+template <typename T>
+void WarmStartQPSolver::solve_l(T&& x) const noexcept {
+  if (H_diagonal_)
+    x = inv_sqrt_h_.asDiagonal() * x;
+  else
+    H_factor_.matrixL().solveInPlace(x);
+}
+
+void WarmStartQPSolver::solve_lt(VectorX& x) const noexcept {
+  if (H_diagonal_)
+    x = inv_sqrt_h_.asDiagonal() * x;
+  else
+    H_factor_.matrixU().solveInPlace(x);
+}
+
 bool WarmStartQPSolver::try_guess(const DenseQP& qp, VectorX& x) noexcept {
   const int n = qp.n(), ne = qp.n_eq(), na = static_cast<int>(active_.size()), m = ne + na;
   // The guess is for the reserved shape only; the cold solver handles anything else.
   if (n != H_.rows() || ne != n_eq_ || qp.n_in() != ineq_.size() || x.size() != n || m > n) return false;
-  if (!H_valid_ || H_ != qp.H) {
-    H_ = qp.H;
-    H_factor_.compute(H_);
-    H_valid_ = H_factor_.info() == Eigen::Success;
-    if (!H_valid_) return false;
-  }
+  if ((!H_valid_ || H_ != qp.H) && !factor_hessian(qp.H)) return false;
   // With H = L L^T, W = L^-1 A^T = Q [R; 0] for the guessed rows A x + b = 0, and y = Q^T L^-1 g:
   // R^T t = b, R mu = y_head - t, and L^T x = -Q [t; y_tail].
   auto W = W_.leftCols(m);
   for (int j = 0; j < ne; ++j) W.col(j) = qp.CE.row(j).transpose();
   for (int k = 0; k < na; ++k) W.col(ne + k) = qp.CI.row(active_[k]).transpose();
-  H_factor_.matrixL().solveInPlace(W);
+  solve_l(W);
   gt_ = qp.g;
-  H_factor_.matrixL().solveInPlace(gt_);
+  solve_l(gt_);
   auto mu = mu_.head(m);
   if (m > 0) {
     householder_qr_in_place(W, coeffs_.head(m));
@@ -68,7 +99,7 @@ bool WarmStartQPSolver::try_guess(const DenseQP& qp, VectorX& x) noexcept {
   } else {
     x = -gt_;
   }
-  H_factor_.matrixU().solveInPlace(x);
+  solve_lt(x);
   if (!x.allFinite()) return false;
   // Verify every KKT condition, each row to 1e-9 of the terms it sums (so that a large entry of x elsewhere, such
   // as a relaxed QP's slack, loosens no row it does not enter): dual signs, rows, then stationarity, which the

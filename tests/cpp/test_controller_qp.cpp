@@ -1,6 +1,9 @@
 // Stage 3 of the controller (controller_qp.cpp): the reduced QP against the explicit form of (26).
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+
 #include "alloc_counter.hpp"
 #include "legstiff/controller.hpp"
 #include "legstiff/urdf.hpp"
@@ -57,5 +60,58 @@ TEST(ControllerQP, ReducedQPGivesTheExplicitFormsSolution) {
       }
     }
     EXPECT_GE(reduced, 5) << c.model.name();  // the reduced QP was reached, not only the candidate
+  }
+}
+
+// The warm start changes how the answer is found, not the answer: along a moving state whose desired acceleration
+// swings past what the limits allow, a warm-started controller and a cold one reach the same statuses, and the
+// same torques when OPTIMAL. A RELAXED QP's tau is fixed only to about sqrt(2 eps objective) by its 1e6 slack
+// weight, so there the warm answer must be feasible and its objective no worse than eiquadprog's.
+TEST(ControllerQP, WarmStartGivesTheColdControllersAnswersAlongAMovingState) {
+  for (const Case& c : cases()) {
+    ControllerSettings cold_settings;
+    cold_settings.friction_ratio = 0.5;
+    // N_L at 80% of each foot's share of the weight: rows bind and the OPTIMAL ticks solve a QP.
+    cold_settings.min_normal_force = 0.8 * c.model.total_mass() * 9.81 / c.stance.size();
+    if (c.model.name() == "paper_quadruped") cold_settings.min_normal_force = 10.0, cold_settings.friction_ratio = 0.2;
+    cold_settings.warm_start = false;
+    ControllerSettings warm_settings = cold_settings;
+    warm_settings.warm_start = true;
+    Controller warm(c.model, c.stance, c.plane, warm_settings), cold(c.model, c.stance, c.plane, cold_settings);
+    ControllerInput in(c.model);
+    ControllerOutput out_warm(c.model, c.stance), out_cold(c.model, c.stance);
+    int warm_optimal = 0, warm_relaxed = 0, relaxed = 0, relaxed_tau_differs = 0;
+    for (int k = 0; k < 400; ++k) {
+      in.q = c.q0;
+      in.q.tail(2).array() += 0.02 * std::sin(0.01 * k);  // the arm's last joints: the feet stay on their anchors
+      in.q_des = c.q0;
+      in.v.tail(2).setConstant(0.05 * std::cos(0.01 * k));
+      // 0.1 to 2e3 on a log scale: OPTIMAL for the small part of the swing, RELAXED past what the limits allow.
+      in.a_des.tail(c.model.na()).setConstant(std::pow(10.0, -1.0 + 2.15 * (1.0 - std::cos(0.02 * k))));
+      const Status sw = warm.update(in, out_warm), sc = cold.update(in, out_cold);
+      ASSERT_EQ(sw, sc) << c.model.name() << " tick " << k;
+      EXPECT_FALSE(out_cold.diagnostics.warm_started);
+      const bool same_tau = (out_warm.tau - out_cold.tau).norm() < 1e-6 * (1.0 + out_cold.tau.norm());
+      if (sw == Status::Optimal) EXPECT_TRUE(same_tau) << c.model.name() << " " << k;
+      if (sw == Status::Relaxed) {
+        ++relaxed;
+        relaxed_tau_differs += !same_tau;
+        const DenseQP& qp = warm.last_qp();
+        const VectorX& xw = warm.last_qp_solution();
+        const VectorX& xc = cold.last_qp_solution();
+        auto objective = [&](const VectorX& x) { return 0.5 * x.dot(qp.H * x) + qp.g.dot(x); };
+        EXPECT_LE(objective(xw), objective(xc) + 1e-10 * std::abs(objective(xc))) << c.model.name() << " " << k;
+        const double scale = 1.0 + out_warm.tau.lpNorm<Eigen::Infinity>();
+        EXPECT_LT((qp.CE * xw + qp.ce0).lpNorm<Eigen::Infinity>(), 1e-8 * scale) << c.model.name() << " " << k;
+        EXPECT_GT((qp.CI * xw + qp.ci0).minCoeff(), -1e-8 * scale) << c.model.name() << " " << k;
+      }
+      if (out_warm.diagnostics.warm_started) (sw == Status::Relaxed ? warm_relaxed : warm_optimal)++;
+    }
+    // Both paths were reached and answered warm (the OPTIMAL one only where a QP was solved, not the candidate).
+    EXPECT_GT(relaxed, 50) << c.model.name();
+    EXPECT_GT(warm_relaxed, relaxed / 2) << c.model.name();
+    EXPECT_GT(warm_optimal, 0) << c.model.name();
+    std::printf("%s: %d RELAXED, %d of them warm, %d with tau off eiquadprog's by > 1e-6; %d OPTIMAL QPs warm\n",
+                c.model.name().c_str(), relaxed, warm_relaxed, relaxed_tau_differs, warm_optimal);
   }
 }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cmath>
 #include <random>
 
 #include "alloc_counter.hpp"
@@ -18,11 +19,13 @@ struct MovingQP {
   DenseQP qp;
   MatrixX H0, CE0, CI0;
   VectorX g0, x0;
-  MovingQP(int n, int n_eq, int n_in, std::mt19937& rng) {
+  // diagonal: H as the controller's QPs have it (the solver's scaling path), else dense (its LLT path).
+  MovingQP(int n, int n_eq, int n_in, std::mt19937& rng, bool diagonal = false) {
     std::normal_distribution<double> u(0.0, 1.0);
     auto rnd = [&](int r, int c) { return MatrixX(MatrixX::NullaryExpr(r, c, [&] { return u(rng); })); };
     const MatrixX R = rnd(n, n);
     H0 = R * R.transpose() + MatrixX::Identity(n, n);
+    if (diagonal) H0 = MatrixX(H0.diagonal().asDiagonal());
     CE0 = rnd(n_eq, n);
     CI0 = rnd(n_in, n);
     g0 = 3.0 * rnd(n, 1);
@@ -47,8 +50,9 @@ struct MovingQP {
 TEST(WarmStartQP, GivesTheColdSolversAnswerAlongMovingProblems) {
   std::mt19937 rng(20261217);
   int warm = 0, refused = 0, active = 0;
-  for (auto [n, n_eq, n_in] : {std::tuple{6, 0, 12}, {10, 3, 20}, {30, 12, 60}}) {
-    MovingQP m(n, n_eq, n_in, rng);
+  for (auto [n, n_eq, n_in, diagonal] :
+       {std::tuple{6, 0, 12, false}, {10, 3, 20, false}, {30, 12, 60, false}, {10, 3, 20, true}, {30, 12, 60, true}}) {
+    MovingQP m(n, n_eq, n_in, rng, diagonal);
     WarmStartQPSolver solver(make_eiquadprog_solver());
     solver.reserve(n, n_eq, n_in);
     auto cold = make_eiquadprog_solver();
@@ -78,9 +82,9 @@ TEST(WarmStartQP, GivesTheColdSolversAnswerAlongMovingProblems) {
     }
   }
   // Both branches were exercised, on problems whose rows bind.
-  EXPECT_GT(warm, 300);
-  EXPECT_GT(refused, 10);
-  EXPECT_GT(active, 600);
+  EXPECT_GT(warm, 500);
+  EXPECT_GT(refused, 20);
+  EXPECT_GT(active, 1000);
 }
 
 TEST(WarmStartQP, AnInfeasibleProblemIsReportedAndForgetsTheGuess) {
@@ -131,7 +135,8 @@ TEST(WarmStartQP, ADependentGuessOrAWrongSignIsRefusedForTheColdAnswer) {
 
 TEST(WarmStartQP, BothBranchesAllocateNothing) {
   std::mt19937 rng(5);
-  MovingQP m(10, 3, 20, rng);
+  for (bool diagonal : {false, true}) {
+  MovingQP m(10, 3, 20, rng, diagonal);
   WarmStartQPSolver solver(make_eiquadprog_solver());
   solver.reserve(10, 3, 20);
   VectorX x(10);
@@ -145,5 +150,6 @@ TEST(WarmStartQP, BothBranchesAllocateNothing) {
     EXPECT_EQ(guard.count(), 0u) << t;
     (solver.warm_started() ? saw_warm : saw_cold) = true;
   }
-  EXPECT_TRUE(saw_warm && saw_cold);
+  EXPECT_TRUE(saw_warm && saw_cold) << diagonal;
+  }
 }

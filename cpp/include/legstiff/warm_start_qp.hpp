@@ -35,6 +35,10 @@ class WarmStartQPSolver final : public DenseQPSolver {
 
  private:
   bool try_guess(const DenseQP& qp, VectorX& x) noexcept;
+  bool factor_hessian(const MatrixX& H) noexcept;
+  template <typename T>
+  void solve_l(T&& x) const noexcept;   // x <- L^-1 x
+  void solve_lt(VectorX& x) const noexcept;  // x <- L^-T x
 
   std::unique_ptr<DenseQPSolver> cold_;
   int n_eq_ = 0;
@@ -44,6 +48,8 @@ class WarmStartQPSolver final : public DenseQPSolver {
   MatrixX H_;                   // the H that H_factor_ factors; refactored only when H changes
   Eigen::LLT<MatrixX> H_factor_;
   bool H_valid_ = false;
+  bool H_diagonal_ = false;     // then L = diag(sqrt(H_ii)) and its solves are scalings (the controller's QPs)
+  VectorX inv_sqrt_h_;          // 1 / sqrt(H_ii) when diagonal
   MatrixX W_;                   // L^-1 A^T for the rows A = [CE; CI_active] (n x capacity), then its QR
   VectorX coeffs_;              // the QR's reflector coefficients (capacity)
   VectorX gt_, y_;              // L^-1 g, Q^T L^-1 g (n); gt_ is then the stationarity residual
