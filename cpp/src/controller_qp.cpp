@@ -132,14 +132,26 @@ bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noe
   return true;
 }
 
-Status Controller::solve_relaxed(ControllerOutput& out) noexcept {
+Status Controller::solve_relaxed(ControllerOutput& out, bool exact_rows_first) noexcept {
+  if (settings_.bound_margin == 0.0) return solve_relaxed_once(out);
+  if (exact_rows_first) {
+    // The last tick failed even without the margins. Those rows first: the margined ones are a subset of them,
+    // so if they still cannot be met, FAILED costs one infeasible solve instead of two. The answer is the same.
+    fill_inequalities(qp_, false);
+    if (solve_relaxed_once(out) == Status::Failed) {
+      last_failed_ = true;
+      return Status::Failed;
+    }
+    fill_inequalities(qp_, true);
+  }
   const Status s = solve_relaxed_once(out);
-  if (s != Status::Failed || settings_.bound_margin == 0.0) return s;
+  if (s != Status::Failed) return s;
   // FAILED is kept for when no torque within the limits can hold the stance: retry without the margin, which
   // only guards the time between samples.
   fill_inequalities(qp_, false);
   const Status retry = solve_relaxed_once(out);
   out.diagnostics.margins_dropped = retry == Status::Relaxed;
+  last_failed_ = retry == Status::Failed;
   return retry;
 }
 
@@ -175,6 +187,8 @@ Status Controller::solve_relaxed_once(ControllerOutput& out) noexcept {
 Status Controller::stage_qp(ControllerOutput& out) noexcept {
   ControllerDiagnostics& dg = out.diagnostics;
   last_relaxed_ = false;
+  const bool failed_before = last_failed_;
+  last_failed_ = false;
   if (settings_.mode == ControllerMode::Baseline) {
     if (!projection_.min_norm(ones_na_, out.tau)) return Status::Failed;
     predict_forces(out.tau, out);
@@ -227,7 +241,7 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     return Status::Optimal;
   }
   pose_qp();
-  return solve_relaxed(out);
+  return solve_relaxed(out, failed_before);
 }
 
 }  // namespace legstiff

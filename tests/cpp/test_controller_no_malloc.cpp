@@ -75,13 +75,14 @@ void every_path(const Model& model, const VectorX& q0, const Stance& stance, con
     warm_relaxed = out.diagnostics.warm_started;
     in.a_des.setZero();
     seen.push_back(failed.update(in, out));
+    seen.push_back(failed.update(in, out));  // again: the exact rows first, and FAILED after one solve
     seen.push_back(base.update(in, out));
     in.q[0] = std::nan("");
     seen.push_back(qp.update(in, out));
     in.q = q0;
     seen.push_back(qp.compute(0.1, q0, v, tau));
   }
-  const std::vector<Status> expected{Status::Optimal, Status::Relaxed, Status::Relaxed, Status::Failed,
+  const std::vector<Status> expected{Status::Optimal, Status::Relaxed, Status::Relaxed, Status::Failed, Status::Failed,
                                      Status::Baseline, Status::InvalidInput, Status::Optimal};
   EXPECT_EQ(seen, expected) << model.name();
   EXPECT_TRUE(warm_relaxed) << model.name();

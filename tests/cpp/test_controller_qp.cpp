@@ -115,3 +115,47 @@ TEST(ControllerQP, WarmStartGivesTheColdControllersAnswersAlongAMovingState) {
                 c.model.name().c_str(), relaxed, warm_relaxed, relaxed_tau_differs, warm_optimal);
   }
 }
+
+// After a FAILED tick the controller tries the exact rows before the margined ones (one infeasible solve, not two,
+// while it stays FAILED). Along speeds that go in and out of what the torque limits can hold, each tick must give
+// what a fresh controller gives on that input alone: the same status, torques and margins_dropped.
+TEST(ControllerQP, AfterAFailedTickTheAnswersAreAFreshControllers) {
+  for (const Case& c : cases()) {
+    ControllerInput in(c.model);
+    ControllerOutput out(c.model, c.stance), fresh_out(c.model, c.stance);
+    in.q = c.q0;
+    in.q_des = c.q0;
+    Controller unlimited(c.model, c.stance, c.plane);
+    unlimited.update(in, out);
+    // Limits 20% above the standing torques: held at rest, not at 10 rad/s on every joint (Coriolis terms).
+    ControllerSettings s;
+    s.warm_start = false;  // the reordering alone: the same solver calls as a fresh controller's
+    const double hold = out.tau.lpNorm<Eigen::Infinity>();
+    s.tau_min = VectorX::Constant(c.model.na(), -1.2 * hold);
+    s.tau_max = VectorX::Constant(c.model.na(), 1.2 * hold);
+    Controller ctrl(c.model, c.stance, c.plane, s);
+    std::vector<Status> seen;
+    int dropped = 0;
+    std::vector<double> speeds{0.0, 30.0, 0.0};
+    for (double v = 3.0; v < 10.0; v += 0.25) speeds.insert(speeds.end(), {10.0, v});  // across the edge, from FAILED
+    for (double speed : speeds) {
+      in.v.setConstant(speed);
+      const Status st = ctrl.update(in, out);
+      Controller fresh(c.model, c.stance, c.plane, s);
+      ASSERT_EQ(st, fresh.update(in, fresh_out)) << c.model.name() << " at " << speed;
+      EXPECT_LT((out.tau - fresh_out.tau).norm(), 1e-12 * (1.0 + out.tau.norm())) << c.model.name() << " " << speed;
+      EXPECT_EQ(out.diagnostics.margins_dropped, fresh_out.diagnostics.margins_dropped) << speed;
+      seen.push_back(st);
+      dropped += out.diagnostics.margins_dropped;
+    }
+    int failed_twice = 0, recovered = 0;
+    for (std::size_t k = 1; k < seen.size(); ++k) {
+      failed_twice += seen[k - 1] == Status::Failed && seen[k] == Status::Failed;
+      recovered += seen[k - 1] == Status::Failed && seen[k] == Status::Relaxed;
+    }
+    EXPECT_GE(failed_twice, 10) << c.model.name();  // the shortcut was taken
+    EXPECT_GE(recovered, 5) << c.model.name();      // and left, through the exact rows then the margined ones
+    std::printf("%s: %d FAILED after FAILED, %d RELAXED after FAILED, %d with the margins dropped\n",
+                c.model.name().c_str(), failed_twice, recovered, dropped);
+  }
+}

@@ -2,7 +2,6 @@
 // random QPs it must give the cold solver's answer, whether the guessed active set was kept or refused.
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <cmath>
 #include <random>
 

@@ -193,7 +193,7 @@ class Controller : public TorqueController {
   bool meets_rows(const VectorX& tau, double rel_tol) const noexcept;
   // The reduced QP's rows in z, from tau_p_, Z_ and the reactions of tau_p in cd_.
   void reduce_rows() noexcept;
-  Status solve_relaxed(ControllerOutput& out) noexcept;
+  Status solve_relaxed(ControllerOutput& out, bool exact_rows_first) noexcept;
 
   Model model_;
   Stance stance_;
@@ -232,6 +232,7 @@ class Controller : public TorqueController {
   VectorX tau_p_, z_;
   VectorX x_, x_relaxed_;
   bool last_relaxed_ = false;
+  bool last_failed_ = false;  // the last tick was FAILED even without the margins: try those rows first
   mutable bool qp_posed_ = false;  // qp_ holds (26) of the last update
   bool factors_valid_ = false;     // the last update reached (26): its factorisations and projection hold
 
