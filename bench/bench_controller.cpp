@@ -59,6 +59,7 @@ const char* path_name(Path p) {
 struct Case {
   std::string robot;
   Path path;
+  bool warm;  // the QPs' warm start; the input repeats, so a warm case is answered warm on every call
   std::unique_ptr<Stance> stance;
   std::unique_ptr<Controller> ctrl;
   std::unique_ptr<ControllerInput> in;
@@ -68,8 +69,8 @@ struct Case {
   Status status = Status::Failed;
 };
 
-Case make_case(const std::string& name, const Robot& r, Path path) {
-  Case c{name, path, nullptr, nullptr, nullptr, nullptr, {}, {}, {}, Status::Failed};
+Case make_case(const std::string& name, const Robot& r, Path path, bool warm = true) {
+  Case c{name, path, warm, nullptr, nullptr, nullptr, nullptr, {}, {}, {}, Status::Failed};
   c.stance = std::make_unique<Stance>(Stance::at_configuration(r.model, r.q0, r.feet));
   Data d(r.model);
   forward_kinematics(r.model, d, r.q0);
@@ -78,6 +79,7 @@ Case make_case(const std::string& name, const Robot& r, Path path) {
   ControllerSettings s;
   s.friction_ratio = r.model.name() == "paper_quadruped" ? 0.2 : 0.5;
   if (path == Path::Baseline) s.mode = ControllerMode::Baseline;
+  s.warm_start = warm;
   if (path == Path::Failed) {
     // No torque within +-1e-3 gives every foot 1 kN: the relaxed QP is infeasible too.
     s.min_normal_force = 1000.0;
@@ -122,13 +124,17 @@ int main(int argc, char** argv) {
   const Robot rp = paper(), rb = b1();
   std::vector<Case> cases;
   for (const auto& [name, robot] : {std::pair<std::string, const Robot*>{"paper", &rp}, {"b1_z1", &rb}})
+  {
     for (Path p : {Path::Optimal, Path::Relaxed, Path::Failed, Path::Baseline}) cases.push_back(make_case(name, *robot, p));
+    // The same paths cold: what a tick costs when the last tick's active set is not this one's.
+    for (Path p : {Path::Optimal, Path::Relaxed, Path::Failed}) cases.push_back(make_case(name, *robot, p, false));
+  }
 
   std::vector<double> pin_us;
   pin_us.reserve(1 << 21);
 #ifdef LEGSTIFF_WITH_PINOCCHIO
   legstiff_bench::PinocchioSet pin(LEGSTIFF_B1_Z1_URDF);
-  const Eigen::VectorXd pq = rb.q0, pv = cases[4].in->v;
+  const Eigen::VectorXd pq = rb.q0, pv = cases[7].in->v;  // the first B1+Z1 case's state
   auto pin_batch = [&](int n) { time_batch(n, pin_us, [&] { pin.run(pq, pv); }); };
 #else
   auto pin_batch = [&](int) {};
@@ -153,16 +159,17 @@ int main(int argc, char** argv) {
   const double pin_median = quantile(pin_us, 0.5);
   std::printf("Pinocchio per-loop set (B1+Z1): median %.2f us, p99 %.2f us, p99.9 %.2f us over %zu calls\n\n",
               pin_median, quantile(pin_us, 0.99), quantile(pin_us, 0.999), pin_us.size());
-  std::printf("%-7s %-9s %-14s %9s %9s %9s %10s %24s %17s\n", "robot", "path", "status", "median_us", "p99_us",
+  std::printf("%-7s %-12s %-14s %9s %9s %9s %10s %24s %17s\n", "robot", "path", "status", "median_us", "p99_us",
               "p999_us", "p999/med", "ratio_to_pinocchio_set", "ratio_to_optimal");
   const Case* optimal = nullptr;
   for (const Case& c : cases) {
     const double med = quantile(c.us, 0.5), p999 = quantile(c.us, 0.999);
-    if (c.path == Path::Optimal) optimal = &c;
+    if (c.path == Path::Optimal && c.warm) optimal = &c;
     std::vector<double> to_optimal;  // round by round, against the same robot's OPTIMAL batch of that round
     for (std::size_t k = 0; k < c.batch_medians.size(); ++k)
       to_optimal.push_back(c.batch_medians[k] / optimal->batch_medians[k]);
-    std::printf("%-7s %-9s %-14s %9.2f %9.2f %9.2f %10.2f %24.3f %17.2f\n", c.robot.c_str(), path_name(c.path),
+    const std::string path = std::string(path_name(c.path)) + (c.warm ? "" : "-cold");
+    std::printf("%-7s %-12s %-14s %9.2f %9.2f %9.2f %10.2f %24.3f %17.2f\n", c.robot.c_str(), path.c_str(),
                 to_string(c.status), med, quantile(c.us, 0.99), p999, p999 / med,
                 c.pin_ratios.empty() ? NAN : quantile(c.pin_ratios, 0.5), quantile(to_optimal, 0.5));
   }
