@@ -63,12 +63,13 @@ def recorded_states(sc, controller, n, duration=1.0):
 @pytest.mark.parametrize("robot", ["paper", "b1"])
 def test_qp_matches_osqp_and_satisfies_constraints(robot, rng, b1_z1_path):
     sc, c = paper_controller() if robot == "paper" else b1_controller(b1_z1_path)
-    checked = {"OPTIMAL": 0, "RELAXED": 0}
+    checked = {"OPTIMAL": 0, "RELAXED": 0, "warm": 0}
     for q, v, qd, vd, ad in recorded_states(sc, c, 40):
         out = c.solve(q, v, qd, vd, ad)
         if out.status not in (legstiff.Status.OPTIMAL, legstiff.Status.RELAXED):
             continue
         checked[out.status.name] += 1
+        checked["warm"] += out.diagnostics.warm_started  # answered by the last call's active set
         qp = c.last_qp()
         x = c.last_qp_solution()
         assert np.array_equal(x[:sc.model.na], out.tau)
@@ -77,14 +78,22 @@ def test_qp_matches_osqp_and_satisfies_constraints(robot, rng, b1_z1_path):
         assert np.abs(qp.CE @ x + qp.ce0).max() < 1e-9
         assert (qp.CI @ x + qp.ci0).min() > -1e-9
     assert checked["OPTIMAL"] >= 10, checked
-    # Perturbed states that the QP cannot track exactly exercise the relaxed problem too.
+    # Perturbed states that the QP cannot track exactly exercise the relaxed problem too, each solved twice: the
+    # second time the warm start answers it from the first's active set, and is held to OSQP as well.
+    relaxed_warm = 0
     for _ in range(10):
         q, v = random_state(sc.model, rng, sc.q0, spread=0.05)
-        out = c.solve(q, v, sc.q0, np.zeros(sc.model.nv), np.zeros(sc.model.nv))
-        if out.status == legstiff.Status.RELAXED:
-            qp, x = c.last_qp(), c.last_qp_solution()
-            assert np.abs(x - osqp_solve(qp)).max() < 1e-6
-            assert np.abs(qp.CE @ x + qp.ce0).max() < 1e-9 and (qp.CI @ x + qp.ci0).min() > -1e-9
+        for _ in range(2):
+            out = c.solve(q, v, sc.q0, np.zeros(sc.model.nv), np.zeros(sc.model.nv))
+            if out.status == legstiff.Status.RELAXED:
+                qp, x = c.last_qp(), c.last_qp_solution()
+                assert np.abs(x - osqp_solve(qp)).max() < 1e-6
+                assert np.abs(qp.CE @ x + qp.ce0).max() < 1e-9 and (qp.CI @ x + qp.ci0).min() > -1e-9
+                relaxed_warm += out.diagnostics.warm_started
+    print(robot, checked, "RELAXED answered warm:", relaxed_warm)
+    assert relaxed_warm >= 3
+    if robot == "paper":
+        assert checked["warm"] >= 10, checked  # B1+Z1's OPTIMAL ticks here are its least-effort candidate, no QP
 
 
 def test_forward_dynamics_realise_u_and_predicted_forces(rng, b1_z1_path):
