@@ -50,6 +50,8 @@ class SceneOptions:
     impratio: float = 100.0         # friction-to-normal impedance ratio of elliptic cones
     stick_radius: float = 0.015     # radius of the visual sticks drawn along the links (m)
     visual_meshes: tuple = ()       # the URDF's meshes MuJoCo reads (legstiff.urdf_visuals), drawn, never colliding
+    balance_inertia: bool = False   # let MuJoCo balance a body that breaks A + B >= C (its balanceinertia: the
+                                    # three moments become their mean), which changes that body against the Model
 
 
 def _vec(x) -> str:
@@ -77,9 +79,20 @@ def _zaxis_quat(n) -> np.ndarray:
     return _quat_wxyz(np.column_stack([x, np.cross(n, x), n]))
 
 
-def _inertial(parent: ET.Element, inertia) -> None:
+def _breaks_triangle(I: np.ndarray) -> bool:
+    """Whether the principal moments break A + B >= C, which MuJoCo's compiler rejects (legstiff notes it)."""
+    a, b, c = np.linalg.eigvalsh(0.5 * (I + I.T))
+    return bool(a + b < c - 1e-12 * (a + b + c))
+
+
+def _inertial(parent: ET.Element, inertia, body_name: str, balance: bool) -> None:
     m = max(float(inertia.mass), 1e-12)
     I = np.asarray(inertia.rotational, float)
+    if not balance and _breaks_triangle(I):
+        moments = ", ".join(f"{v:.3g}" for v in np.linalg.eigvalsh(0.5 * (I + I.T)))
+        raise ValueError(f"body '{body_name}': principal moments ({moments}) kg m^2 break the triangle inequality "
+                         "A + B >= C, which no rigid body has and MuJoCo rejects; SceneOptions(balance_inertia=True) "
+                         "lets MuJoCo balance them (their mean), and that body then differs from the Model's")
     # MuJoCo requires positive masses and inertias on moving bodies; a massless link gets negligible ones
     # (a planar model's links have none about x and y): pad by a negligible 1e-12 kg m^2.
     if not np.all(np.linalg.eigvalsh(0.5 * (I + I.T)) > 1e-12):
@@ -104,7 +117,8 @@ def scene_xml(model, stance, plane, options: SceneOptions = SceneOptions()) -> s
     if stance.size > _FOOT_BITS:
         raise ValueError(f"the scene pairs at most {_FOOT_BITS} feet with their grounds, got {stance.size}")
     root = ET.Element("mujoco", model=model.name)
-    ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
+    ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true",
+                  balanceinertia="true" if options.balance_inertia else "false")
     ET.SubElement(root, "option", timestep=f"{options.timestep:.17g}", gravity=_vec(model.gravity),
                   cone="elliptic", impratio=f"{options.impratio:g}",
                   noslip_iterations=str(options.noslip_iterations))
@@ -137,7 +151,7 @@ def scene_xml(model, stance, plane, options: SceneOptions = SceneOptions()) -> s
         elif jt in (_core.JointType.Revolute, _core.JointType.Prismatic):
             ET.SubElement(e, "joint", name=body.joint_name, axis=_vec(body.axis),
                           type="hinge" if jt == _core.JointType.Revolute else "slide")
-        _inertial(e, body.inertia)
+        _inertial(e, body.inertia, body.name, options.balance_inertia)
         if body.parent >= 0:
             # A visual stick from the parent's origin to this joint (no collisions, no mass): any model gets a
             # picture, also one built in code; MuJoCo reads none of the COLLADA meshes of B1 and ANYmal.

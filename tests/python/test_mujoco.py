@@ -210,3 +210,27 @@ def test_urdf_meshes_are_resolved_drawn_and_massless(tmp_path):
     assert scene.mj_model.nmesh == len(meshes)
     err = lm.check_dynamics(scene, samples=2, seed=1)
     assert err["mass_matrix"] <= 1e-9 and err["bias_forces"] <= 1e-9
+
+
+def test_a_body_no_rigid_body_can_be_is_named_or_balanced_on_request():
+    # Principal moments (0.01, 0.01, 0.05): A + B < C. legstiff notes it; MuJoCo's compiler would reject the scene
+    # with its own error, which names no link of the URDF.
+    urdf = """<robot name="bad_inertia">
+      <link name="base"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/>
+      </inertial></link>
+      <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 1 0"/>
+        <origin xyz="0 0 0.3"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint>
+      <link name="arm"><inertial><origin xyz="0.1 0 0"/><mass value="0.5"/>
+        <inertia ixx="0.01" iyy="0.01" izz="0.05" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <joint name="toe_joint" type="fixed"><parent link="arm"/><child link="toe"/><origin xyz="0.2 0 0"/></joint>
+      <link name="toe"/>
+    </robot>"""
+    model = _core.Model.from_urdf_string(urdf, "fixed")
+    assert any("arm" in n and "triangle" in n for n in model.notes), model.notes
+    stance = _core.Stance.at_configuration(model, np.zeros(model.nq), ["toe"])
+    with pytest.raises(ValueError, match=r"body 'arm'.*triangle inequality.*balance_inertia=True"):
+        lm.Scene(model, stance, None)
+    scene = lm.Scene(model, stance, None, lm.SceneOptions(balance_inertia=True))
+    # MuJoCo replaced the three moments by their mean: the arm differs from the Model's, as the option says.
+    k = scene.mj_model.body("arm").id
+    assert np.allclose(scene.mj_model.body_inertia[k], 0.07 / 3, rtol=1e-12)
