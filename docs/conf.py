@@ -1,12 +1,14 @@
 """Sphinx configuration: Markdown pages (MyST), the Python API from the installed package's docstrings, and the C++
-API generated from the headers (gen_cpp_api.py, run on every build)."""
+API generated from the headers (gen_cpp_api.py), and the scenario reference from its checks
+(gen_scenario_reference.py), both run on every build."""
 import os
 import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-subprocess.run([sys.executable, os.path.join(HERE, "gen_cpp_api.py")], check=True)
 os.environ.setdefault("MUJOCO_GL", "egl")
+subprocess.run([sys.executable, os.path.join(HERE, "gen_cpp_api.py")], check=True)
+subprocess.run([sys.executable, os.path.join(HERE, "gen_scenario_reference.py")], check=True)
 
 project = "legstiff"
 author = "the legstiff developers"

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from importlib.metadata import PackageNotFoundError, distribution
 from typing import Any, Dict, List, Optional, Tuple
 
@@ -112,6 +112,18 @@ _SCHEMA: Dict[str, Dict[str, tuple]] = {
     },
 }
 _REQUIRED = {"robot": ["feet", "end_effector", "q0"], "plane": ["normal", "stiffness"], "task": ["slide"]}
+# The optional keys copied as given onto a Scenario attribute, whose default is then the key's: (section, key, attr).
+_COPIED = [("limits", "min_normal_force", "min_normal_force"), ("limits", "friction_ratio", "friction_ratio"),
+           ("limits", "friction_facets", "friction_facets"), ("limits", "stability_margin", "stability_margin"),
+           ("control", "kp", "kp"), ("control", "kd", "kd"), ("control", "rate", "rate"),
+           ("control", "trajectory", "trajectory"), ("control", "duration", "trajectory_duration"),
+           ("control", "ee_position_gain", "ee_position_gain"), ("control", "ee_force_gain", "ee_force_gain"),
+           ("control", "estimate_environment", "estimate_environment"),
+           ("simulation", "duration", "sim_duration"), ("simulation", "step", "sim_step"),
+           ("simulation", "friction", "friction_mu"), ("planner", "backend", "backend"),
+           ("planner", "posture_weight", "posture_weight"), ("planner", "max_iterations", "max_iterations"),
+           ("planner", "multistart", "multistart"), ("planner", "joint_travel", "joint_travel"),
+           ("claims", "baseline_leaves_friction_band", "expect_baseline_slip")]
 
 
 @dataclass
@@ -319,23 +331,12 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
         if not model.has_frame(oframe):
             raise ScenarioError(f"{source}: task.orientation_frame '{oframe}' is not in the model")
         orientation = rpy_matrix(*task["orientation_rpy"])
-    lim, ctl, sim, pl = doc.get("limits", {}), doc.get("control", {}), doc.get("simulation", {}), doc.get("planner", {})
     sc = Scenario(name=name, model=model, q0=q0, feet=list(robot["feet"]), end_effector=robot["end_effector"],
                   ground_normals=normals, plane_normal=pn, stiffness=k, slide=slide, depth=depth,
                   orientation=orientation, orientation_frame=oframe, torque_limit=tl, urdf_files=urdf_files)
-    for attr, src, key in [("min_normal_force", lim, "min_normal_force"), ("friction_ratio", lim, "friction_ratio"),
-                           ("friction_facets", lim, "friction_facets"), ("stability_margin", lim, "stability_margin"),
-                           ("kp", ctl, "kp"), ("kd", ctl, "kd"), ("rate", ctl, "rate"),
-                           ("trajectory", ctl, "trajectory"), ("trajectory_duration", ctl, "duration"),
-                           ("sim_duration", sim, "duration"), ("sim_step", sim, "step"), ("friction_mu", sim, "friction"),
-                           ("backend", pl, "backend"), ("posture_weight", pl, "posture_weight"),
-                           ("max_iterations", pl, "max_iterations"), ("multistart", pl, "multistart"),
-                           ("joint_travel", pl, "joint_travel"), ("ee_position_gain", ctl, "ee_position_gain"),
-                           ("ee_force_gain", ctl, "ee_force_gain"),
-                           ("estimate_environment", ctl, "estimate_environment"),
-                           ("expect_baseline_slip", doc.get("claims", {}), "baseline_leaves_friction_band")]:
-        if key in src:
-            setattr(sc, attr, src[key])
+    for section, key, attr in _COPIED:
+        if key in doc.get(section, {}):
+            setattr(sc, attr, doc[section][key])
     sc.mujoco = dict(doc.get("mujoco", {}))
     if sc.sim_step > 1.0 / sc.rate:
         raise ScenarioError(f"{source}: simulation.step {sc.sim_step} s is larger than the control period "
@@ -393,3 +394,27 @@ def load(path: str) -> Scenario:
 def paper() -> Scenario:
     """The paper's planar example exactly as docs/paper_example.md specifies it (the scenario `reproduce` runs)."""
     return load(os.path.join(os.path.dirname(__file__), "scenarios", "paper.toml"))
+
+
+def reference_markdown(other_defaults: Optional[Dict[str, Dict[str, Any]]] = None) -> str:
+    """Every section and key a scenario file may have, as Markdown tables: what each must be, whether it is
+    required, and its default. Written from the checks themselves (docs/gen_scenario_reference.py), so that the
+    reference cannot drift from them. other_defaults gives defaults kept elsewhere ([mujoco]: legstiff.mujoco_run)."""
+    defaults: Dict[str, Dict[str, Any]] = {s: dict(d) for s, d in (other_defaults or {}).items()}
+    attrs = {f.name: f for f in fields(Scenario)}
+    for section, key, attr in _COPIED:
+        defaults.setdefault(section, {})[key] = attrs[attr].default
+    out = []
+    for section, keys in _SCHEMA.items():
+        out += [f"## `[{section}]`", "", "| key | must be | default |", "|---|---|---|"]
+        for key, (expected, _) in keys.items():
+            if key in _REQUIRED.get(section, []):
+                default = "required"
+            elif key in defaults.get(section, {}):
+                default = f"`{defaults[section][key]!r}`"
+            else:
+                default = "optional"
+            out.append(f"| `{key}` | {expected} | {default} |")
+        out.append("")
+    return "\n".join(out)
+

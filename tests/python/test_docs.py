@@ -36,7 +36,8 @@ def test_docs_build_with_warnings_as_errors(tmp_path):
     r = subprocess.run([sys.executable, "-m", "sphinx", "-W", "-q", "-b", "html", os.path.join(ROOT, "docs"),
                         str(tmp_path)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-3000:]
-    for page in ["index", "architecture", "tutorial", "paper_example", "equations", "python_api", "cpp_api"]:
+    for page in ["index", "architecture", "tutorial", "scenario_reference", "paper_example", "equations",
+                 "python_api", "cpp_api"]:
         assert (tmp_path / f"{page}.html").exists(), page
     api = (tmp_path / "python_api.html").read_text()
     assert "Controller" in api and "PlaneEstimator" in api and "dask_map" in api
