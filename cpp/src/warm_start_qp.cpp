@@ -82,8 +82,10 @@ bool WarmStartQPSolver::try_guess(const DenseQP& qp, VectorX& x) noexcept {
   auto mu = mu_.head(m);
   if (m > 0) {
     householder_qr_in_place(W, coeffs_.head(m));
-    // Nearly dependent rows: the multipliers would be noise, so the cold solver decides.
-    if (!householder_full_rank(W, m, 1e-10)) return false;
+    // Nearly dependent rows (relative to the largest pivot, whatever the rows' scale): the multipliers would be
+    // noise, so the cold solver decides.
+    const auto pivots = W.topRows(m).diagonal().cwiseAbs();
+    if (!(pivots.minCoeff() > 1e-10 * pivots.maxCoeff())) return false;
     const auto R = W.topRows(m).triangularView<Eigen::Upper>();
     y_ = gt_;
     apply_householder_qt(W, coeffs_.head(m), y_);
@@ -103,7 +105,7 @@ bool WarmStartQPSolver::try_guess(const DenseQP& qp, VectorX& x) noexcept {
   if (!x.allFinite()) return false;
   // Verify every KKT condition, each row to 1e-9 of the terms it sums (so that a large entry of x elsewhere, such
   // as a relaxed QP's slack, loosens no row it does not enter): dual signs, rows, then stationarity, which the
-  // construction gives only as exactly as S is conditioned.
+  // construction gives only as exactly as R is conditioned.
   const double mu_tol = 1e-9 * (1.0 + (na > 0 ? mu.tail(na).lpNorm<Eigen::Infinity>() : 0.0));
   for (int k = 0; k < na; ++k)
     if (!(mu[ne + k] >= -mu_tol)) return false;
