@@ -17,7 +17,8 @@ void WarmStartQPSolver::reserve(int n, int n_eq, int n_in) {
   active_.reserve(n_in);
   multiplier_.setZero(n_in);
   H_.setZero(n, n);
-  H_factor_ = Eigen::LLT<MatrixX>(n);
+  // Sized by a factorisation, not by LLT(n), which leaves its info uninitialised (UBSan: an invalid enum).
+  H_factor_.compute(MatrixX::Identity(n, n));
   H_valid_ = false;
   inv_sqrt_h_.setZero(n);
   W_.setZero(n, capacity);
