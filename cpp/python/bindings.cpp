@@ -79,6 +79,9 @@ void bind_all(py::module_& m) {
       .def_readwrite("mass", &Inertia::mass, "kg")
       .def_readwrite("com", &Inertia::com, "centre of mass, (3,), m")
       .def_readwrite("rotational", &Inertia::rotational, "inertia about the centre of mass, (3, 3), kg m^2");
+  m.def("breaks_triangle_inequality", &breaks_triangle_inequality, py::arg("rotational"),
+        "Whether the principal moments of a (3, 3) inertia about the centre of mass (kg m^2) break A + B >= C "
+        "beyond round-off: no rigid body has them, and MuJoCo rejects such a body (the rule of Model.notes).");
   py::class_<JointLimits>(m, "JointLimits")
       .def(py::init<>())
       .def_readwrite("lower", &JointLimits::lower, "position lower bound (rad or m)")

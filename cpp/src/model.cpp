@@ -243,6 +243,11 @@ void check_same_model(const Model& model, const ModelTag& tag, const std::string
               "'");
 }
 
+bool breaks_triangle_inequality(const Matrix3& rotational) {
+  const Vector3 moments = Eigen::SelfAdjointEigenSolver<Matrix3>(rotational).eigenvalues();
+  return moments[0] + moments[1] < moments[2] - 1e-9 * moments[2] - 1e-12;  // 1e-12 kg m^2: round-off
+}
+
 Model ModelBuilder::build() const {
   Model m = model_;
   const int nb = m.nbodies();
@@ -267,8 +272,8 @@ Model ModelBuilder::build() const {
   // On each body as merged, which is what the dynamics and MuJoCo see: no rigid body has a principal moment above
   // the sum of the other two. The dynamics stay defined, so it is a note; MuJoCo rejects such a body.
   for (const Body& b : m.bodies_) {
+    if (!breaks_triangle_inequality(b.inertia.rotational)) continue;
     const Vector3 moments = Eigen::SelfAdjointEigenSolver<Matrix3>(b.inertia.rotational).eigenvalues();
-    if (moments[0] + moments[1] >= moments[2] - 1e-9 * moments[2] - 1e-12) continue;  // 1e-12 kg m^2: round-off
     char buf[160];
     std::snprintf(buf, sizeof buf, "principal moments %.4g, %.4g, %.4g kg m^2 break the triangle inequality",
                   moments[0], moments[1], moments[2]);

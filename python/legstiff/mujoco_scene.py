@@ -79,23 +79,18 @@ def _zaxis_quat(n) -> np.ndarray:
     return _quat_wxyz(np.column_stack([x, np.cross(n, x), n]))
 
 
-def _breaks_triangle(I: np.ndarray) -> bool:
-    """Whether the principal moments break A + B >= C, which MuJoCo's compiler rejects (legstiff notes it)."""
-    a, b, c = np.linalg.eigvalsh(0.5 * (I + I.T))
-    return bool(a + b < c - 1e-12 * (a + b + c))
-
-
 def _inertial(parent: ET.Element, inertia, body_name: str, balance: bool) -> None:
     m = max(float(inertia.mass), 1e-12)
     I = np.asarray(inertia.rotational, float)
-    if not balance and _breaks_triangle(I):
-        moments = ", ".join(f"{v:.3g}" for v in np.linalg.eigvalsh(0.5 * (I + I.T)))
-        raise ValueError(f"body '{body_name}': principal moments ({moments}) kg m^2 break the triangle inequality "
+    moments = np.linalg.eigvalsh(0.5 * (I + I.T))
+    if not balance and _core.breaks_triangle_inequality(I):  # the Model's rule, which notes the same bodies
+        listed = ", ".join(f"{v:.3g}" for v in moments)
+        raise ValueError(f"body '{body_name}': principal moments ({listed}) kg m^2 break the triangle inequality "
                          "A + B >= C, which no rigid body has and MuJoCo rejects; SceneOptions(balance_inertia=True) "
                          "lets MuJoCo balance them (their mean), and that body then differs from the Model's")
     # MuJoCo requires positive masses and inertias on moving bodies; a massless link gets negligible ones
     # (a planar model's links have none about x and y): pad by a negligible 1e-12 kg m^2.
-    if not np.all(np.linalg.eigvalsh(0.5 * (I + I.T)) > 1e-12):
+    if not np.all(moments > 1e-12):
         I = I + 1e-12 * np.eye(3)
     ET.SubElement(parent, "inertial", pos=_vec(inertia.com), mass=f"{m:.17g}",
                   fullinertia=_vec([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]))

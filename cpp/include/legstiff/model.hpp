@@ -28,6 +28,10 @@ inline bool moves_inertia(JointType type, double subtree_mass, double subtree_ro
   return subtree_mass > 0.0 || (type == JointType::Revolute && subtree_rotational > 0.0);
 }
 
+// Whether the principal moments of a rotational inertia (about the centre of mass, kg m^2) break the triangle
+// inequality A + B >= C beyond round-off: no rigid body has them, and MuJoCo rejects such a body.
+bool breaks_triangle_inequality(const Matrix3& rotational);
+
 // Position limits apply to 1-dof joints; velocity and effort limits to every dof of the joint.
 struct JointLimits {
   double lower = -std::numeric_limits<double>::infinity();     // position lower bound (rad or m)
