@@ -417,4 +417,3 @@ def reference_markdown(other_defaults: Optional[Dict[str, Dict[str, Any]]] = Non
             out.append(f"| `{key}` | {expected} | {default} |")
         out.append("")
     return "\n".join(out)
-

@@ -29,9 +29,7 @@ class WarmStartQPSolver final : public DenseQPSolver {
   double active_multiplier(int k) const noexcept override { return multiplier_[k]; }
   const char* name() const noexcept override { return "warm-started"; }
 
-  bool warm_started() const noexcept { return warm_; }  // the last solve's answer came from the guessed set
-  // Forgets the guess: the next solve is cold.
-  void forget() noexcept { have_guess_ = false; }
+  bool warm_started() const noexcept override { return warm_; }  // the last answer came from the guessed set
 
  private:
   bool try_guess(const DenseQP& qp, VectorX& x) noexcept;
