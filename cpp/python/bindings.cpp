@@ -49,6 +49,7 @@ void bind_all(py::module_& m) {
       .value("Fixed", JointType::Fixed)
       .value("Revolute", JointType::Revolute)
       .value("Prismatic", JointType::Prismatic)
+      .value("Continuous", JointType::Continuous)
       .value("Planar", JointType::Planar)
       .value("FreeFlyer", JointType::FreeFlyer);
   py::enum_<Status>(m, "Status")
@@ -230,7 +231,21 @@ void bind_all(py::module_& m) {
             difference(self, q0, q1, out);
             return out;
           },
-          py::arg("q0"), py::arg("q1"), "q1 (-) q0, (nv,)");
+          py::arg("q0"), py::arg("q1"), "q1 (-) q0, (nv,)")
+      .def(
+          "check_configuration",
+          [](const Model& self, CRef q, const std::string& name) { check_configuration(self, q, name.c_str()); },
+          py::arg("q"), py::arg("name") = "q",
+          "Raises ValueError naming `name` when q (nq,) has the wrong size, a non-finite entry, or a base quaternion "
+          "or continuous joint's (cos, sin) off unit norm by more than 1e-6")
+      .def(
+          "normalize",
+          [](const Model& self, CRef q) {
+            VectorX out = q;
+            normalize(self, out);
+            return out;
+          },
+          py::arg("q"), "q with the base quaternion and each continuous joint's (cos, sin) scaled to unit norm, (nq,)");
 
   py::class_<ModelBuilder>(m, "ModelBuilder", "Assembles a Model body by body, parents first.")
       .def(py::init<const std::string&, FloatingBase, const std::string&, const Inertia&>(), py::arg("name"),

@@ -1,6 +1,7 @@
 #include "legstiff/configuration.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "legstiff/error.hpp"
 
@@ -33,6 +34,38 @@ void store_free_flyer(const SE3& M, const double* hemisphere, double* q) {
 
 namespace detail {
 
+void integrate_joints(const Model& model, const double* q, const double* dq, double* q_out) {
+  const int off_v = model.root_nv();
+  for (int i = 1; i < model.nbodies(); ++i) {
+    const Body& b = model.bodies()[i];
+    const double step = dq[b.idx_v - off_v];
+    if (b.joint_type == JointType::Continuous) {
+      // Rotates (cos, sin) by the step, then renormalises, so round-off does not drift off the circle.
+      const double c = q[b.idx_q], s = q[b.idx_q + 1], cd = std::cos(step), sd = std::sin(step);
+      const double c1 = c * cd - s * sd, s1 = s * cd + c * sd, n = std::hypot(c1, s1);
+      q_out[b.idx_q] = c1 / n;
+      q_out[b.idx_q + 1] = s1 / n;
+    } else {
+      q_out[b.idx_q] = q[b.idx_q] + step;
+    }
+  }
+}
+
+void difference_joints(const Model& model, const double* q0, const double* q1, double* dq) {
+  const int off_v = model.root_nv();
+  for (int i = 1; i < model.nbodies(); ++i) {
+    const Body& b = model.bodies()[i];
+    double& out = dq[b.idx_v - off_v];
+    if (b.joint_type == JointType::Continuous) {
+      // The signed angle from q0 to q1, in (-pi, pi]: the shortest way round.
+      const double c0 = q0[b.idx_q], s0 = q0[b.idx_q + 1], c1 = q1[b.idx_q], s1 = q1[b.idx_q + 1];
+      out = std::atan2(c0 * s1 - s0 * c1, c0 * c1 + s0 * s1);
+    } else {
+      out = q1[b.idx_q] - q0[b.idx_q];
+    }
+  }
+}
+
 void integrate_unchecked(const Model& model, const double* q, const double* v, double* q_out) {
   const int off_q = model.root_nq(), off_v = model.root_nv();
   if (model.floating_base() == FloatingBase::Spatial) {
@@ -43,7 +76,7 @@ void integrate_unchecked(const Model& model, const double* q, const double* v, d
   } else {
     for (int k = 0; k < off_q; ++k) q_out[k] = q[k] + v[k];
   }
-  for (int k = 0; k < model.nv() - off_v; ++k) q_out[off_q + k] = q[off_q + k] + v[off_v + k];
+  integrate_joints(model, q, v + off_v, q_out);
 }
 
 }  // namespace detail
@@ -67,16 +100,24 @@ void difference(const Model& model, ConstVectorRef q0, ConstVectorRef q1, Vector
   } else {
     v_out.head(off_v) = q1.head(off_q) - q0.head(off_q);
   }
-  v_out.tail(model.nv() - off_v) = q1.tail(model.nq() - off_q) - q0.tail(model.nq() - off_q);
+  detail::difference_joints(model, q0.data(), q1.data(), v_out.data() + off_v);
 }
 
 void normalize(const Model& model, VectorRef q) {
   if (q.size() != model.nq()) throw Error("q has size " + std::to_string(q.size()) + ", expected " +
                                           std::to_string(model.nq()));
-  if (model.floating_base() != FloatingBase::Spatial) return;
-  const double n = q.segment<4>(3).norm();
-  if (!(n > 0.0) || !std::isfinite(n)) throw Error("q[3:7] is a zero or non-finite quaternion");
-  q.segment<4>(3) /= n;
+  for (const Body& b : model.bodies()) {
+    const int k = b.idx_q, size = b.joint_type == JointType::FreeFlyer ? 4 : 2;
+    if (b.joint_type != JointType::FreeFlyer && b.joint_type != JointType::Continuous) continue;
+    auto unit = q.segment(b.joint_type == JointType::FreeFlyer ? k + 3 : k, size);
+    const double n = unit.norm();
+    if (!(n > 0.0) || !std::isfinite(n))
+      throw Error(b.joint_type == JointType::FreeFlyer
+                      ? std::string("q[3:7] is a zero or non-finite quaternion")
+                      : "q[" + std::to_string(k) + ":" + std::to_string(k + 2) + "], the (cos, sin) of continuous "
+                        "joint '" + b.joint_name + "', is zero or non-finite");
+    unit /= n;
+  }
 }
 
 }  // namespace legstiff

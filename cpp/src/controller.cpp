@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "legstiff/configuration.hpp"
 #include "legstiff/dynamics.hpp"
 #include "legstiff/error.hpp"
 #include "legstiff/friction_cone.hpp"
@@ -90,6 +91,7 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
     estimator_.emplace(plane_->point(), plane_->normal(), plane_->stiffness());
   }
   q_des_corrected_.setZero(model_.nq());
+  e_q_.setZero(model_.na());
   v_des_corrected_.setZero(model_.nv());
   if (!(settings.bound_margin >= 0.0 && settings.bound_margin < 1.0))
     throw Error("bound_margin must be in [0, 1), got " + std::to_string(settings.bound_margin));
@@ -207,8 +209,9 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
     v_des = &v_des_corrected_;
   }
   // Eq. (23) on the actuated coordinates.
-  u.tail(na) = in.a_des.tail(na) + kd_.cwiseProduct(v_des->tail(na) - in.v.tail(na)) +
-               kp_.cwiseProduct(q_des->tail(na) - in.q.tail(na));
+  detail::difference_joints(model_, in.q.data(), q_des->data(), e_q_.data());  // q_des - q, a continuous joint's the
+                                                                             // shortest angle
+  u.tail(na) = in.a_des.tail(na) + kd_.cwiseProduct(v_des->tail(na) - in.v.tail(na)) + kp_.cwiseProduct(e_q_);
   if (np == 0) return;
   if (!passive_ok) {
     u.head(np).setConstant(std::numeric_limits<double>::quiet_NaN());

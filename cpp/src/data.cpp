@@ -25,7 +25,8 @@ Data::Data(const Model& model)
   // Motion subspaces that do not depend on q are set once here.
   for (const Body& b : model.bodies()) {
     switch (b.joint_type) {
-      case JointType::Revolute: S.col(b.idx_v).tail<3>() = b.axis; break;
+      case JointType::Revolute:
+      case JointType::Continuous: S.col(b.idx_v).tail<3>() = b.axis; break;
       case JointType::Prismatic: S.col(b.idx_v).head<3>() = b.axis; break;
       case JointType::Planar: S.block<3, 2>(0, b.idx_v).setIdentity(); S(5, b.idx_v + 2) = 1.0; break;
       case JointType::FreeFlyer: S.middleCols<6>(b.idx_v).setIdentity(); break;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "legstiff/configuration.hpp"
 #include "legstiff/error.hpp"
 #include "legstiff/kinematics.hpp"
 
@@ -76,7 +77,7 @@ void EndEffectorCorrection::apply(const Model& model, const ContactData& cd, con
   // The offset's rate enters v_des too, so that the PD law follows a moving target without lag.
   dv_.noalias() = J_eff_.transpose() * JJt_ldlt.solve(rate_);
   if (dq_.allFinite() && dv_.allFinite()) {
-    q_des_corrected.tail(na) += dq_;
+    detail::integrate_joints(model, q_des_corrected.data(), dq_.data(), q_des_corrected.data());
     v_des_corrected.tail(na) += dv_;
   }
 }

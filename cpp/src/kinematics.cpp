@@ -8,8 +8,8 @@ namespace legstiff {
 
 namespace {
 
-Matrix3 axis_rotation(const Vector3& axis, double angle) {
-  const double s = std::sin(angle), c = std::cos(angle);
+// Rotation about a unit axis by the angle of cosine c and sine s (Rodrigues).
+Matrix3 axis_rotation(const Vector3& axis, double c, double s) {
   const Matrix3 K = skew(axis);
   return Matrix3::Identity() + s * K + (1.0 - c) * (K * K);
 }
@@ -29,14 +29,35 @@ void check_frame(const Model& model, int frame) {
 
 }  // namespace
 
+namespace {
+
+// The first body whose unit-norm coordinates (a quaternion, a continuous joint's cos and sin) are off unit norm
+// beyond the tolerance, or -1; `norm` is then theirs.
+int first_off_unit_norm(const Model& model, const double* q, double& norm) {
+  for (int i = 0; i < model.nbodies(); ++i) {
+    const Body& b = model.bodies()[i];
+    if (b.joint_type == JointType::FreeFlyer) norm = Eigen::Map<const Eigen::Vector4d>(q + b.idx_q + 3).norm();
+    else if (b.joint_type == JointType::Continuous) norm = std::hypot(q[b.idx_q], q[b.idx_q + 1]);
+    else continue;
+    if (!(std::abs(norm - 1.0) <= kQuaternionTolerance)) return i;
+  }
+  return -1;
+}
+
+}  // namespace
+
 void check_configuration(const Model& model, ConstVectorRef q, const char* name) {
   check_vector(q, model.nq(), name);
-  if (model.floating_base() == FloatingBase::Spatial) {
-    const double n = q.segment<4>(3).norm();
-    if (std::abs(n - 1.0) > kQuaternionTolerance)
-      throw Error(std::string(name) + "[3:7] is a quaternion of norm " + std::to_string(n) +
-                  "; legstiff rejects quaternions that are not unit to within 1e-6 (normalise it first)");
-  }
+  double n = 0.0;
+  const int i = first_off_unit_norm(model, q.data(), n);
+  if (i < 0) return;
+  const Body& b = model.bodies()[i];
+  if (b.joint_type == JointType::FreeFlyer)
+    throw Error(std::string(name) + "[3:7] is a quaternion of norm " + std::to_string(n) +
+                "; legstiff rejects quaternions that are not unit to within 1e-6 (normalise it first)");
+  throw Error(std::string(name) + "[" + std::to_string(b.idx_q) + ":" + std::to_string(b.idx_q + 2) +
+              "], the (cos, sin) of continuous joint '" + b.joint_name + "', has norm " + std::to_string(n) +
+              "; legstiff rejects pairs that are not unit to within 1e-6 (normalise it first)");
 }
 
 void check_velocity(const Model& model, ConstVectorRef v, const char* name) { check_vector(v, model.nv(), name); }
@@ -44,10 +65,8 @@ void check_velocity(const Model& model, ConstVectorRef v, const char* name) { ch
 bool is_valid_state(const Model& model, ConstVectorRef q, ConstVectorRef v) noexcept {
   if (q.size() != model.nq() || v.size() != model.nv()) return false;
   if (!q.allFinite() || !v.allFinite()) return false;
-  if (model.floating_base() == FloatingBase::Spatial &&
-      std::abs(q.segment<4>(3).norm() - 1.0) > kQuaternionTolerance)
-    return false;
-  return true;
+  double n = 0.0;
+  return first_off_unit_norm(model, q.data(), n) < 0;
 }
 
 namespace detail {
@@ -65,10 +84,18 @@ void kinematics_pass(const Model& model, Data& data, const double* q, const doub
         M = b.placement;
         break;
       case JointType::Revolute:
-        M.R.noalias() = b.placement.R * axis_rotation(b.axis, qi[0]);
+        M.R.noalias() = b.placement.R * axis_rotation(b.axis, std::cos(qi[0]), std::sin(qi[0]));
         M.p = b.placement.p;
         if (v) vJ.tail<3>() = b.axis * v[b.idx_v];
         break;
+      case JointType::Continuous: {
+        // Normalised as the base quaternion is, so a raw (cos, sin) off the circle still gives a rotation.
+        const double n = std::hypot(qi[0], qi[1]);
+        M.R.noalias() = b.placement.R * axis_rotation(b.axis, qi[0] / n, qi[1] / n);
+        M.p = b.placement.p;
+        if (v) vJ.tail<3>() = b.axis * v[b.idx_v];
+        break;
+      }
       case JointType::Prismatic:
         M.R = b.placement.R;
         M.p = b.placement.p + b.placement.R * (b.axis * qi[0]);

@@ -16,6 +16,7 @@ const char* to_string(JointType t) {
     case JointType::Fixed: return "fixed";
     case JointType::Revolute: return "revolute";
     case JointType::Prismatic: return "prismatic";
+    case JointType::Continuous: return "continuous";
     case JointType::Planar: return "planar";
     case JointType::FreeFlyer: return "free-flyer";
   }
@@ -59,7 +60,8 @@ VectorX Model::neutral() const {
   // Joints whose range excludes zero start at the middle of their range.
   for (std::size_t i = 1; i < bodies_.size(); ++i) {
     const int k = bodies_[i].idx_q;
-    if (lower_[k] > 0.0 || upper_[k] < 0.0) q[k] = 0.5 * (lower_[k] + upper_[k]);
+    if (bodies_[i].joint_type == JointType::Continuous) q[k] = 1.0;
+    else if (lower_[k] > 0.0 || upper_[k] < 0.0) q[k] = 0.5 * (lower_[k] + upper_[k]);
   }
   return q;
 }
@@ -123,9 +125,12 @@ static void check_unique_frame(const Model& m, const std::string& name) {
 int ModelBuilder::add_joint(const std::string& joint_name, JointType type, const std::string& parent,
                             const SE3& placement, const Vector3& axis, const std::string& body_name,
                             const Inertia& inertia, const JointLimits& limits) {
-  if (type != JointType::Revolute && type != JointType::Prismatic)
-    throw Error("joint '" + joint_name + "': only revolute and prismatic joints can be added below the root, got " +
-                to_string(type));
+  if (type != JointType::Revolute && type != JointType::Prismatic && type != JointType::Continuous)
+    throw Error("joint '" + joint_name + "': only revolute, continuous and prismatic joints can be added below the "
+                "root, got " + to_string(type));
+  if (type == JointType::Continuous && (std::isfinite(limits.lower) || std::isfinite(limits.upper)))
+    throw Error("joint '" + joint_name + "': a continuous joint has no position limits, got [" +
+                std::to_string(limits.lower) + ", " + std::to_string(limits.upper) + "]");
   const Frame& pf = find_parent(parent, ("joint '" + joint_name + "'").c_str());
   check_unique_frame(model_, body_name);
   for (const auto& b : model_.bodies_)
@@ -150,9 +155,9 @@ int ModelBuilder::add_joint(const std::string& joint_name, JointType type, const
   b.inertia = inertia;
   b.idx_q = model_.nq_;
   b.idx_v = model_.nv_;
-  b.nq = 1;
+  b.nq = type == JointType::Continuous ? 2 : 1;
   b.nv = 1;
-  model_.nq_ += 1;
+  model_.nq_ += b.nq;
   model_.nv_ += 1;
   model_.bodies_.push_back(b);
   const int id = static_cast<int>(model_.bodies_.size()) - 1;
@@ -162,8 +167,10 @@ int ModelBuilder::add_joint(const std::string& joint_name, JointType type, const
     v.conservativeResize(v.size() + 1);
     v[v.size() - 1] = x;
   };
-  grow(model_.lower_, limits.lower);
-  grow(model_.upper_, limits.upper);
+  for (int k = 0; k < b.nq; ++k) {
+    grow(model_.lower_, limits.lower);
+    grow(model_.upper_, limits.upper);
+  }
   grow(model_.velocity_limit_, limits.velocity);
   grow(model_.effort_limit_, limits.effort);
   return id;

@@ -19,6 +19,29 @@ namespace legstiff::planning_detail {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kFdStep = 1e-6;
 
+// Coordinates of q that hold a unit vector: the base quaternion, each continuous joint's (cos, sin).
+struct UnitBlock {
+  int begin, size;
+};
+
+inline std::vector<UnitBlock> unit_norm_blocks(const Model& model) {
+  std::vector<UnitBlock> out;
+  for (const Body& b : model.bodies()) {
+    if (b.joint_type == JointType::FreeFlyer) out.push_back({b.idx_q + 3, 4});
+    if (b.joint_type == JointType::Continuous) out.push_back({b.idx_q, 2});
+  }
+  return out;
+}
+
+// Scales each block to unit norm; a zero block is left as it is (the norm constraint keeps the solver off it).
+inline void normalize_unit_blocks(const std::vector<UnitBlock>& blocks, double* q) {
+  for (const UnitBlock& u : blocks) {
+    Eigen::Map<VectorX> x(q + u.begin, u.size);
+    const double n = x.norm();
+    if (n > 0.0) x /= n;
+  }
+}
+
 // The evaluator both backends share. x = [q (nq), tau (na), lambda (d*s)].
 class Problem {
  public:
@@ -50,6 +73,7 @@ class Problem {
     for (int i = 0; i < ns_; ++i) friction_cone_rows(stance.feet()[i], d_, zeta_[i], s.friction_facets, G_.middleRows(per_ * i, per_));
     if (s.static_stability) support_ = support_polygon(model, stance, s.stability_margin);
 
+    unit_blocks_ = unit_norm_blocks(model);
     const int dee = d_ == 2 ? 2 : 3;
     int row = 0;
     auto add = [&](const std::string& name, int size, double lo, double hi) {
@@ -65,6 +89,8 @@ class Problem {
     add("end_effector_position", dee, 0.0, 0.0);
     if (target.orientation) add("end_effector_orientation", 3, 0.0, 0.0);
     if (model.floating_base() == FloatingBase::Spatial) add("quaternion_norm", 1, 0.0, 0.0);
+    const int n_continuous = static_cast<int>(unit_blocks_.size()) - (model.floating_base() == FloatingBase::Spatial);
+    if (n_continuous > 0) add("continuous_joint_norm", n_continuous, 0.0, 0.0);
     n_equalities_ = row;
     add("normal_force", ns_, 0.0, kInf);
     add("friction", per_ * ns_, 0.0, kInf);
@@ -75,9 +101,10 @@ class Problem {
     xhi_.setConstant(nx_, kInf);
     xlo_.head(nq_) = s.q_min.size() ? s.q_min : model.lower_position_limit();
     xhi_.head(nq_) = s.q_max.size() ? s.q_max : model.upper_position_limit();
-    if (model.floating_base() == FloatingBase::Spatial) {
-      xlo_.segment<4>(3).setConstant(-1.01);
-      xhi_.segment<4>(3).setConstant(1.01);
+    // Unit-norm coordinates (a quaternion, a continuous joint's cos and sin) are bounded just beyond the sphere.
+    for (const UnitBlock& u : unit_blocks_) {
+      xlo_.segment(u.begin, u.size).setConstant(-1.01);
+      xhi_.segment(u.begin, u.size).setConstant(1.01);
     }
     const VectorX effort = model.effort_limit().tail(na_);
     xlo_.segment(nq_, na_) = s.tau_min.size() ? s.tau_min : VectorX(-effort);
@@ -136,7 +163,7 @@ class Problem {
       c.segment<3>(row) = log3(target_.orientation->transpose() * get_frame_placement(model_, data_, ori_).R);
       row += 3;
     }
-    if (model_.floating_base() == FloatingBase::Spatial) c[row++] = Eigen::Map<const VectorX>(x + 3, 4).squaredNorm() - 1.0;
+    for (const UnitBlock& u : unit_blocks_) c[row++] = Eigen::Map<const VectorX>(x + u.begin, u.size).squaredNorm() - 1.0;
     for (int i = 0; i < ns_; ++i) {
       c[row + i] = stance_.feet()[i].normal.head(d_).dot(lambda.segment(d_ * i, d_)) - n_min_[i];
     }
@@ -184,8 +211,8 @@ class Problem {
           right_jacobian_inverse(e) * get_frame_jacobian(model_, data_, ori_, ReferenceFrame::Local).bottomRows<3>() * T_;
       row += 3;
     }
-    if (model_.floating_base() == FloatingBase::Spatial) {
-      J.block(row, 3, 1, 4) = 2.0 * Eigen::Map<const VectorX>(x + 3, 4).transpose();
+    for (const UnitBlock& u : unit_blocks_) {
+      J.block(row, u.begin, 1, u.size) = 2.0 * Eigen::Map<const VectorX>(x + u.begin, u.size).transpose();
       ++row;
     }
     for (int i = 0; i < ns_; ++i) J.block(row + i, nq_ + na_ + d_ * i, 1, d_) = stance_.feet()[i].normal.head(d_).transpose();
@@ -212,10 +239,7 @@ class Problem {
   // A^T lambda - h_k(q, 0) at the q held in x (kinematics left in data_).
   void generalized_force(const double* x, const Eigen::Map<const VectorX>& lambda, VectorX& out) {
     qn_ = Eigen::Map<const VectorX>(x, nq_);
-    if (model_.floating_base() == FloatingBase::Spatial) {
-      const double n = qn_.segment<4>(3).norm();
-      if (n > 0.0) qn_.segment<4>(3) /= n;
-    }
+    normalize_unit_blocks(unit_blocks_, qn_.data());
     detail::kinematics_pass(model_, data_, qn_.data(), nullptr, nullptr);
     detail::joint_jacobians_pass(model_, data_);
     detail::rnea_pass(model_, data_, false, data_.g);
@@ -234,11 +258,20 @@ class Problem {
   }
 
  private:
-  // dv/dq at qn_: identity but for the free-flyer's quaternion (with its normalisation) and local linear velocity.
+  // dv/dq at qn_: identity but for the free-flyer's quaternion (with its normalisation) and local linear velocity,
+  // and a continuous joint's angle, d atan2(s, c) = (-s dc + c ds) / (c^2 + s^2) of its raw (cos, sin).
   void tangent_map() {
     T_.setZero();
-    const int off_q = model_.root_nq(), off_v = model_.root_nv();
-    T_.block(off_v, off_q, nv_ - off_v, nq_ - off_q).setIdentity();
+    for (int i = 1; i < model_.nbodies(); ++i) {
+      const Body& b = model_.bodies()[i];
+      if (b.joint_type == JointType::Continuous) {
+        const double c = qwork_[b.idx_q], s = qwork_[b.idx_q + 1], n2 = c * c + s * s;
+        T_(b.idx_v, b.idx_q) = -s / n2;
+        T_(b.idx_v, b.idx_q + 1) = c / n2;
+      } else {
+        T_(b.idx_v, b.idx_q) = 1.0;
+      }
+    }
     if (model_.floating_base() == FloatingBase::Planar) T_.topLeftCorner<3, 3>().setIdentity();
     if (model_.floating_base() != FloatingBase::Spatial) return;
     const Eigen::Vector4d raw(qwork_.segment<4>(3));
@@ -253,6 +286,7 @@ class Problem {
     T_.block<3, 4>(3, 3) = Gq * (Eigen::Matrix4d::Identity() - u * u.transpose()) / n;
   }
 
+  std::vector<UnitBlock> unit_blocks_;
   const Model& model_;
   const Stance& stance_;
   const CompliantPlane* plane_;

@@ -171,7 +171,9 @@ void add_subtree(Ctx& c, ModelBuilder& b, const std::string& link,
       if (std::isinf(lim.effort))
         b.add_note("joint '" + j->name + "': no effort limit in the URDF (0 or none), read as unbounded; bound it "
                    "with tau_min/tau_max of the controller and the planner, or a scenario's robot.torque_limits");
-      const JointType type = j->type == "prismatic" ? JointType::Prismatic : JointType::Revolute;
+      const JointType type = j->type == "prismatic"    ? JointType::Prismatic
+                             : j->type == "continuous" ? JointType::Continuous
+                                                       : JointType::Revolute;
       double mass = 0.0, rotational = 0.0;
       if (c.options.repair) subtree_inertia(c, j->child, by_parent, links, mass, rotational);
       if (c.options.repair && !moves_inertia(type, mass, rotational)) {

@@ -11,7 +11,8 @@ penetration, as in eq. (12).
 Coordinates. MuJoCo orders joints depth first; legstiff keeps its own order. The maps are built by joint name
 (`Scene.qpos_index`, `Scene.dof_index`). A spatial floating base differs in convention: legstiff (like Pinocchio)
 stores the base quaternion as (x, y, z, w) and the linear velocity in the base frame; MuJoCo's free joint stores
-(w, x, y, z) and the linear velocity in the world frame: v_mj = [R v_base; w; joints].
+(w, x, y, z) and the linear velocity in the world frame: v_mj = [R v_base; w; joints]. A continuous joint is
+(cos, sin) in legstiff and an unlimited hinge angle in MuJoCo.
 """
 from __future__ import annotations
 
@@ -39,7 +40,8 @@ class Scene:
         self.mj_data = mj.MjData(self.mj_model)
         mm = self.mj_model
         self.spatial = model.floating_base == _core.FloatingBase.Spatial
-        self.qpos_index = np.zeros(model.nq, int)  # legstiff q index -> MuJoCo qpos index (joints)
+        self.qpos_index = np.zeros(model.nq, int)  # legstiff q index -> MuJoCo qpos index (joints); a continuous
+                                                   # joint's cos and sin both map to its hinge angle
         self.dof_index = np.zeros(model.nv, int)   # legstiff v index -> MuJoCo dof index
         for body in model.bodies:
             if body.nv == 0:
@@ -49,8 +51,15 @@ class Scene:
             else:
                 name = body.joint_name
             j = mj.mj_name2id(mm, mj.mjtObj.mjOBJ_JOINT, name)
-            self.qpos_index[body.idx_q:body.idx_q + body.nq] = mm.jnt_qposadr[j] + np.arange(body.nq)
+            continuous = body.joint_type == _core.JointType.Continuous
+            self.qpos_index[body.idx_q:body.idx_q + body.nq] = mm.jnt_qposadr[j] + (0 if continuous else np.arange(body.nq))
             self.dof_index[body.idx_v:body.idx_v + body.nv] = mm.jnt_dofadr[j] + np.arange(body.nv)
+        root_nq = model.bodies[0].nq
+        joints = model.bodies[1:]
+        self._joint_q = np.array([b.idx_q for b in joints], int)  # each joint's first q index, its qpos below
+        self._joint_qpos = self.qpos_index[self._joint_q] if joints else np.zeros(0, int)
+        self._continuous = np.array([b.joint_type == _core.JointType.Continuous for b in joints], bool)
+        self._root_q = np.arange(root_nq)
         self.actuated_dofs = self.dof_index[model.nv - model.na:]
         self.foot_geoms = [mj.mj_name2id(mm, mj.mjtObj.mjOBJ_GEOM, f"foot_{i}") for i in range(stance.size)]
         self.ground_geoms = [mj.mj_name2id(mm, mj.mjtObj.mjOBJ_GEOM, f"ground_{i}") for i in range(stance.size)]
@@ -80,9 +89,12 @@ class Scene:
         if self.spatial:
             d.qpos[self.qpos_index[:3]] = q[:3]
             d.qpos[self.qpos_index[0] + 3:self.qpos_index[0] + 7] = [q[6], q[3], q[4], q[5]]
-            d.qpos[self.qpos_index[7:]] = q[7:]
         else:
-            d.qpos[self.qpos_index] = q
+            d.qpos[self.qpos_index[self._root_q]] = q[self._root_q]
+        angles = q[self._joint_q].copy()
+        c = self._joint_q[self._continuous]
+        angles[self._continuous] = np.arctan2(q[c + 1], q[c])
+        d.qpos[self._joint_qpos] = angles
         d.qvel[self.dof_index] = self.velocity_map(q) @ v
         if self.plate_joint >= 0:
             d.qpos[self.mj_model.jnt_qposadr[self.plate_joint]] = 0.0
@@ -98,9 +110,12 @@ class Scene:
             q[:3] = d.qpos[a:a + 3]
             w, x, y, z = d.qpos[a + 3:a + 7]
             q[3:7] = [x, y, z, w]
-            q[7:] = d.qpos[self.qpos_index[7:]]
         else:
-            q[:] = d.qpos[self.qpos_index]
+            q[self._root_q] = d.qpos[self.qpos_index[self._root_q]]
+        angles = d.qpos[self._joint_qpos]
+        q[self._joint_q] = np.where(self._continuous, np.cos(angles), angles)
+        c = self._joint_q[self._continuous]
+        q[c + 1] = np.sin(angles[self._continuous])
         v = np.linalg.solve(self.velocity_map(q), d.qvel[self.dof_index]) if self.spatial else d.qvel[self.dof_index]
         return q, np.array(v)
 
@@ -194,8 +209,9 @@ def check_dynamics(scene: Scene, samples: int = 5, seed: int = 0) -> Dict[str, f
     data = _core.Data(m)
     err_M = err_h = 0.0
     for _ in range(samples):
-        q = m.neutral()
-        q[m.nq - m.na:] = rng.uniform(-1.0, 1.0, m.na)
+        step = np.zeros(m.nv)  # the joints moved from neutral on their manifold (a continuous joint stays unit)
+        step[m.nv - m.na:] = rng.uniform(-1.0, 1.0, m.na)
+        q = np.array(m.integrate(m.neutral(), step))
         if scene.spatial:
             quat = rng.normal(size=4)
             q[3:7] = quat / np.linalg.norm(quat)

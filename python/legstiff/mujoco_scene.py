@@ -143,9 +143,9 @@ def scene_xml(model, stance, plane, options: SceneOptions = SceneOptions()) -> s
             elif model.floating_base == _core.FloatingBase.Planar:
                 for k, (kind, axis) in enumerate([("slide", "1 0 0"), ("slide", "0 1 0"), ("hinge", "0 0 1")]):
                     ET.SubElement(e, "joint", name=f"{ROOT_JOINT}_{k}", type=kind, axis=axis)
-        elif jt in (_core.JointType.Revolute, _core.JointType.Prismatic):
+        elif jt in (_core.JointType.Revolute, _core.JointType.Continuous, _core.JointType.Prismatic):
             ET.SubElement(e, "joint", name=body.joint_name, axis=_vec(body.axis),
-                          type="hinge" if jt == _core.JointType.Revolute else "slide")
+                          type="slide" if jt == _core.JointType.Prismatic else "hinge")
         _inertial(e, body.inertia, body.name, options.balance_inertia)
         if body.parent >= 0:
             # A visual stick from the parent's origin to this joint (no collisions, no mass): any model gets a

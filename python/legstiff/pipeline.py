@@ -68,11 +68,11 @@ def local_minima(sc: Scenario, stance, plane, target):
     starts = [("q0", sc.q0)]
     if sc.multistart:
         rng = np.random.default_rng(MULTISTART_SEED)
-        na, nq = sc.model.na, sc.model.nq
+        m = sc.model
         for k in range(MULTISTART_STARTS):
-            q = sc.q0.copy()
-            q[nq - na:] += rng.uniform(-MULTISTART_SPREAD, MULTISTART_SPREAD, na)
-            starts.append((f"perturbed {k + 1}", q))
+            step = np.zeros(m.nv)  # the actuated joints moved, on their manifold (a continuous joint stays unit)
+            step[m.nv - m.na:] = rng.uniform(-MULTISTART_SPREAD, MULTISTART_SPREAD, m.na)
+            starts.append((f"perturbed {k + 1}", np.array(m.integrate(sc.q0, step))))
     tried = []
     for backend in backends:
         settings.backend = _core.PlannerBackend.Ipopt if backend == "ipopt" else _core.PlannerBackend.NloptSlsqp

@@ -158,7 +158,7 @@ class Scenario:
     backend: str = "ipopt"
     posture_weight: Any = "auto"  # or a number; auto scales it by the torque cost of holding q0
     multistart: bool = True       # both backends from q0 and a perturbed start; the best with a feasible path
-    joint_travel: Any = 1.5       # q_f within this of q0 on every actuated joint (rad or m); "none": URDF limits
+    joint_travel: Any = 1.5       # q_f within this of q0 on each revolute, prismatic joint (rad or m); "none": URDF limits
     max_iterations: int = 500
     expect_baseline_slip: bool = False
     ee_position_gain: float = 5.0  # 1/s: integral end-effector re-targeting at rest (0: the paper's controller)
@@ -276,12 +276,14 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
                                 f"frames are {model.frame_names()}")
     q0 = np.asarray(robot["q0"], dtype=float)
     if q0.size != model.nq:
+        coords = [f"{b.joint_name} (cos, sin)" if b.joint_type == _core.JointType.Continuous else b.joint_name
+                  for b in model.bodies if b.nq]
         raise ScenarioError(f"{source}: robot.q0 has {q0.size} entries, expected nq = {model.nq} "
-                            f"({', '.join(model.joint_names())})")
-    if model.floating_base == _core.FloatingBase.Spatial:
-        nrm = np.linalg.norm(q0[3:7])
-        if abs(nrm - 1.0) > 1e-6:
-            raise ScenarioError(f"{source}: robot.q0[3:7] is a quaternion of norm {nrm:.6g}; it must be unit")
+                            f"({', '.join(coords)})")
+    try:  # the unit quaternion and (cos, sin) pairs: the C++ rule, not a second copy of it
+        model.check_configuration(q0, "robot.q0")
+    except ValueError as e:
+        raise ScenarioError(f"{source}: {e}") from None
     planar = model.floating_base == _core.FloatingBase.Planar
     dim = 2 if planar else 3
 

@@ -34,10 +34,11 @@ def planner_settings(sc: Scenario, stance=None, plane=None) -> _core.PlannerSett
     s.max_iterations = sc.max_iterations
     if sc.joint_travel != "none":
         # A natural final posture, reached without flipping a limb through a full turn (which wide URDF limits
-        # allow): every actuated joint within joint_travel of q0, inside the URDF limits.
+        # allow): every revolute and prismatic joint within joint_travel of q0, inside the URDF limits. A continuous
+        # joint's (cos, sin) cannot carry an angle bound as a box, and is left free.
         m = sc.model
         lo, hi = np.array(m.lower_position_limit), np.array(m.upper_position_limit)
-        act = slice(m.nq - m.na, m.nq)
+        act = [b.idx_q for b in m.bodies[1:] if b.joint_type != _core.JointType.Continuous]
         lo[act] = np.maximum(lo[act], sc.q0[act] - sc.joint_travel)
         hi[act] = np.minimum(hi[act], sc.q0[act] + sc.joint_travel)
         s.q_min, s.q_max = lo, hi

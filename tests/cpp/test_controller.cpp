@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <map>
 #include "alloc_counter.hpp"
 #include "legstiff/controller.hpp"
 #include "legstiff/error.hpp"
@@ -222,4 +223,44 @@ TEST(Controller, RejectsBadConfiguration) {
   s.tau_min = VectorX::Constant(6, 1.0);
   s.tau_max = VectorX::Constant(6, -1.0);
   EXPECT_THROW(make(s), Error);
+}
+
+// A robot whose arm joints are continuous is the same robot: along random states and targets, the controller gives
+// its revolute twin's status and torques (position errors wrapped the shortest way, which the targets stay within).
+TEST(Controller, ContinuousArmJointsGiveTheRevoluteTwinsTorques) {
+  std::map<Status, int> seen;
+  for (const Case& c : cases()) {
+    const std::vector<std::string> arm =
+        c.model.nq() == 9 ? std::vector<std::string>{"shoulder", "elbow"} : b1_arm_joints();
+    const Model rev = rebuilt_with(c.model, arm, JointType::Revolute);
+    const Model con = rebuilt_with(c.model, arm, JointType::Continuous);
+    ASSERT_EQ(con.nq(), rev.nq() + static_cast<int>(arm.size()));
+    const std::string ee = c.model.frames()[c.plane.frame()].name;
+    std::vector<std::string> feet;
+    for (const auto& f : c.stance.feet()) feet.push_back(c.model.frames()[f.frame].name);
+    const VectorX q0c = continuous_q(rev, con, c.q0);
+    ControllerSettings s;
+    s.min_normal_force = 1.0;
+    Controller cr(rev, Stance::at_configuration(rev, c.q0, feet),
+                  CompliantPlane(rev, ee, c.plane.point(), c.plane.normal(), c.plane.stiffness()), s);
+    Controller cc(con, Stance::at_configuration(con, q0c, feet),
+                  CompliantPlane(con, ee, c.plane.point(), c.plane.normal(), c.plane.stiffness()), s);
+    ControllerInput ir(rev), ic(con);
+    ControllerOutput outr(rev, cr.stance()), outc(con, cc.stance());
+    std::mt19937 rng(31);
+    for (int trial = 0; trial < 40; ++trial) {
+      VectorX q, v, q_des, v_des;
+      random_state(rev, rng, c.q0, q, v, 0.05);
+      random_state(rev, rng, c.q0, q_des, v_des, trial % 2 ? 0.3 : 0.05);
+      ir.q = q, ir.v = v * 0.1, ir.q_des = q_des;
+      ic.q = continuous_q(rev, con, q), ic.v = ir.v, ic.q_des = continuous_q(rev, con, q_des);
+      const Status sr = cr.update(ir, outr), sc = cc.update(ic, outc);
+      ASSERT_EQ(sr, sc) << c.model.name() << " trial " << trial;
+      ++seen[sr];
+      EXPECT_LT((outr.tau - outc.tau).cwiseAbs().maxCoeff(), 1e-6 * std::max(1.0, outr.tau.cwiseAbs().maxCoeff()))
+          << c.model.name() << " trial " << trial << " " << to_string(sr);
+    }
+  }
+  EXPECT_GT(seen[Status::Optimal], 0);  // both paths reached
+  EXPECT_GT(seen[Status::Relaxed] + seen[Status::Failed], 0);
 }

@@ -25,6 +25,9 @@ std::vector<Robot> robots() {
   {  // B1+Z1 is always part of the suite (the test build requires example-robot-data)
     Model m = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);
     out.push_back({m, m.neutral()});
+    // And with its arm on continuous joints, (cos, sin) each: nq = nv + 7.
+    Model c = rebuilt_with(m, b1_arm_joints(), JointType::Continuous);
+    out.push_back({c, c.neutral()});
   }
   return out;
 }
@@ -149,4 +152,27 @@ TEST(AllocationGuard, SeesEigenAllocations) {
   VectorX x = VectorX::Random(64);
   EXPECT_GE(guard.count(), 1u);
   EXPECT_TRUE(x.allFinite());
+}
+
+TEST(Dynamics, ContinuousJointsHaveTheDynamicsOfRevoluteOnesAtTheirAngle) {
+  const Model b1 = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);
+  const Model revolute = rebuilt_with(b1, b1_arm_joints(), JointType::Revolute);
+  const Model continuous = rebuilt_with(b1, b1_arm_joints(), JointType::Continuous);
+  ASSERT_EQ(continuous.nq(), b1.nq() + 6);
+  Data dr(revolute), dc(continuous);
+  std::mt19937 rng(21);
+  for (int trial = 0; trial < 10; ++trial) {
+    VectorX q, v;
+    random_state(revolute, rng, b1_stand_q(b1), q, v, 3.0);  // arm angles up to 3 rad, past the URDF's limits
+    const VectorX c = continuous_q(revolute, continuous, q);
+    compute_all_terms(revolute, dr, q, v);
+    compute_all_terms(continuous, dc, c, v);
+    EXPECT_LT((dr.M - dc.M).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT((dr.nle - dc.nle).cwiseAbs().maxCoeff(), 1e-11);
+    for (int f = 0; f < static_cast<int>(b1.frames().size()); ++f) {
+      EXPECT_LT((get_frame_placement(revolute, dr, f).p - get_frame_placement(continuous, dc, f).p).norm(), 1e-13);
+      EXPECT_LT((get_frame_jacobian(revolute, dr, f) - get_frame_jacobian(continuous, dc, f)).cwiseAbs().maxCoeff(),
+                1e-12);
+    }
+  }
 }

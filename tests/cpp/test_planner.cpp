@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "legstiff/error.hpp"
 #include "legstiff/kinematics.hpp"
 #include "legstiff/planner.hpp"
@@ -69,4 +71,30 @@ TEST(Planner, NloptEvaluationLimitIsNotSolved) {
   const PlannerResult r = plan_final_configuration(p.model, p.stance, p.plane, "D", p.target, p.q0, p.settings);
   EXPECT_NE(r.status, PlannerStatus::Solved) << r.message;
   EXPECT_NE(r.message.find("result 5"), std::string::npos) << r.message;  // nlopt::MAXEVAL_REACHED
+}
+
+// The paper's robot with continuous arm joints plans the revolute twin's posture: the (cos, sin) pairs are unit
+// and at the twin's angles, the cost and torques equal, with both backends.
+TEST(Planner, ContinuousArmJointsPlanTheRevoluteTwinsPosture) {
+  for (int b = 0; b < 2; ++b) {
+    PaperProblem p;
+    p.settings.backend = b == 0 ? PlannerBackend::Ipopt : PlannerBackend::NloptSlsqp;
+    const Model rev = legstiff_test::rebuilt_with(p.model, {"shoulder", "elbow"}, JointType::Revolute);
+    const Model con = legstiff_test::rebuilt_with(p.model, {"shoulder", "elbow"}, JointType::Continuous);
+    const VectorX q0c = legstiff_test::continuous_q(rev, con, p.q0);
+    auto plan = [&](const Model& m, const VectorX& q0) {
+      const Stance st = Stance::at_configuration(m, q0, {"E", "F"});
+      const CompliantPlane pl(m, "D", p.plane.point(), p.plane.normal(), p.plane.stiffness());
+      return plan_final_configuration(m, st, pl, "D", p.target, q0, p.settings);
+    };
+    const PlannerResult r = plan(rev, p.q0), c = plan(con, q0c);
+    ASSERT_EQ(r.status, PlannerStatus::Solved) << r.message;
+    ASSERT_EQ(c.status, PlannerStatus::Solved) << c.message;
+    for (const auto& kv : c.residuals) EXPECT_LE(kv.second, 1e-8) << kv.first;
+    EXPECT_TRUE(std::any_of(c.residuals.begin(), c.residuals.end(),
+                            [](const auto& kv) { return kv.first == "continuous_joint_norm"; }));
+    EXPECT_LT((c.q - legstiff_test::continuous_q(rev, con, r.q)).cwiseAbs().maxCoeff(), 1e-5);
+    EXPECT_NEAR(c.cost, r.cost, 1e-6 * r.cost);
+    EXPECT_LT((c.tau - r.tau).cwiseAbs().maxCoeff(), 1e-4);
+  }
 }

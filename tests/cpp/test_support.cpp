@@ -19,7 +19,10 @@ void random_state(const Model& model, std::mt19937& rng, const VectorX& q_ref, V
   } else {
     for (int k = 0; k < nq0; ++k) q[k] += 0.5 * spread * u(rng);
   }
-  for (int k = nq0; k < model.nq(); ++k) q[k] += spread * u(rng);
+  // The joints moved on their manifold, so that a continuous joint's (cos, sin) stays unit.
+  VectorX step(model.na());
+  for (int k = 0; k < model.na(); ++k) step[k] = spread * u(rng);
+  legstiff::detail::integrate_joints(model, q.data(), step.data(), q.data());
   v.resize(model.nv());
   for (int k = 0; k < model.nv(); ++k) v[k] = 2.0 * u(rng);
 }
@@ -114,6 +117,50 @@ std::vector<ControllerCase> controller_cases() {
   out.push_back({b1, q, Stance::at_configuration(b1, q, {"FR_foot", "FL_foot", "RR_foot", "RL_foot"}),
                  CompliantPlane(b1, "gripperMover", get_frame_placement(b1, d, b1.frame_id("gripperMover")).p + 0.02 * n,
                                 n, 1000.0)});
+  return out;
+}
+
+}  // namespace legstiff_test
+
+namespace legstiff_test {
+
+Model rebuilt_with(const Model& model, const std::vector<std::string>& joints, legstiff::JointType type) {
+  using namespace legstiff;
+  const auto& bodies = model.bodies();
+  ModelBuilder b(model.name() + "_twin", model.floating_base(), bodies[0].name, bodies[0].inertia);
+  b.set_gravity(model.gravity());
+  for (int i = 1; i < model.nbodies(); ++i) {
+    const Body& body = bodies[i];
+    const bool change = std::find(joints.begin(), joints.end(), body.joint_name) != joints.end();
+    JointLimits lim;
+    lim.velocity = model.velocity_limit()[body.idx_v];
+    lim.effort = model.effort_limit()[body.idx_v];
+    if (!change && body.joint_type != JointType::Continuous) {
+      lim.lower = model.lower_position_limit()[body.idx_q];
+      lim.upper = model.upper_position_limit()[body.idx_q];
+    }
+    b.add_joint(body.joint_name, change ? type : body.joint_type, bodies[body.parent].name, body.placement, body.axis,
+                body.name, body.inertia, lim);
+  }
+  for (const Frame& f : model.frames())
+    if (f.name != bodies[f.body].name) b.add_frame(f.name, bodies[f.body].name, f.placement);
+  return b.build();
+}
+
+std::vector<std::string> b1_arm_joints() { return {"joint1", "joint2", "joint3", "joint4", "joint5", "joint6"}; }
+
+VectorX continuous_q(const Model& revolute, const Model& continuous, const VectorX& q) {
+  VectorX out(continuous.nq());
+  out.head(revolute.root_nq()) = q.head(revolute.root_nq());
+  for (int i = 1; i < revolute.nbodies(); ++i) {
+    const int from = revolute.bodies()[i].idx_q, to = continuous.bodies()[i].idx_q;
+    if (continuous.bodies()[i].joint_type == legstiff::JointType::Continuous) {
+      out[to] = std::cos(q[from]);
+      out[to + 1] = std::sin(q[from]);
+    } else {
+      out[to] = q[from];
+    }
+  }
   return out;
 }
 

@@ -71,3 +71,13 @@ struct ControllerCase {
 // tilted wall.
 std::vector<ControllerCase> controller_cases();
 }  // namespace legstiff_test
+
+namespace legstiff_test {
+// `model` rebuilt body by body with the named joints of the given type (revolute or continuous; position limits
+// dropped) and every other joint as it was: twins whose dynamics must agree once q is mapped.
+Model rebuilt_with(const Model& model, const std::vector<std::string>& joints, legstiff::JointType type);
+// B1+Z1's six arm joints (the gripper's excluded).
+std::vector<std::string> b1_arm_joints();
+// The q of `continuous`, a twin of `revolute`, at the revolute angles q: each continuous angle as (cos, sin).
+VectorX continuous_q(const Model& revolute, const Model& continuous, const VectorX& q);
+}  // namespace legstiff_test

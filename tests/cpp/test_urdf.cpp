@@ -119,3 +119,17 @@ TEST(Urdf, TheOptInRepairLocksMasslessSubtreesAndClampsRoundOffAndSaysSo) {
   }
   EXPECT_NE(off.find("needs fixing"), std::string::npos) << off;
 }
+
+TEST(Urdf, AContinuousJointIsACosSinPairWithoutPositionLimits) {
+  std::string text = kArm;
+  text.replace(text.find("type=\"revolute\""), 15, "type=\"continuous\"");
+  const Model m = model_from_urdf_string(text, FloatingBase::Fixed);
+  ASSERT_EQ(m.bodies()[1].joint_type, JointType::Continuous);
+  EXPECT_EQ(m.nq(), 2);
+  EXPECT_EQ(m.nv(), 1);
+  EXPECT_EQ(m.neutral(), (VectorX(2) << 1.0, 0.0).finished());
+  // The URDF's lower and upper mean nothing on a continuous joint; its effort and velocity still bound it.
+  EXPECT_TRUE(std::isinf(m.lower_position_limit()[0]) && std::isinf(m.upper_position_limit()[1]));
+  EXPECT_DOUBLE_EQ(m.effort_limit()[0], 30.0);
+  EXPECT_DOUBLE_EQ(m.velocity_limit()[0], 3.0);
+}

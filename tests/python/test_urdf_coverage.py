@@ -1,7 +1,6 @@
 """Every URDF of example-robot-data read by legstiff and by Pinocchio, with the table printed. Each file must either
 agree with Pinocchio (M and h at random states, to 1e-9), or be one of the documented differences:
-- a `continuous` joint is one angle in legstiff and (cos, sin) in Pinocchio; the dynamics must still agree once q
-  is mapped;
+- a `continuous` joint is (cos, sin) in both, so nq must agree too, and the configuration ops with it;
 - a file with a body no rigid body can be (an indefinite inertia, a massless moving subtree) is rejected with a
   message naming the body, where Pinocchio loads it. The opt-in repair then loads it, with the massless joints
   locked and round-off moments clamped, and must agree with Pinocchio's model locked the same way."""
@@ -25,7 +24,7 @@ def urdfs():
 
 
 def pinocchio_q(ours, pm, q):
-    """Pinocchio's configuration for legstiff's q: joints matched by name, a continuous angle as (cos, sin)."""
+    """Pinocchio's configuration for legstiff's q: joints matched by name (a continuous joint's (cos, sin) as is)."""
     out = pin.neutral(pm)
     out[:7] = q[:7]
     for b in ours.bodies[1:]:
@@ -33,8 +32,8 @@ def pinocchio_q(ours, pm, q):
             continue
         jid = pm.getJointId(b.joint_name)
         iq, nq = pm.idx_qs[jid], pm.nqs[jid]
-        angle = q[b.idx_q]
-        out[iq:iq + nq] = [np.cos(angle), np.sin(angle)] if nq == 2 else [angle]
+        assert nq == b.nq, (b.joint_name, nq, b.nq)
+        out[iq:iq + nq] = q[b.idx_q:b.idx_q + nq]
     return out
 
 
@@ -68,10 +67,18 @@ def compare(ours, pm, rng):
         q[:3] = rng.uniform(-1, 1, 3)
         quat = rng.normal(size=4)
         q[3:7] = quat / np.linalg.norm(quat)
-        q[7:] += rng.uniform(-0.5, 0.5, ours.nq - 7)
+        step = np.zeros(ours.nv)
+        step[6:] = rng.uniform(-0.5, 0.5, ours.nv - 6)
+        q = ours.integrate(q, step)
         v = rng.uniform(-1, 1, ours.nv)
         pq = pinocchio_q(ours, pm, q)
         pv = v[order]
+        # The configuration ops as Pinocchio's (the same body-frame twist for the base).
+        q2 = ours.integrate(q, v)
+        pq2 = pin.integrate(pm, pq, pv)
+        dv = np.empty(ours.nv)
+        dv[order] = pin.difference(pm, pq, pq2)
+        worst = max(worst, np.abs(pinocchio_q(ours, pm, q2) - pq2).max(), np.abs(ours.difference(q, q2) - dv).max())
         M = pin.crba(pm, pd, pq)
         M = np.triu(M) + np.triu(M, 1).T
         h = pin.nonLinearEffects(pm, pd, pq, pv)
@@ -84,7 +91,7 @@ def compare(ours, pm, rng):
 
 def test_example_robot_data_against_pinocchio(capsys):
     rng = np.random.default_rng(20261217)
-    rows, kinds = [], {}
+    rows, kinds, n_continuous = [], {}, 0
     for rel in urdfs():
         path = os.path.join(ROOT, rel)
         try:
@@ -116,11 +123,12 @@ def test_example_robot_data_against_pinocchio(capsys):
         if ours is not None:
             repaired = [n for n in ours.notes if n.startswith("repair:")]
             assert ours.nv == pm.nv, rel
-            assert ours.nq == pm.nq - continuous, (rel, ours.nq, pm.nq, continuous)
+            assert ours.nq == pm.nq, (rel, ours.nq, pm.nq, continuous)
+            n_continuous += continuous > 0
             err = compare(ours, pm, rng)
             assert err <= tol, (rel, err)
-            kind = "loads with repair" if repaired else "agree, continuous as one angle" if continuous else "agree"
-            detail = f"nv {ours.nv}, nq {ours.nq} (Pinocchio {pm.nq}), M and h to {err:.1e}"
+            kind = "loads with repair" if repaired else "agree"
+            detail = f"nv {ours.nv}, nq {ours.nq}, {continuous} continuous, M, h, integrate, difference to {err:.1e}"
             if repaired:
                 detail += f"; {len(repaired)} repairs, e.g. {repaired[0][8:80]}"
         kinds[kind] = kinds.get(kind, 0) + 1
@@ -131,4 +139,5 @@ def test_example_robot_data_against_pinocchio(capsys):
     assert len(rows) >= 60, len(rows)
     # The rejected files are the ones whose bodies no rigid body can be; the repair loads all but one of them.
     assert kinds.get("rejected, even with repair", 0) <= 1 and kinds.get("loads with repair", 0) >= 4, kinds
-    assert kinds.get("agree", 0) >= 59 and kinds.get("agree, continuous as one angle", 0) >= 1, kinds
+    assert kinds.get("agree", 0) >= 63, kinds
+    assert n_continuous >= 4, n_continuous  # kinova, pr2, tiago_pro, double_pendulum_continuous

@@ -1,4 +1,4 @@
-// Operations on the configuration space, quaternion-aware for the spatial floating base.
+// Operations on the configuration space, aware of the spatial base's quaternion and of continuous joints' (cos, sin).
 #pragma once
 
 #include "legstiff/kinematics.hpp"
@@ -11,10 +11,13 @@ using VectorRef = Eigen::Ref<VectorX>;
 void integrate(const Model& model, ConstVectorRef q, ConstVectorRef v, VectorRef q_out);
 // v_out = q1 (-) q0: the velocity that integrate() turns q0 into q1 with.
 void difference(const Model& model, ConstVectorRef q0, ConstVectorRef q1, VectorRef v_out);
-// Rescales the base quaternion to unit norm; a no-op without a spatial base.
+// Rescales the base quaternion and each continuous joint's (cos, sin) to unit norm.
 void normalize(const Model& model, VectorRef q);
 
 namespace detail {
+// The joints below the root only: dq and the difference have one entry per actuated dof (size na).
+void integrate_joints(const Model& model, const double* q, const double* dq, double* q_out);
+void difference_joints(const Model& model, const double* q0, const double* q1, double* dq);
 void integrate_unchecked(const Model& model, const double* q, const double* v, double* q_out);
 }  // namespace detail
 

@@ -206,6 +206,7 @@ class Controller : public TorqueController {
   std::optional<EndEffectorCorrection> correction_;
   std::optional<PlaneEstimator> estimator_;
   VectorX q_des_corrected_, v_des_corrected_;
+  VectorX e_q_;  // q_des - q on the actuated joints (size na), the PD law's position error
 
   Data data_;
   mutable ContactData cd_;  // mutable: the maps of (15) are formed on demand (pose_qp)

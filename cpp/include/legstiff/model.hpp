@@ -14,6 +14,8 @@ enum class JointType {
   Fixed,      // root only: the root body is welded to the world (nq = nv = 0)
   Revolute,   // rotation about an axis of the joint frame (nq = nv = 1)
   Prismatic,  // translation along an axis of the joint frame (nq = nv = 1)
+  Continuous, // unbounded rotation about an axis: q = [cos, sin] of the angle (nq = 2, nv = 1), as Pinocchio's
+              // revolute-unbounded joint
   Planar,     // root only: q = [x, y, theta] in the world xy plane, v = dq/dt (world frame)
   FreeFlyer,  // root only: q = [p, quaternion x y z w], v = body-frame twist [v; w] (Pinocchio)
 };
@@ -25,14 +27,16 @@ const char* to_string(JointType t);
 // Whether a joint moves something the dynamics see: mass below it, or rotational inertia below a revolute joint.
 // Without either its column of M is zero and M is singular.
 inline bool moves_inertia(JointType type, double subtree_mass, double subtree_rotational) {
-  return subtree_mass > 0.0 || (type == JointType::Revolute && subtree_rotational > 0.0);
+  const bool rotates = type == JointType::Revolute || type == JointType::Continuous;
+  return subtree_mass > 0.0 || (rotates && subtree_rotational > 0.0);
 }
 
 // Whether the principal moments of a rotational inertia (about the centre of mass, kg m^2) break the triangle
 // inequality A + B >= C beyond round-off: no rigid body has them, and MuJoCo rejects such a body.
 bool breaks_triangle_inequality(const Matrix3& rotational);
 
-// Position limits apply to 1-dof joints; velocity and effort limits to every dof of the joint.
+// Position limits apply to revolute and prismatic joints (a continuous joint has none); velocity and effort limits
+// to every dof of the joint.
 struct JointLimits {
   double lower = -std::numeric_limits<double>::infinity();     // position lower bound (rad or m)
   double upper = std::numeric_limits<double>::infinity();      // position upper bound (rad or m)
@@ -46,7 +50,7 @@ struct Body {
   std::string joint_name;              // name of the joint above this body
   int parent = -1;                     // parent body index; -1 is the world
   JointType joint_type = JointType::Fixed;
-  Vector3 axis = Vector3::UnitZ();     // revolute or prismatic axis, in the joint frame
+  Vector3 axis = Vector3::UnitZ();     // revolute, continuous or prismatic axis, in the joint frame
   SE3 placement;                       // joint frame in the parent body's frame at zero joint position
   Inertia inertia;                     // in the body's frame, fixed children merged in
   int idx_q = 0, idx_v = 0, nq = 0, nv = 0;
@@ -102,13 +106,13 @@ class Model {
   // Names of the actuated joints, in the order of the columns of the selector B.
   std::vector<std::string> actuated_joint_names() const;
 
-  // Per-coordinate limits; the floating base's entries are unbounded.
+  // Per-coordinate limits; the floating base's and continuous joints' entries are unbounded.
   const VectorX& lower_position_limit() const { return lower_; }      // size nq
   const VectorX& upper_position_limit() const { return upper_; }      // size nq
   const VectorX& velocity_limit() const { return velocity_limit_; }   // size nv
   const VectorX& effort_limit() const { return effort_limit_; }       // size nv
 
-  // Zero joint positions, identity base orientation.
+  // Zero joint positions (a continuous joint at cos = 1, sin = 0), identity base orientation.
   VectorX neutral() const;
   // Total mass of the robot (kg).
   double total_mass() const { return total_mass_; }
@@ -137,7 +141,8 @@ class ModelBuilder {
   ModelBuilder(const std::string& model_name, FloatingBase base, const std::string& root_body,
                const Inertia& root_inertia);
 
-  // Adds a body below `parent` through a revolute or prismatic joint; returns its index.
+  // Adds a body below `parent` through a revolute, continuous or prismatic joint; returns its index. A continuous
+  // joint's position limits must be unbounded.
   int add_joint(const std::string& joint_name, JointType type, const std::string& parent,
                 const SE3& placement, const Vector3& axis, const std::string& body_name,
                 const Inertia& inertia, const JointLimits& limits = JointLimits());
