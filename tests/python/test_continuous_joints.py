@@ -102,3 +102,20 @@ def test_mujoco_sees_a_continuous_joint_as_an_unlimited_hinge(tmp_path, rng):
         for i, f in enumerate(stance.feet):
             assert np.abs(scene.mj_data.site_xpos[scene.foot_sites[i]] - m.frame_position(q, f.frame_name)).max() < 1e-12
     assert turned > 0
+
+
+@pytest.mark.parametrize("engine", ["legstiff", "mujoco"])
+def test_anymal_with_a_kinova_arm_untuned_passes_every_claim(engine):
+    """ANYmal B with a Kinova Jaco, three continuous joints, on the settings of anymal_ur5_wall.toml: a robot the
+    controller was never tuned on, in legstiff's simulator and in MuJoCo."""
+    sc = scenario.load(os.path.join(EXAMPLES, "anymal_kinova_wall.toml"))
+    continuous = [b.joint_name for b in sc.model.bodies if b.joint_type == _core.JointType.Continuous]
+    assert len(continuous) == 3 and sc.model.nq == sc.model.nv + 4
+    if engine == "mujoco":
+        pytest.importorskip("mujoco")
+        from legstiff import mujoco_run
+        r = mujoco_run.run(sc)
+    else:
+        r = pipeline.run(sc)
+    assert r.passed, [(c.name, c.value) for c in r.claims if not c.passed]
+    assert r.metrics["controller"]["plane_force_max_N" if engine == "legstiff" else "plate_force_max_N"] <= 1.05 * 15
