@@ -111,25 +111,30 @@ void bind_all(py::module_& m) {
                     "use Data and the free functions in loops.")
       .def_static(
           "from_urdf",
-          [](const std::string& path, const std::string& floating_base, const Vector3& gravity, bool repair) {
+          [](const std::string& path, const std::string& floating_base, const Vector3& gravity, bool repair,
+             bool unbounded_zero_effort) {
             UrdfOptions o;
             o.repair = repair;
+            o.unbounded_zero_effort = unbounded_zero_effort;
             return model_from_urdf(path, parse_base(floating_base), gravity, o);
           },
           py::arg("path"), py::arg("floating_base") = "spatial", py::arg("gravity") = Vector3(0.0, 0.0, -9.81),
-          py::arg("repair") = false,
+          py::arg("repair") = false, py::arg("unbounded_zero_effort") = false,
           "Load a URDF. floating_base: 'spatial' (q = [p, quat xyzw, joints]), 'planar' ([x, y, theta, joints]) "
           "or 'fixed'. gravity: (3,), m/s^2. repair: lock massless moving subtrees and clamp negative principal "
-          "moments down to -1e-6 kg m^2 to zero; each change is listed in `notes`.")
+          "moments down to -1e-6 kg m^2 to zero. unbounded_zero_effort: read a moving joint's effort=\"0\" as "
+          "unbounded, where it is otherwise an error. Each change or assumption is listed in `notes`.")
       .def_static(
           "from_urdf_string",
-          [](const std::string& xml, const std::string& floating_base, const Vector3& gravity, bool repair) {
+          [](const std::string& xml, const std::string& floating_base, const Vector3& gravity, bool repair,
+             bool unbounded_zero_effort) {
             UrdfOptions o;
             o.repair = repair;
+            o.unbounded_zero_effort = unbounded_zero_effort;
             return model_from_urdf_string(xml, parse_base(floating_base), gravity, "<string>", o);
           },
           py::arg("xml"), py::arg("floating_base") = "spatial", py::arg("gravity") = Vector3(0.0, 0.0, -9.81),
-          py::arg("repair") = false, "As from_urdf, from the document's text.")
+          py::arg("repair") = false, py::arg("unbounded_zero_effort") = false, "As from_urdf, from the document's text.")
       .def_property_readonly("nq", &Model::nq, "configuration size")
       .def_property_readonly("nv", &Model::nv, "velocity size")
       .def_property_readonly("na", &Model::na, "number of actuated coordinates (nv minus the floating base)")

@@ -167,10 +167,14 @@ void add_subtree(Ctx& c, ModelBuilder& b, const std::string& link,
         if (eff > 0.0) lim.effort = eff;
         if (vel > 0.0) lim.velocity = vel;
       }
-      // Pinocchio reads effort="0" as a zero bound; here 0 or no effort is "not given", and the model says so.
-      if (std::isinf(lim.effort))
-        b.add_note("joint '" + j->name + "': no effort limit in the URDF (0 or none), read as unbounded; bound it "
-                   "with tau_min/tau_max of the controller and the planner, or a scenario's robot.torque_limits");
+      // effort="0" is an actuator that can give no torque (Pinocchio's reading) or, in many files, "not given":
+      // either way not an unbounded one, so it is an error unless the caller opts in. No effort at all (a
+      // continuous joint without <limit>) is unbounded; both are noted.
+      const bool zero_effort = le && le->Attribute("effort") && lim.effort == std::numeric_limits<double>::infinity();
+      const std::string effort_note =
+          "joint '" + j->name + "': " + (zero_effort ? "effort=\"0\" in the URDF read as unbounded on request"
+                                                     : "no effort limit in the URDF, read as unbounded") +
+          "; bound it with tau_min/tau_max of the controller and the planner, or a scenario's robot.torque_limits";
       const JointType type = j->type == "prismatic"    ? JointType::Prismatic
                              : j->type == "continuous" ? JointType::Continuous
                                                        : JointType::Revolute;
@@ -188,6 +192,11 @@ void add_subtree(Ctx& c, ModelBuilder& b, const std::string& link,
         c.notes.push_back("repair: joint '" + j->name + "' locked at " + at_text + ": link '" + j->child +
                           "' and everything below it have no inertia");
       } else {
+        if (zero_effort && !c.options.unbounded_zero_effort)
+          throw Error(c.where(le) + ": joint '" + j->name + "' has effort=\"0\", an actuator that can give no torque; "
+                      "give it its actuator's bound (effort > 0), or load with unbounded_zero_effort "
+                      "(UrdfOptions; Python Model.from_urdf(..., unbounded_zero_effort=True)) to read it as unbounded");
+        if (std::isinf(lim.effort)) b.add_note(effort_note);
         b.add_joint(j->name, type, link, placement, axis, j->child, inertia, lim);
       }
     } else {

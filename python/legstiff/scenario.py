@@ -52,6 +52,8 @@ _SCHEMA: Dict[str, Dict[str, tuple]] = {
         "feet": (_STRS, lambda x: isinstance(x, list) and x and all(isinstance(v, str) for v in x)),
         "end_effector": (_STR, lambda x: isinstance(x, str)),
         "q0": (_VEC, _is_vec),
+        "unbounded_zero_effort": ("true or false: read a URDF effort=\"0\" as unbounded (noted), else an error",
+                                  lambda x: isinstance(x, bool)),
         "torque_limits": ("a table of joint name = limit (N m)",
                           lambda x: isinstance(x, dict) and all(_is_num(v) and v >= 0 for v in x.values())),
     },
@@ -238,8 +240,9 @@ def _load_robot(robot: dict, base_dir: str, source: str):
     base's by a fixed joint first."""
     path = _resolve_urdf(robot, base_dir, source)
     base = robot.get("floating_base", "spatial")
+    zero = robot.get("unbounded_zero_effort", False)
     if "arm" not in robot:
-        return _core.Model.from_urdf(path, base), [(path, "")]
+        return _core.Model.from_urdf(path, base, unbounded_zero_effort=zero), [(path, "")]
     arm = dict(robot["arm"])
     arm.setdefault("urdf_package", robot.get("urdf_package"))
     if arm["urdf_package"] is None:
@@ -251,7 +254,8 @@ def _load_robot(robot: dict, base_dir: str, source: str):
                                 arm.get("rpy", (0, 0, 0)), arm.get("prefix", ""))
         except robots.AssemblyError as e:
             raise ScenarioError(f"{source}: robot.arm: {e}") from None
-    return _core.Model.from_urdf_string(xml, base), [(path, ""), (arm_path, arm.get("prefix", ""))]
+    return (_core.Model.from_urdf_string(xml, base, unbounded_zero_effort=zero),
+            [(path, ""), (arm_path, arm.get("prefix", ""))])
 
 
 def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: str = "scenario") -> Scenario:
@@ -269,7 +273,8 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
         try:
             model, urdf_files = _load_robot(robot, base_dir, source)
         except ValueError as e:
-            raise ScenarioError(f"{source}: robot.urdf: {e}") from None
+            hint = "; in a scenario: robot.unbounded_zero_effort = true" if "unbounded_zero_effort" in str(e) else ""
+            raise ScenarioError(f"{source}: robot.urdf: {e}{hint}") from None
     for f in robot["feet"] + [robot["end_effector"]]:
         if not model.has_frame(f):
             raise ScenarioError(f"{source}: frame '{f}' (robot.feet / robot.end_effector) is not in the model; "

@@ -66,16 +66,35 @@ TEST(Urdf, NamesWhatIsWrong) {
   EXPECT_NE(cyc.find("cycle"), std::string::npos) << cyc;
 }
 
-TEST(Urdf, AnEffortOfZeroIsUnboundedAndTheModelSaysSo) {
+TEST(Urdf, AnEffortOfZeroIsRejectedUnlessReadAsUnboundedOnRequestAndTheModelSaysSo) {
   const Model given = model_from_urdf_string(kArm, FloatingBase::Fixed);
   EXPECT_TRUE(given.notes().empty());
   std::string zero = kArm;
   zero.replace(zero.find("effort=\"30\""), 11, "effort=\"0\" ");
-  const Model m = model_from_urdf_string(zero, FloatingBase::Fixed);
+  try {
+    model_from_urdf_string(zero, FloatingBase::Fixed);
+    FAIL() << "effort=\"0\" accepted";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("joint 'j1' has effort=\"0\""), std::string::npos) << what;
+    EXPECT_NE(what.find("line 6"), std::string::npos) << what;  // the <limit> element
+    EXPECT_NE(what.find("unbounded_zero_effort"), std::string::npos) << what;
+  }
+  UrdfOptions o;
+  o.unbounded_zero_effort = true;
+  const Model m = model_from_urdf_string(zero, FloatingBase::Fixed, Vector3(0.0, 0.0, -9.81), "<string>", o);
   EXPECT_TRUE(std::isinf(m.effort_limit()[0]));
   ASSERT_EQ(m.notes().size(), 1u);
-  EXPECT_NE(m.notes()[0].find("joint 'j1'"), std::string::npos) << m.notes()[0];
-  EXPECT_NE(m.notes()[0].find("unbounded"), std::string::npos) << m.notes()[0];
+  EXPECT_NE(m.notes()[0].find("joint 'j1': effort=\"0\""), std::string::npos) << m.notes()[0];
+  EXPECT_NE(m.notes()[0].find("unbounded on request"), std::string::npos) << m.notes()[0];
+  // A continuous joint without <limit> gives no effort at all: unbounded, and noted.
+  std::string none = kArm;
+  none.replace(none.find("type=\"revolute\""), 15, "type=\"continuous\"");
+  none.erase(none.find("<limit"), none.find("</joint>") - none.find("<limit"));
+  const Model c = model_from_urdf_string(none, FloatingBase::Fixed);
+  EXPECT_TRUE(std::isinf(c.effort_limit()[0]));
+  ASSERT_EQ(c.notes().size(), 1u);
+  EXPECT_NE(c.notes()[0].find("no effort limit"), std::string::npos) << c.notes()[0];
 }
 
 TEST(Urdf, TheOptInRepairLocksMasslessSubtreesAndClampsRoundOffAndSaysSo) {

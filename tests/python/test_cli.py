@@ -238,15 +238,24 @@ def test_scenario_files_the_toml_parser_cannot_take_are_clear_errors(tmp_path, c
         scenario.load(str(latin1))
 
 
-def test_an_unbounded_urdf_effort_is_named_by_the_model(tmp_path, b1_z1_path):
-    # effort="0" reads as unbounded (Pinocchio would read a zero bound): Model.notes says so, and summary.json
-    # and report.md carry the notes.
+def test_a_zero_urdf_effort_is_rejected_or_unbounded_on_request_and_named(tmp_path, b1_z1_path):
+    # effort="0" is an actuator that can give no torque (Pinocchio's reading), never silently unbounded: an error
+    # naming the joint, from the model and from a run (exit 2); on request unbounded, and Model.notes says so.
     text = open(b1_z1_path).read()
     i = text.index('name="FR_hip_joint"')
     j = text.index('effort="', i)
     k = text.index('"', j + len('effort="'))
     urdf = tmp_path / "b1.urdf"
     urdf.write_text(text[:j] + 'effort="0' + text[k:])
-    m = legstiff.Model.from_urdf(str(urdf))
+    with pytest.raises(ValueError, match=r"joint 'FR_hip_joint' has effort=\"0\""):
+        legstiff.Model.from_urdf(str(urdf))
+    m = legstiff.Model.from_urdf(str(urdf), unbounded_zero_effort=True)
     assert np.isinf(m.effort_limit[m.nv - m.na + m.actuated_joint_names().index("FR_hip_joint")])
-    assert len(m.notes) == 1 and "FR_hip_joint" in m.notes[0]
+    assert len(m.notes) == 1 and "FR_hip_joint" in m.notes[0] and "on request" in m.notes[0]
+    doc = scenario.read_toml(os.path.join(EXAMPLES, "b1_z1_wall.toml"))
+    doc["robot"].pop("urdf_package")
+    doc["robot"]["urdf"] = str(urdf)
+    with pytest.raises(scenario.ScenarioError, match=r"FR_hip_joint.*robot.unbounded_zero_effort = true"):
+        scenario.from_dict(doc, EXAMPLES)
+    doc["robot"]["unbounded_zero_effort"] = True
+    assert "FR_hip_joint" in scenario.from_dict(doc, EXAMPLES).model.notes[0]

@@ -5,6 +5,7 @@ agree with Pinocchio (M and h at random states, to 1e-9), or be one of the docum
   message naming the body, where Pinocchio loads it. The opt-in repair then loads it, with the massless joints
   locked and round-off moments clamped, and must agree with Pinocchio's model locked the same way."""
 import os
+import re
 from importlib.metadata import distribution
 
 import numpy as np
@@ -91,7 +92,7 @@ def compare(ours, pm, rng):
 
 def test_example_robot_data_against_pinocchio(capsys):
     rng = np.random.default_rng(20261217)
-    rows, kinds, n_continuous = [], {}, 0
+    rows, kinds, n_continuous, n_zero_effort = [], {}, 0, 0
     for rel in urdfs():
         path = os.path.join(ROOT, rel)
         try:
@@ -104,14 +105,23 @@ def test_example_robot_data_against_pinocchio(capsys):
             del e
             continue
         continuous = sum(1 for j in pm.joints[2:] if j.nq == 2 and j.nv == 1)
+        # effort="0" on a moving joint is an error unless read as unbounded on request (noted per joint).
+        zero = re.search(r'effort="0(\.0*)?"', open(path).read()) is not None
         try:
-            ours = legstiff.Model.from_urdf(path, "spatial")
+            try:
+                ours = legstiff.Model.from_urdf(path, "spatial")
+            except ValueError as e:
+                if 'effort="0"' not in str(e):
+                    raise
+                assert zero, (rel, str(e))
+                ours = legstiff.Model.from_urdf(path, "spatial", unbounded_zero_effort=True)
+                n_zero_effort += 1
             tol = TOL
         except ValueError as e:
             message = str(e).replace(ROOT + "/", "")
             assert "body '" in message or "link '" in message or "joint '" in message, (rel, message)
             try:
-                ours = legstiff.Model.from_urdf(path, "spatial", repair=True)
+                ours = legstiff.Model.from_urdf(path, "spatial", repair=True, unbounded_zero_effort=zero)
             except ValueError as e2:
                 assert "the file needs fixing" in str(e2), (rel, str(e2))
                 kind, detail = "rejected, even with repair", message.splitlines()[0][:110]
@@ -141,3 +151,4 @@ def test_example_robot_data_against_pinocchio(capsys):
     assert kinds.get("rejected, even with repair", 0) <= 1 and kinds.get("loads with repair", 0) >= 4, kinds
     assert kinds.get("agree", 0) >= 63, kinds
     assert n_continuous >= 4, n_continuous  # kinova, pr2, tiago_pro, double_pendulum_continuous
+    assert n_zero_effort >= 3, n_zero_effort  # the double pendulums and iris: rejected first, then read on request
