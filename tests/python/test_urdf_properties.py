@@ -1,5 +1,6 @@
 """The URDF reader over random robots hypothesis draws (derandomized): every well-formed tree of revolute,
-prismatic and fixed joints loads with Pinocchio's coordinates, M(q), h(q, v) and link placements; every broken
+continuous, prismatic and fixed joints loads with Pinocchio's coordinates (a continuous joint's (cos, sin) too),
+integrate and difference, M(q), h(q, v) and link placements; every broken
 one is rejected with a ValueError naming what is wrong. Pinocchio is the independent reader."""
 import numpy as np
 import pinocchio as pin
@@ -14,7 +15,7 @@ from helpers import derandomized, examples  # noqa: E402
 
 SETTINGS = settings(max_examples=examples(150), deadline=None, derandomize=derandomized(),
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-reached = {"revolute": 0, "prismatic": 0, "fixed": 0, "spatial": 0, "fixed_base": 0, "rotated_inertia": 0}
+reached = {"revolute": 0, "continuous": 0, "prismatic": 0, "fixed": 0, "spatial": 0, "fixed_base": 0, "rotated_inertia": 0}
 
 unit = st.floats(-1.0, 1.0, allow_nan=False)
 angle = st.floats(-np.pi, np.pi, allow_nan=False)
@@ -39,7 +40,7 @@ def robots(draw):
         rpy = draw(st.tuples(angle, angle, angle)) if draw(st.booleans()) else (0.0, 0.0, 0.0)
         links.append((f"l{i}", mass, draw(vec3), rpy, I))
     for i in range(1, n + 1):
-        kind = draw(st.sampled_from(["revolute", "prismatic", "fixed"]))
+        kind = draw(st.sampled_from(["revolute", "continuous", "prismatic", "fixed"]))
         axis = np.array(draw(vec3))
         if np.linalg.norm(axis) < 0.1:
             axis = np.array([0.0, 0.0, 1.0])
@@ -79,7 +80,7 @@ def test_random_robots_load_as_pinocchio_reads_them(robot, seed):
     xml = to_urdf(links, joints)
     ours, pm = legstiff.Model.from_urdf_string(xml, base), pinocchio_model(xml, base)
     pd = pm.createData()
-    for kind in ("revolute", "prismatic", "fixed"):
+    for kind in ("revolute", "continuous", "prismatic", "fixed"):
         reached[kind] += sum(j[1] == kind for j in joints)
     reached["spatial" if base == "spatial" else "fixed_base"] += 1
     reached["rotated_inertia"] += sum(any(r != 0.0 for r in link[3]) for link in links)
@@ -89,7 +90,7 @@ def test_random_robots_load_as_pinocchio_reads_them(robot, seed):
     assert ours.total_mass == pytest.approx(sum(link[1] for link in links), rel=1e-12)
     rng = np.random.default_rng(seed)
     q = pin.randomConfiguration(pm, -np.ones(pm.nq), np.ones(pm.nq)) if base == "spatial" else \
-        rng.uniform(-1.0, 1.0, pm.nq)
+        pin.normalize(pm, rng.uniform(-1.0, 1.0, pm.nq))  # a continuous joint's pair onto the unit circle
     if base == "spatial":
         q[:7] = np.r_[rng.uniform(-1, 1, 3), pin.Quaternion(pin.SE3.Random().rotation).coeffs()]
     v = rng.uniform(-1.0, 1.0, pm.nv)
@@ -99,6 +100,10 @@ def test_random_robots_load_as_pinocchio_reads_them(robot, seed):
         assert np.abs(ours.mass_matrix(q) - M).max() <= 1e-10 * max(1.0, np.abs(M).max())
         h = pin.nonLinearEffects(pm, pd, q, v)
         assert np.abs(ours.nonlinear_effects(q, v) - h).max() <= 1e-10 * max(1.0, np.abs(h).max())
+    if pm.nv:  # the configuration ops as Pinocchio's (one layout: the joint names above are in the same order)
+        q2 = ours.integrate(q, v)
+        assert np.abs(q2 - pin.integrate(pm, q, v)).max() <= 1e-12
+        assert np.abs(ours.difference(q, q2) - pin.difference(pm, q, q2)).max() <= 1e-10
     pin.framesForwardKinematics(pm, pd, q)
     for link in links:
         fid = pm.getFrameId(link[0])
