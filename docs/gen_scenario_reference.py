@@ -1,4 +1,4 @@
-"""Writes scenario_reference.md from the scenario checks themselves (legstiff.scenario.reference_markdown), with
+"""Writes scenario_reference.md from the scenario checks themselves (legstiff.scenario_reference), with
 the [mujoco] defaults of legstiff.mujoco_run, so that the page cannot drift from what `legstiff run` accepts."""
 import dataclasses
 import os
@@ -7,7 +7,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def main() -> None:
-    from legstiff import scenario
+    from legstiff import scenario_reference
 
     other = {}
     try:
@@ -22,9 +22,9 @@ def main() -> None:
         "`docs/gen_scenario_reference.py`.", "",
         "Beyond each key's own check: exactly one of `robot.urdf` and `robot.builtin`; exactly one of "
         "`task.press_force` and `task.press_depth`; `robot.q0` has nq entries (a unit quaternion for a spatial "
-        "base); vectors have the model's dimension; `task.slide` lies in the plane; `simulation.step` is at most "
+        "base, a unit (cos, sin) for each continuous joint); vectors have the model's dimension; `task.slide` lies in the plane; `simulation.step` is at most "
         "the control period.", "",
-        scenario.reference_markdown(other)])
+        scenario_reference.reference_markdown(other)])
     with open(os.path.join(HERE, "scenario_reference.md"), "w") as fh:
         fh.write(text + "\n")
 

@@ -19,7 +19,8 @@ from . import _core, pipeline
 from . import mujoco as lm
 from .pipeline import Claim
 from .report import write_atomic
-from .scenario import Scenario, ScenarioError, rotate, tilt_axis
+from .geometry import rotate, tilt_axis
+from .scenario import Scenario, ScenarioError
 from .urdf_visuals import urdf_visuals
 
 # Claims in MuJoCo (issue "an independent engine"): relative force error at the end, foot slip, the fraction of

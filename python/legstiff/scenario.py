@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, distribution
 from typing import Any, Dict, List, Optional, Tuple
 
@@ -18,6 +18,7 @@ except ModuleNotFoundError:  # Python < 3.11
     import tomli as tomllib
 
 from . import _core, robots
+from .geometry import rpy_matrix
 
 
 class ScenarioError(ValueError):
@@ -188,14 +189,6 @@ class Scenario:
 def _vec3(x):
     x = np.asarray(x, dtype=float)
     return np.r_[x, 0.0] if x.size == 2 else x
-
-
-def rpy_matrix(r, p, y):
-    """The rotation of URDF roll-pitch-yaw angles (rad): Rz(y) Ry(p) Rx(r)."""
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
 
 
 def _check_schema(doc: dict, source: str):
@@ -375,22 +368,6 @@ def read_toml(path: str, what: str = "scenario") -> dict:
     return loads_toml(text, path)
 
 
-def rotate(v, axis, angle: float) -> np.ndarray:
-    """v rotated by angle (rad) about axis (Rodrigues)."""
-    axis = np.asarray(axis, float) / np.linalg.norm(axis)
-    v = np.asarray(v, float)
-    return v * math.cos(angle) + np.cross(axis, v) * math.sin(angle) + axis * axis.dot(v) * (1 - math.cos(angle))
-
-
-def tilt_axis(n, planar: bool) -> np.ndarray:
-    """The axis a wall of normal n (3-D) is tilted about by default: z for a planar model, else perpendicular to n
-    and to the vertical (to x when n is nearly vertical)."""
-    n = np.asarray(n, float)
-    if planar:
-        return np.array([0.0, 0.0, 1.0])
-    return np.cross(n, [0, 0, 1.0] if abs(n[2]) < 0.9 * np.linalg.norm(n) else [1.0, 0, 0])
-
-
 def load(path: str) -> Scenario:
     """Read and validate a scenario TOML file; paths inside are relative to the file."""
     doc = read_toml(path)
@@ -402,25 +379,3 @@ def paper() -> Scenario:
     """The paper's planar example exactly as docs/paper_example.md specifies it (the scenario `reproduce` runs)."""
     return load(os.path.join(os.path.dirname(__file__), "scenarios", "paper.toml"))
 
-
-def reference_markdown(other_defaults: Optional[Dict[str, Dict[str, Any]]] = None) -> str:
-    """Every section and key a scenario file may have, as Markdown tables: what each must be, whether it is
-    required, and its default. Written from the checks themselves (docs/gen_scenario_reference.py), so that the
-    reference cannot drift from them. other_defaults gives defaults kept elsewhere ([mujoco]: legstiff.mujoco_run)."""
-    defaults: Dict[str, Dict[str, Any]] = {s: dict(d) for s, d in (other_defaults or {}).items()}
-    attrs = {f.name: f for f in fields(Scenario)}
-    for section, key, attr in _COPIED:
-        defaults.setdefault(section, {})[key] = attrs[attr].default
-    out = []
-    for section, keys in _SCHEMA.items():
-        out += [f"## `[{section}]`", "", "| key | must be | default |", "|---|---|---|"]
-        for key, (expected, _) in keys.items():
-            if key in _REQUIRED.get(section, []):
-                default = "required"
-            elif key in defaults.get(section, {}):
-                default = f"`{defaults[section][key]!r}`"
-            else:
-                default = "optional"
-            out.append(f"| `{key}` | {expected} | {default} |")
-        out.append("")
-    return "\n".join(out)

@@ -34,7 +34,8 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 
-from .scenario import ScenarioError, _check_schema, read_toml, rotate, tilt_axis
+from .geometry import rotate, tilt_axis
+from .scenario import ScenarioError, _check_schema, read_toml
 
 STAGES = ("planner", "path_check", "simulation")
 ENGINES = ("legstiff", "mujoco")

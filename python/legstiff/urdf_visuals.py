@@ -13,7 +13,7 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .scenario import rpy_matrix
+from .geometry import rpy_matrix
 
 READABLE = (".stl", ".obj")
 
