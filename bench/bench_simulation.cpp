@@ -37,7 +37,7 @@ VectorX holding_torque(const Model& m, const Stance& st, const CompliantPlane& p
   Eigen::JacobiSVD<MatrixX> svd(cd.A, Eigen::ComputeFullV);
   const MatrixX C = svd.matrixV().rightCols(m.nv() - cd.A.rows());
   const MatrixX CB = C.transpose().rightCols(m.na());
-  return CB.completeOrthogonalDecomposition().solve(C.transpose() * cd.h_k);
+  return CB.completeOrthogonalDecomposition().solve(C.transpose() * cd.bias_with_plane);
 }
 
 void BM_paper_2s_simulation(benchmark::State& st) {

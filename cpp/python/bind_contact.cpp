@@ -156,15 +156,22 @@ void bind_contact(py::module_& m) {
   py::class_<ContactData>(m, "ContactData", "Workspaces of the constrained dynamics.")
       .def(py::init<const Model&, const Stance&>(), py::arg("model"), py::arg("stance"))
       .def_readonly("A", &ContactData::A, "contact Jacobian, (d*s, nv)")
-      .def_readonly("dA_v", &ContactData::dA_v, "(d*s,)")
-      .def_readonly("c1", &ContactData::c1, "closure residual, (d*s,), m")
-      .def_readonly("h_k", &ContactData::h_k, "(nv,)")
+      .def_readonly("contact_bias_acceleration", &ContactData::contact_bias_acceleration,
+                    "dA/dt v, the feet's acceleration at zero qdd, (d*s,), m/s^2")
+      .def_readonly("closure_residual", &ContactData::closure_residual, "c1: foot positions - anchors, (d*s,), m")
+      .def_readonly("bias_with_plane", &ContactData::bias_with_plane, "h_k: h plus the plane's force, eq. (12), (nv,)")
       .def_readonly("J_D", &ContactData::J_D, "(3, nv)")
       .def_readonly("r_D", &ContactData::r_D, "(3,), m")
       .def_readonly("penetration", &ContactData::penetration, "m")
       .def_readonly("plane_force", &ContactData::plane_force, "N")
-      .def_readonly("B1", &ContactData::B1, "(d*s, na)")
-      .def_readonly("B2", &ContactData::B2, "(d*s,)")
+      .def_readonly("force_from_torque", &ContactData::force_from_torque, "B1 of lambda = B1 tau + B2, (d*s, na)")
+      .def_readonly("force_bias", &ContactData::force_bias, "B2 of eq. (15), (d*s,), N")
+      // The paper's symbols, kept for scripts written against them.
+      .def_readonly("dA_v", &ContactData::contact_bias_acceleration, "alias of contact_bias_acceleration")
+      .def_readonly("c1", &ContactData::closure_residual, "alias of closure_residual")
+      .def_readonly("h_k", &ContactData::bias_with_plane, "alias of bias_with_plane")
+      .def_readonly("B1", &ContactData::force_from_torque, "alias of force_from_torque")
+      .def_readonly("B2", &ContactData::force_bias, "alias of force_bias")
       .def_readonly("normal_map", &ContactData::normal_map, "(s, na)")
       .def_readonly("normal_offset", &ContactData::normal_offset, "(s,), N")
       .def_readonly("tangent_map", &ContactData::tangent_map, "((d-1)*s, na)")
@@ -183,7 +190,8 @@ void bind_contact(py::module_& m) {
         compute_constraint_terms(model, data, stance, plane, cd);
       },
       py::arg("model"), py::arg("data"), py::arg("stance"), py::arg("plane"), py::arg("cd"), py::arg("q"),
-      py::arg("v"), "compute_all_terms, then A, dA v, c1, h_k and the plane terms into cd (plane may be None).");
+      py::arg("v"), "compute_all_terms, then A, contact_bias_acceleration, closure_residual, bias_with_plane and the plane "
+                   "terms into cd (plane may be None).");
   m.def(
       "compute_contact_maps",
       [](const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane, ContactData& cd,
@@ -194,7 +202,8 @@ void bind_contact(py::module_& m) {
         if (!compute_contact_maps(model, data, stance, cd)) throw Error("singular constraint: A M^-1 A^T");
       },
       py::arg("model"), py::arg("data"), py::arg("stance"), py::arg("plane"), py::arg("cd"), py::arg("q"),
-      py::arg("v"), "Also B1, B2 (eq. 15) and the per-foot maps N = normal_map tau + normal_offset (eq. 25).");
+      py::arg("v"), "Also force_from_torque and force_bias (B1, B2 of eq. 15) and the per-foot maps N = normal_map tau + "
+                   "normal_offset (eq. 25).");
   m.def(
       "forward_dynamics",
       [](const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane, ContactData& cd,

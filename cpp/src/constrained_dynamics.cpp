@@ -8,17 +8,17 @@ namespace legstiff {
 ContactData::ContactData(const Model& model, const Stance& stance)
     : model_tag((check_same_model(model, stance.model_tag(), "the stance"), model)),
       A(MatrixX::Zero(stance.rows(), model.nv())),
-      dA_v(VectorX::Zero(stance.rows())),
-      c1(VectorX::Zero(stance.rows())),
-      h_k(VectorX::Zero(model.nv())),
+      contact_bias_acceleration(VectorX::Zero(stance.rows())),
+      closure_residual(VectorX::Zero(stance.rows())),
+      bias_with_plane(VectorX::Zero(model.nv())),
       J_D(Matrix3X::Zero(3, model.nv())),
       M_factor(model),
       Y(MatrixX::Zero(model.nv(), stance.rows())),
       Minv_At(MatrixX::Zero(model.nv(), stance.rows())),
       AMinvAt(MatrixX::Zero(stance.rows(), stance.rows())),
       AMinvAt_llt(stance.rows()),
-      B1(MatrixX::Zero(stance.rows(), model.na())),
-      B2(VectorX::Zero(stance.rows())),
+      force_from_torque(MatrixX::Zero(stance.rows(), model.na())),
+      force_bias(VectorX::Zero(stance.rows())),
       normal_map(MatrixX::Zero(stance.size(), model.na())),
       normal_offset(VectorX::Zero(stance.size())),
       tangent_map(MatrixX::Zero((stance.dim() - 1) * stance.size(), model.na())),
@@ -50,17 +50,17 @@ void compute_constraint_terms(const Model& model, Data& data, const Stance& stan
     const StanceFoot& foot = stance.feet()[i];
     const Matrix6X& J = get_frame_jacobian(model, data, foot.frame);
     cd.A.middleRows(d * i, d) = J.topRows(d);
-    cd.dA_v.segment(d * i, d) = get_frame_bias_acceleration(model, data, foot.frame).head(d);
-    cd.c1.segment(d * i, d) = (data.oMf[foot.frame].p - foot.anchor).head(d);
+    cd.contact_bias_acceleration.segment(d * i, d) = get_frame_bias_acceleration(model, data, foot.frame).head(d);
+    cd.closure_residual.segment(d * i, d) = (data.oMf[foot.frame].p - foot.anchor).head(d);
   }
-  cd.h_k = data.nle;
+  cd.bias_with_plane = data.nle;
   if (plane) {
     cd.J_D = get_frame_jacobian(model, data, plane->frame()).topRows<3>();
     cd.r_D = data.oMf[plane->frame()].p;
     cd.penetration = plane->penetration(cd.r_D);
     cd.plane_force = plane->force(cd.r_D);
     // Eq. (12) as corrected in docs/paper_example.md: h_k = h + k s J_D^T n inside the environment.
-    if (cd.penetration < 0.0) cd.h_k.noalias() += (plane->stiffness() * cd.penetration) * (cd.J_D.transpose() * plane->normal());
+    if (cd.penetration < 0.0) cd.bias_with_plane.noalias() += (plane->stiffness() * cd.penetration) * (cd.J_D.transpose() * plane->normal());
   }
 }
 
@@ -79,21 +79,21 @@ void contact_maps_from_factors(const Model& model, const Stance& stance, Contact
   cd.Minv_At = cd.Y;  // M^-1 A^T = L^-1 Y
   for (Eigen::Index c = 0; c < cd.Minv_At.cols(); ++c) cd.M_factor.solve_l(cd.Minv_At.col(c));
   // B1 = -(A M^-1 A^T)^-1 A M^-1 B, and A M^-1 B is the last na columns of (M^-1 A^T)^T.
-  cd.B1 = -cd.Minv_At.bottomRows(na).transpose();
-  cd.AMinvAt_llt.solveInPlace(cd.B1);
+  cd.force_from_torque = -cd.Minv_At.bottomRows(na).transpose();
+  cd.AMinvAt_llt.solveInPlace(cd.force_from_torque);
   // B2 = (A M^-1 A^T)^-1 (A M^-1 h_k - dA v).
-  cd.B2.noalias() = cd.Minv_At.transpose() * cd.h_k;
-  cd.B2 -= cd.dA_v;
-  cd.AMinvAt_llt.solveInPlace(cd.B2);
+  cd.force_bias.noalias() = cd.Minv_At.transpose() * cd.bias_with_plane;
+  cd.force_bias -= cd.contact_bias_acceleration;
+  cd.AMinvAt_llt.solveInPlace(cd.force_bias);
   for (int i = 0; i < stance.size(); ++i) {
     const StanceFoot& foot = stance.feet()[i];
     const auto n = foot.normal.head(d);
-    cd.normal_map.row(i).noalias() = n.transpose() * cd.B1.middleRows(d * i, d);
-    cd.normal_offset[i] = n.dot(cd.B2.segment(d * i, d));
+    cd.normal_map.row(i).noalias() = n.transpose() * cd.force_from_torque.middleRows(d * i, d);
+    cd.normal_offset[i] = n.dot(cd.force_bias.segment(d * i, d));
     for (int t = 0; t < d - 1; ++t) {
       const auto tv = foot.tangents.col(t).head(d);
-      cd.tangent_map.row((d - 1) * i + t).noalias() = tv.transpose() * cd.B1.middleRows(d * i, d);
-      cd.tangent_offset[(d - 1) * i + t] = tv.dot(cd.B2.segment(d * i, d));
+      cd.tangent_map.row((d - 1) * i + t).noalias() = tv.transpose() * cd.force_from_torque.middleRows(d * i, d);
+      cd.tangent_offset[(d - 1) * i + t] = tv.dot(cd.force_bias.segment(d * i, d));
     }
   }
 }
@@ -119,9 +119,9 @@ void solve_reactions(ContactData& cd) {
 
 void contact_reactions(const Model& model, const Stance& stance, ContactData& cd, const VectorX& tau) {
   const int na = model.na();
-  cd.rhs_v = -cd.h_k;
+  cd.rhs_v = -cd.bias_with_plane;
   cd.rhs_v.tail(na) += tau;
-  cd.rhs = -cd.dA_v;
+  cd.rhs = -cd.contact_bias_acceleration;
   solve_reactions(cd);
   split_contact_forces(stance, cd.lambda, cd.N, cd.f);
 }
@@ -136,12 +136,12 @@ bool forward_dynamics_unchecked(const Model& model, Data& data, const Stance& st
   if (!factorize_contact_constraints(data, cd)) return false;
   // lambda enforcing A qdd = -dA v - kd A v - kp c1, then qdd = M^-1 (B tau - h_k + A^T lambda).
   const int na = model.na();
-  cd.rhs_v = -cd.h_k;
+  cd.rhs_v = -cd.bias_with_plane;
   cd.rhs_v.tail(na) += Eigen::Map<const VectorX>(tau, na);
-  cd.rhs = -cd.dA_v;
+  cd.rhs = -cd.contact_bias_acceleration;
   if (baumgarte.enabled) {
     cd.rhs.noalias() -= baumgarte.kd * (cd.A * Eigen::Map<const VectorX>(v, model.nv()));
-    cd.rhs -= baumgarte.kp * cd.c1;
+    cd.rhs -= baumgarte.kp * cd.closure_residual;
   }
   solve_reactions(cd);
   // L^-T (B tau - h_k + A^T lambda) = L^-T (B tau - h_k) + Y lambda.

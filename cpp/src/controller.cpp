@@ -218,7 +218,7 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
     return;
   }
   // Passive accelerations from A u = -dA v, least squares in the passive coordinates.
-  rhs_o_ = -cd_.dA_v;
+  rhs_o_ = -cd_.contact_bias_acceleration;
   rhs_o_.noalias() -= cd_.A.rightCols(na) * u.tail(na);
   u_o_.noalias() = A_o_.transpose() * rhs_o_;
   AoTAo_llt_.solveInPlace(u_o_);
@@ -227,7 +227,7 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
 
 bool Controller::stage_projection(const VectorX& u) noexcept {
   if (!projection_.compute_basis(cd_.A)) return false;  // redundant or singular contacts
-  projection_.project(data_.M, u, cd_.h_k);
+  projection_.project(data_.M, u, cd_.bias_with_plane);
   return projection_.actuation().allFinite() && projection_.rhs().allFinite();
 }
 
@@ -264,8 +264,8 @@ Status Controller::update(const ControllerInput& in, ControllerOutput& out) noex
   compute_constraint_terms(model_, data_, stance_, plane_ ? &*plane_ : nullptr, cd_);
   if (settings_.closure_kd > 0.0 || settings_.closure_kp > 0.0) {
     // Closure feedback enters where dA v does, so stage 1 and the force maps (15) ask the same of the feet.
-    cd_.dA_v.noalias() += settings_.closure_kd * (cd_.A * in.v);
-    cd_.dA_v += settings_.closure_kp * cd_.c1;
+    cd_.contact_bias_acceleration.noalias() += settings_.closure_kd * (cd_.A * in.v);
+    cd_.contact_bias_acceleration += settings_.closure_kp * cd_.closure_residual;
   }
   const bool factors_ok = factorize_contact_constraints(data_, cd_);
   stage_desired_accelerations(in, out.u);

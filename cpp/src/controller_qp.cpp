@@ -18,8 +18,8 @@ void Controller::fill_inequalities(DenseQP& qp, bool with_margins) const noexcep
   const int per = friction_rows_per_foot(d, settings_.friction_facets);
   for (int i = 0; i < stance_.size(); ++i) {
     const auto G = (with_margins ? friction_G_ : friction_G_exact_).middleRows(row - n_normal_, per);
-    qp.CI.block(row, 0, per, na).noalias() = G * cd_.B1.middleRows(d * i, d);
-    qp.ci0.segment(row, per).noalias() = G * cd_.B2.segment(d * i, d);
+    qp.CI.block(row, 0, per, na).noalias() = G * cd_.force_from_torque.middleRows(d * i, d);
+    qp.ci0.segment(row, per).noalias() = G * cd_.force_bias.segment(d * i, d);
     row += per;
   }
 }
@@ -63,7 +63,7 @@ void Controller::safe_output(ControllerOutput& out, bool state_valid) noexcept {
   out.tau.setZero();
   if (state_valid && settings_.fallback == Fallback::StaticHold) {
     // Static hold: B^ tau = C^T h_k, clipped to the limits.
-    projection_.project_bias(cd_.h_k);
+    projection_.project_bias(cd_.bias_with_plane);
     if (!projection_.min_norm(ones_na_, out.tau)) out.tau.setZero();
     out.tau = out.tau.cwiseMax(tau_min_).cwiseMin(tau_max_);
     if (!out.tau.allFinite()) out.tau.setZero();

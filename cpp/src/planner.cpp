@@ -134,7 +134,7 @@ PlannerResult plan_final_configuration(const Model& model, const Stance& stance,
     K.setZero();
     K.bottomLeftCorner(na, na).setIdentity();
     K.rightCols(stance.rows()) = cd.A.transpose();
-    const VectorX y = K.completeOrthogonalDecomposition().solve(cd.h_k);
+    const VectorX y = K.completeOrthogonalDecomposition().solve(cd.bias_with_plane);
     x.segment(nq, na) = y.head(na).cwiseMax(tlo).cwiseMin(thi);
     x.tail(stance.rows()) = y.tail(stance.rows());
   }

@@ -95,7 +95,7 @@ void Simulator::record(int k, double t, Status status, double compute_time) {
   L.end_effector.row(k) = cd_.r_D.transpose();
   L.penetration[k] = cd_.penetration;
   L.plane_force[k] = cd_.plane_force;
-  L.closure_residual[k] = cd_.c1.cwiseAbs().maxCoeff();
+  L.closure_residual[k] = cd_.closure_residual.cwiseAbs().maxCoeff();
   L.controller_status[k] = static_cast<int>(status);
   L.controller_time[k] = compute_time;
   L.samples = k + 1;

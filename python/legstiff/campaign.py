@@ -20,6 +20,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from . import pipeline, scenario as scenario_mod
+from .geometry import rotate
 
 CLASSES = ("rejected_static", "rejected_timing", "passed", "failed_closed_loop", "error")
 MAX_TILT = math.radians(45.0)
@@ -40,7 +41,7 @@ def variant(sc: scenario_mod.Scenario, seed: int, index: int) -> tuple:
         axis = np.array([0.0, 0.0, 1.0]) * rng.choice([-1.0, 1.0])
     else:
         axis = np.cross(n0, rng.normal(size=3))
-    n = scenario_mod.rotate(n0, axis, tilt)
+    n = rotate(n0, axis, tilt)
     if planar:
         tangent = np.array([-n[1], n[0], 0.0]) * rng.choice([-1.0, 1.0])
     else:

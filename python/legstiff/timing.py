@@ -160,9 +160,9 @@ def reference_metrics(sc: Scenario, stance, ref, times) -> dict:
     for t in times:
         q, v, a = ref.sample(float(t))
         _core.compute_constraint_terms(m, data, stance, None, cd, q, v)
-        drift = max(drift, float(np.abs(cd.c1).max()))
+        drift = max(drift, float(np.abs(cd.closure_residual).max()))
         cv = max(cv, float(np.abs(cd.A @ v).max()))
-        ca = max(ca, float(np.abs(cd.A @ a + cd.dA_v).max()))
+        ca = max(ca, float(np.abs(cd.A @ a + cd.contact_bias_acceleration).max()))
     return {"kind": "task_space" if isinstance(ref, _core.TaskSpaceReference) else sc.trajectory,
             "duration_s": float(sc.trajectory_duration), "max_foot_drift_m": drift,
             "max_closure_velocity": cv, "max_closure_acceleration": ca}

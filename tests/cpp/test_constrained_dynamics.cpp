@@ -21,12 +21,12 @@ TEST(ConstrainedDynamics, MultipliersSatisfyTheConstraintAndDynamics) {
     const VectorX tau = VectorX::Random(6);
     ASSERT_TRUE(forward_dynamics(s.model, d, s.stance, &s.plane, cd, q, v, tau, Baumgarte{false, 0, 0}));
     // A qdd + dA v = 0 and M qdd + h_k = B tau + A^T lambda.
-    EXPECT_LT((cd.A * cd.ddq + cd.dA_v).norm(), 1e-9);
+    EXPECT_LT((cd.A * cd.ddq + cd.contact_bias_acceleration).norm(), 1e-9);
     VectorX Btau = VectorX::Zero(9);
     Btau.tail(6) = tau;
-    EXPECT_LT((d.M * cd.ddq + cd.h_k - Btau - cd.A.transpose() * cd.lambda).norm(), 1e-9);
+    EXPECT_LT((d.M * cd.ddq + cd.bias_with_plane - Btau - cd.A.transpose() * cd.lambda).norm(), 1e-9);
     ASSERT_TRUE(compute_contact_maps(s.model, d, s.stance, cd));
-    EXPECT_LT((cd.B1 * tau + cd.B2 - cd.lambda).norm(), 1e-9);
+    EXPECT_LT((cd.force_from_torque * tau + cd.force_bias - cd.lambda).norm(), 1e-9);
     // The reactions of one torque, without the maps, are the same.
     const VectorX lambda = cd.lambda;
     Data d2(s.model);
@@ -35,7 +35,7 @@ TEST(ConstrainedDynamics, MultipliersSatisfyTheConstraintAndDynamics) {
     compute_constraint_terms(s.model, d2, s.stance, &s.plane, cd2);
     ASSERT_TRUE(factorize_contact_constraints(d2, cd2));
     contact_reactions(s.model, s.stance, cd2, tau);
-    EXPECT_LT((cd2.lambda - (cd.B1 * tau + cd.B2)).norm(), 1e-9);
+    EXPECT_LT((cd2.lambda - (cd.force_from_torque * tau + cd.force_bias)).norm(), 1e-9);
   }
 }
 

@@ -63,8 +63,8 @@ TEST(NullSpaceProjection, SpansTheNullSpaceOfTheWholeA) {
       EXPECT_LT((p.actuation() - C.bottomRows(na).transpose()).norm(), 0.0 + 1e-15);
       // rhs = C^T (M u + h_k).
       const VectorX u = VectorX::Random(nv);
-      p.project(d.M, u, cd.h_k);
-      EXPECT_LT((p.rhs() - C.transpose() * (d.M * u + cd.h_k)).norm(), 1e-10);
+      p.project(d.M, u, cd.bias_with_plane);
+      EXPECT_LT((p.rhs() - C.transpose() * (d.M * u + cd.bias_with_plane)).norm(), 1e-10);
     }
   }
 }
@@ -102,7 +102,7 @@ TEST(NullSpaceProjection, LeastEffortSolutionAndItsNullSpaceMatchTheClosedForm) 
       compute_all_terms(s.model, d, q, v);
       compute_constraint_terms(s.model, d, s.stance, nullptr, cd);
       ASSERT_TRUE(p.compute_basis(cd.A));
-      p.project(d.M, VectorX::Random(s.model.nv()), cd.h_k);
+      p.project(d.M, VectorX::Random(s.model.nv()), cd.bias_with_plane);
       const VectorX w_inv = (VectorX::Random(na).array() + 1.5).matrix();  // W^-1 in [0.5, 2.5]
       VectorX tau = VectorX::Zero(na);
       ASSERT_TRUE(p.min_norm(w_inv, tau));
@@ -146,7 +146,7 @@ TEST(NullSpaceProjection, MakesNoHeapAllocation) {
   MatrixX Z = MatrixX::Zero(s.model.na(), p.free_directions());
   AllocationGuard guard;
   ASSERT_TRUE(p.compute_basis(cd.A));
-  p.project(d.M, u, cd.h_k);
+  p.project(d.M, u, cd.bias_with_plane);
   ASSERT_TRUE(p.min_norm(w_inv, tau));
   p.equality_null_space(w_inv, Z);
   EXPECT_EQ(guard.count(), 0u);

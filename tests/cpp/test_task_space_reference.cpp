@@ -66,9 +66,9 @@ void expect_on_stance(const Problem& p, const VectorX& q, const VectorX& v, cons
   ContactData cd(p.model, p.stance);
   compute_all_terms(p.model, d, q, v);
   compute_constraint_terms(p.model, d, p.stance, nullptr, cd);
-  EXPECT_LE(cd.c1.cwiseAbs().maxCoeff(), 1e-9) << p.model.name() << " foot drift at t = " << t;
+  EXPECT_LE(cd.closure_residual.cwiseAbs().maxCoeff(), 1e-9) << p.model.name() << " foot drift at t = " << t;
   EXPECT_LE((cd.A * v).cwiseAbs().maxCoeff(), 1e-9) << p.model.name() << " A v at t = " << t;
-  EXPECT_LE((cd.A * a + cd.dA_v).cwiseAbs().maxCoeff(), 1e-9) << p.model.name() << " A a + dA v at t = " << t;
+  EXPECT_LE((cd.A * a + cd.contact_bias_acceleration).cwiseAbs().maxCoeff(), 1e-9) << p.model.name() << " A a + dA v at t = " << t;
 }
 
 }  // namespace

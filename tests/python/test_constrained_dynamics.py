@@ -28,8 +28,8 @@ def test_lambda_of_eq14_equals_kkt_multipliers(scene, rng):
         q, v = random_state(m, rng, scene.q0, spread=0.2)
         tau = rng.normal(size=m.na) * 5
         legstiff.compute_contact_maps(m, d, st, pl, cd, q, v)
-        lam14 = cd.B1 @ tau + cd.B2
-        qdd_ref, lam_ref = kkt_solve(m.mass_matrix(q), cd.A, B @ tau - cd.h_k, -cd.dA_v)
+        lam14 = cd.force_from_torque @ tau + cd.force_bias
+        qdd_ref, lam_ref = kkt_solve(m.mass_matrix(q), cd.A, B @ tau - cd.bias_with_plane, -cd.contact_bias_acceleration)
         qdd = legstiff.forward_dynamics(m, d, st, pl, cd, q, v, tau, legstiff.Baumgarte(enabled=False))
         scale = max(1.0, np.abs(lam_ref).max())
         assert np.abs(lam14 - lam_ref).max() < 1e-9 * scale
@@ -63,7 +63,7 @@ def test_static_equilibrium_matches_hand_statics(depth):
     m, st, pl, d, cd, q = sc.model, sc.stance, sc.plane, sc.data, sc.cd, sc.q0
     v = np.zeros(m.nv)
     legstiff.compute_constraint_terms(m, d, st, pl, cd, q, v)
-    A, h_k = cd.A, cd.h_k
+    A, h_k = cd.A, cd.bias_with_plane
     C = np.linalg.svd(A)[2][A.shape[0]:].T  # null-space basis of A
     tau = np.linalg.lstsq(C.T @ sc.selector, C.T @ h_k, rcond=None)[0]
     qdd = legstiff.forward_dynamics(m, d, st, pl, cd, q, v, tau)
@@ -115,7 +115,7 @@ def static_torque(scene):
     legstiff.compute_constraint_terms(m, scene.data, scene.stance, scene.plane, scene.cd, q, np.zeros(m.nv))
     A = scene.cd.A
     C = np.linalg.svd(A)[2][A.shape[0]:].T
-    return np.linalg.lstsq(C.T @ scene.selector, C.T @ scene.cd.h_k, rcond=None)[0]
+    return np.linalg.lstsq(C.T @ scene.selector, C.T @ scene.cd.bias_with_plane, rcond=None)[0]
 
 
 def test_closure_residual_with_and_without_stabilisation():
@@ -168,7 +168,7 @@ def test_plane_force_continuous_at_first_touch():
     for depth in [-1e-3, 0.0, 1e-8, 1e-3]:
         scd = paper_scene(depth)
         legstiff.compute_constraint_terms(m, d, scd.stance, scd.plane, cd, scd.q0, np.zeros(9))
-        gaps.append(np.linalg.norm(cd.h_k - m.nonlinear_effects(scd.q0, np.zeros(9))))
+        gaps.append(np.linalg.norm(cd.bias_with_plane - m.nonlinear_effects(scd.q0, np.zeros(9))))
         assert cd.plane_force == pytest.approx(1000.0 * max(depth, 0.0), abs=1e-12)
     assert gaps[0] == 0.0 and gaps[1] == 0.0
     assert gaps[2] < 1e-4 and gaps[3] > 0.1

@@ -186,7 +186,7 @@ def test_impossible_gives_failed_with_static_hold():
     # Documented safe output: B^+ C^T h_k, clipped to the torque limits.
     legstiff.compute_constraint_terms(sc.model, sc.data, sc.stance, sc.plane, sc.cd, sc.q0, np.zeros(9))
     C, B = c.null_space_basis, c.projected_actuation
-    hold = np.linalg.pinv(B) @ (C.T @ sc.cd.h_k)
+    hold = np.linalg.pinv(B) @ (C.T @ sc.cd.bias_with_plane)
     assert np.allclose(out.tau, np.clip(hold, -0.01, 0.01), atol=1e-12)
     zero = paper_controller(min_normal_force=60.0, tau_min=np.full(6, -0.01), tau_max=np.full(6, 0.01),
                             fallback=legstiff.Fallback.Zero)[1]

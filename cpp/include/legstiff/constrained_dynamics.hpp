@@ -25,9 +25,9 @@ struct ContactData {
   ModelTag model_tag;  // the model these workspaces are sized for
 
   MatrixX A;          // contact Jacobian d*s x nv, world rows of each foot, stacked in stance order
-  VectorX dA_v;       // dA/dt v (d*s)
-  VectorX c1;         // closure residual: foot positions - anchors (d*s)
-  VectorX h_k;        // h plus the plane's contribution, eq. (12) (nv)
+  VectorX contact_bias_acceleration;  // dA/dt v, the feet's acceleration at zero qdd (d*s)
+  VectorX closure_residual;           // c1: foot positions - anchors (d*s), eq. (2)
+  VectorX bias_with_plane;            // h_k: h plus the plane's contribution, eq. (12) (nv)
   Matrix3X J_D;       // end-effector translational Jacobian (3 x nv)
   Vector3 r_D = Vector3::Zero();  // end-effector position (m)
   double penetration = 0.0;       // s = n^T (r_D - r*) (m)
@@ -38,8 +38,8 @@ struct ContactData {
   MatrixX Minv_At;                 // M^-1 A^T (nv x d*s), by contact_maps_from_factors
   MatrixX AMinvAt;                 // A M^-1 A^T (d*s x d*s)
   Eigen::LLT<MatrixX> AMinvAt_llt;
-  MatrixX B1;                      // lambda = B1 tau + B2, eq. (15) (d*s x na)
-  VectorX B2;
+  MatrixX force_from_torque;       // B1 of lambda = B1 tau + B2, eq. (15) (d*s x na)
+  VectorX force_bias;              // B2 of eq. (15) (d*s)
   MatrixX normal_map;              // N = normal_map tau + normal_offset, eq. (25) (s x na)
   VectorX normal_offset;
   MatrixX tangent_map;             // f = tangent_map tau + tangent_offset ((d-1)*s x na), per foot stacked
@@ -53,14 +53,16 @@ struct ContactData {
   VectorX rhs_v;      // scratch (nv)
 };
 
-// After compute_all_terms: fills A, dA_v, c1, J_D, r_D, penetration, plane_force and h_k. plane may be null.
+// After compute_all_terms: fills A, contact_bias_acceleration, closure_residual, J_D, r_D, penetration,
+// plane_force and bias_with_plane. plane may be null.
 void compute_constraint_terms(const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane,
                               ContactData& cd);
 
 // After compute_constraint_terms: factorises M = L^T L and A M^-1 A^T (M_factor, Y, AMinvAt, AMinvAt_llt).
 // Returns false when M or A M^-1 A^T is not positive definite (feet at a kinematic singularity).
 bool factorize_contact_constraints(const Data& data, ContactData& cd);
-// After factorize_contact_constraints: Minv_At, B1, B2 and the per-foot maps, eqs. (15) and (25).
+// After factorize_contact_constraints: Minv_At, force_from_torque, force_bias and the per-foot maps, eqs. (15) and
+// (25).
 void contact_maps_from_factors(const Model& model, const Stance& stance, ContactData& cd);
 // After compute_constraint_terms: both of the above. Returns false when the factorisation fails.
 bool compute_contact_maps(const Model& model, const Data& data, const Stance& stance, ContactData& cd);
