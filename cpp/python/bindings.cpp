@@ -80,7 +80,9 @@ void bind_all(py::module_& m) {
       .def_readwrite("mass", &Inertia::mass, "kg")
       .def_readwrite("com", &Inertia::com, "centre of mass, (3,), m")
       .def_readwrite("rotational", &Inertia::rotational, "inertia about the centre of mass, (3, 3), kg m^2");
-  m.def("breaks_triangle_inequality", &breaks_triangle_inequality, py::arg("rotational"),
+  m.def(
+      "breaks_triangle_inequality",
+      [](const Matrix3& rotational) { return breaks_triangle_inequality(rotational); }, py::arg("rotational"),
         "Whether the principal moments of a (3, 3) inertia about the centre of mass (kg m^2) break A + B >= C "
         "beyond round-off: no rigid body has them, and MuJoCo rejects such a body (the rule of Model.notes).");
   py::class_<JointLimits>(m, "JointLimits")
@@ -229,6 +231,16 @@ void bind_all(py::module_& m) {
             return out;
           },
           py::arg("q"), py::arg("v"), "q (+) v, (nq,)")
+      .def(
+          "integrate_joints",
+          [](const Model& self, CRef q, CRef dq_joints) {
+            VectorX out(self.nq());
+            integrate_joints(self, q, dq_joints, out);
+            return out;
+          },
+          py::arg("q"), py::arg("dq_joints"),
+          "q (nq,) with only the joints below the root moved by dq_joints (na,), rad or m, each on its manifold; "
+          "the floating base is copied. (nq,)")
       .def(
           "difference",
           [](const Model& self, CRef q0, CRef q1) {

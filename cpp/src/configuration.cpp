@@ -89,6 +89,15 @@ void integrate(const Model& model, ConstVectorRef q, ConstVectorRef v, VectorRef
   detail::integrate_unchecked(model, q.data(), v.data(), q_out.data());
 }
 
+void integrate_joints(const Model& model, ConstVectorRef q, ConstVectorRef dq_joints, VectorRef q_out) {
+  check_configuration(model, q);
+  check_vector(dq_joints, model.na(), "dq_joints");
+  if (q_out.size() != model.nq()) throw Error("q_out has size " + std::to_string(q_out.size()) + ", expected " +
+                                              std::to_string(model.nq()));
+  if (q_out.data() != q.data()) q_out = q;
+  detail::integrate_joints(model, q_out.data(), dq_joints.data(), q_out.data());
+}
+
 void difference(const Model& model, ConstVectorRef q0, ConstVectorRef q1, VectorRef v_out) {
   check_configuration(model, q0, "q0");
   check_configuration(model, q1, "q1");
@@ -106,16 +115,14 @@ void difference(const Model& model, ConstVectorRef q0, ConstVectorRef q1, Vector
 void normalize(const Model& model, VectorRef q) {
   if (q.size() != model.nq()) throw Error("q has size " + std::to_string(q.size()) + ", expected " +
                                           std::to_string(model.nq()));
-  for (const Body& b : model.bodies()) {
-    const int k = b.idx_q, size = b.joint_type == JointType::FreeFlyer ? 4 : 2;
-    if (b.joint_type != JointType::FreeFlyer && b.joint_type != JointType::Continuous) continue;
-    auto unit = q.segment(b.joint_type == JointType::FreeFlyer ? k + 3 : k, size);
+  for (const UnitNormBlock& u : model.unit_norm_blocks()) {
+    auto unit = q.segment(u.begin, u.size);
     const double n = unit.norm();
     if (!(n > 0.0) || !std::isfinite(n))
-      throw Error(b.joint_type == JointType::FreeFlyer
-                      ? std::string("q[3:7] is a zero or non-finite quaternion")
-                      : "q[" + std::to_string(k) + ":" + std::to_string(k + 2) + "], the (cos, sin) of continuous "
-                        "joint '" + b.joint_name + "', is zero or non-finite");
+      throw Error(u.size == 4 ? std::string("q[3:7] is a zero or non-finite quaternion")
+                              : "q[" + std::to_string(u.begin) + ":" + std::to_string(u.begin + 2) +
+                                    "], the (cos, sin) of continuous joint '" + model.bodies()[u.body].joint_name +
+                                    "', is zero or non-finite");
     unit /= n;
   }
 }

@@ -31,17 +31,14 @@ void check_frame(const Model& model, int frame) {
 
 namespace {
 
-// The first body whose unit-norm coordinates (a quaternion, a continuous joint's cos and sin) are off unit norm
-// beyond the tolerance, or -1; `norm` is then theirs.
-int first_off_unit_norm(const Model& model, const double* q, double& norm) {
-  for (int i = 0; i < model.nbodies(); ++i) {
-    const Body& b = model.bodies()[i];
-    if (b.joint_type == JointType::FreeFlyer) norm = Eigen::Map<const Eigen::Vector4d>(q + b.idx_q + 3).norm();
-    else if (b.joint_type == JointType::Continuous) norm = std::hypot(q[b.idx_q], q[b.idx_q + 1]);
-    else continue;
-    if (!(std::abs(norm - 1.0) <= kQuaternionTolerance)) return i;
+// The first unit-norm block (a quaternion, a continuous joint's cos and sin) off unit norm beyond the tolerance,
+// or nullptr; `norm` is then its norm.
+const UnitNormBlock* first_off_unit_norm(const Model& model, const double* q, double& norm) {
+  for (const UnitNormBlock& u : model.unit_norm_blocks()) {
+    norm = Eigen::Map<const VectorX>(q + u.begin, u.size).norm();
+    if (!(std::abs(norm - 1.0) <= kQuaternionTolerance)) return &u;
   }
-  return -1;
+  return nullptr;
 }
 
 }  // namespace
@@ -49,9 +46,9 @@ int first_off_unit_norm(const Model& model, const double* q, double& norm) {
 void check_configuration(const Model& model, ConstVectorRef q, const char* name) {
   check_vector(q, model.nq(), name);
   double n = 0.0;
-  const int i = first_off_unit_norm(model, q.data(), n);
-  if (i < 0) return;
-  const Body& b = model.bodies()[i];
+  const UnitNormBlock* u = first_off_unit_norm(model, q.data(), n);
+  if (u == nullptr) return;
+  const Body& b = model.bodies()[u->body];
   if (b.joint_type == JointType::FreeFlyer)
     throw Error(std::string(name) + "[3:7] is a quaternion of norm " + std::to_string(n) +
                 "; legstiff rejects quaternions that are not unit to within 1e-6 (normalise it first)");
@@ -66,7 +63,7 @@ bool is_valid_state(const Model& model, ConstVectorRef q, ConstVectorRef v) noex
   if (q.size() != model.nq() || v.size() != model.nv()) return false;
   if (!q.allFinite() || !v.allFinite()) return false;
   double n = 0.0;
-  return first_off_unit_norm(model, q.data(), n) < 0;
+  return first_off_unit_norm(model, q.data(), n) == nullptr;
 }
 
 namespace detail {

@@ -250,8 +250,11 @@ void check_same_model(const Model& model, const ModelTag& tag, const std::string
               "'");
 }
 
-bool breaks_triangle_inequality(const Matrix3& rotational) {
-  const Vector3 moments = Eigen::SelfAdjointEigenSolver<Matrix3>(rotational).eigenvalues();
+Vector3 principal_moments(const Matrix3& rotational) {
+  return Eigen::SelfAdjointEigenSolver<Matrix3>(rotational).eigenvalues();
+}
+
+bool breaks_triangle_inequality(const Vector3& moments) {
   return moments[0] + moments[1] < moments[2] - 1e-9 * moments[2] - 1e-12;  // 1e-12 kg m^2: round-off
 }
 
@@ -279,8 +282,8 @@ Model ModelBuilder::build() const {
   // On each body as merged, which is what the dynamics and MuJoCo see: no rigid body has a principal moment above
   // the sum of the other two. The dynamics stay defined, so it is a note; MuJoCo rejects such a body.
   for (const Body& b : m.bodies_) {
-    if (!breaks_triangle_inequality(b.inertia.rotational)) continue;
-    const Vector3 moments = Eigen::SelfAdjointEigenSolver<Matrix3>(b.inertia.rotational).eigenvalues();
+    const Vector3 moments = principal_moments(b.inertia.rotational);
+    if (!breaks_triangle_inequality(moments)) continue;
     char buf[160];
     std::snprintf(buf, sizeof buf, "principal moments %.4g, %.4g, %.4g kg m^2 break the triangle inequality",
                   moments[0], moments[1], moments[2]);
@@ -290,6 +293,12 @@ Model ModelBuilder::build() const {
   if (m.floating_base_ == FloatingBase::Spatial && m.bodies_[0].inertia.rotational.norm() == 0.0 &&
       sub_rot[0] == 0.0)
     throw Error("a spatial floating base needs rotational inertia somewhere in the tree");
+  m.unit_norm_blocks_.clear();
+  for (int i = 0; i < nb; ++i) {
+    const Body& b = m.bodies_[i];
+    if (b.joint_type == JointType::FreeFlyer) m.unit_norm_blocks_.push_back({b.idx_q + 3, 4, i});
+    if (b.joint_type == JointType::Continuous) m.unit_norm_blocks_.push_back({b.idx_q, 2, i});
+  }
   m.total_mass_ = sub_mass[0];
   m.signature_ = model_signature(m);
   return m;

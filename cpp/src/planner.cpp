@@ -147,7 +147,7 @@ PlannerResult plan_final_configuration(const Model& model, const Stance& stance,
   r.message = out.message;
   r.solve_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  normalize_unit_blocks(unit_norm_blocks(model), x.data());
+  normalize_unit_blocks(model, x.data());
   assess(p, x, s, model, r);
   r.q = x.head(nq);
   r.tau = x.segment(nq, na);

@@ -2,6 +2,7 @@
 // and their derivatives. Private to legstiff::planning.
 #pragma once
 
+#include <algorithm>
 #include <limits>
 #include <string>
 #include <vector>
@@ -19,23 +20,10 @@ namespace legstiff::planning_detail {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kFdStep = 1e-6;
 
-// Coordinates of q that hold a unit vector: the base quaternion, each continuous joint's (cos, sin).
-struct UnitBlock {
-  int begin, size;
-};
-
-inline std::vector<UnitBlock> unit_norm_blocks(const Model& model) {
-  std::vector<UnitBlock> out;
-  for (const Body& b : model.bodies()) {
-    if (b.joint_type == JointType::FreeFlyer) out.push_back({b.idx_q + 3, 4});
-    if (b.joint_type == JointType::Continuous) out.push_back({b.idx_q, 2});
-  }
-  return out;
-}
-
-// Scales each block to unit norm; a zero block is left as it is (the norm constraint keeps the solver off it).
-inline void normalize_unit_blocks(const std::vector<UnitBlock>& blocks, double* q) {
-  for (const UnitBlock& u : blocks) {
+// Scales each of the model's unit-norm blocks of q to unit norm; a zero block is left as it is (the norm constraint
+// keeps the solver off it), where legstiff::normalize would throw.
+inline void normalize_unit_blocks(const Model& model, double* q) {
+  for (const UnitNormBlock& u : model.unit_norm_blocks()) {
     Eigen::Map<VectorX> x(q + u.begin, u.size);
     const double n = x.norm();
     if (n > 0.0) x /= n;
@@ -73,7 +61,6 @@ class Problem {
     for (int i = 0; i < ns_; ++i) friction_cone_rows(stance.feet()[i], d_, zeta_[i], s.friction_facets, G_.middleRows(per_ * i, per_));
     if (s.static_stability) support_ = support_polygon(model, stance, s.stability_margin);
 
-    unit_blocks_ = unit_norm_blocks(model);
     const int dee = d_ == 2 ? 2 : 3;
     int row = 0;
     auto add = [&](const std::string& name, int size, double lo, double hi) {
@@ -89,7 +76,8 @@ class Problem {
     add("end_effector_position", dee, 0.0, 0.0);
     if (target.orientation) add("end_effector_orientation", 3, 0.0, 0.0);
     if (model.floating_base() == FloatingBase::Spatial) add("quaternion_norm", 1, 0.0, 0.0);
-    const int n_continuous = static_cast<int>(unit_blocks_.size()) - (model.floating_base() == FloatingBase::Spatial);
+    const int n_continuous = static_cast<int>(std::count_if(
+        model.unit_norm_blocks().begin(), model.unit_norm_blocks().end(), [](const UnitNormBlock& u) { return u.size == 2; }));
     if (n_continuous > 0) add("continuous_joint_norm", n_continuous, 0.0, 0.0);
     n_equalities_ = row;
     add("normal_force", ns_, 0.0, kInf);
@@ -102,7 +90,7 @@ class Problem {
     xlo_.head(nq_) = s.q_min.size() ? s.q_min : model.lower_position_limit();
     xhi_.head(nq_) = s.q_max.size() ? s.q_max : model.upper_position_limit();
     // Unit-norm coordinates (a quaternion, a continuous joint's cos and sin) are bounded just beyond the sphere.
-    for (const UnitBlock& u : unit_blocks_) {
+    for (const UnitNormBlock& u : model_.unit_norm_blocks()) {
       xlo_.segment(u.begin, u.size).setConstant(-1.01);
       xhi_.segment(u.begin, u.size).setConstant(1.01);
     }
@@ -163,7 +151,8 @@ class Problem {
       c.segment<3>(row) = log3(target_.orientation->transpose() * get_frame_placement(model_, data_, ori_).R);
       row += 3;
     }
-    for (const UnitBlock& u : unit_blocks_) c[row++] = Eigen::Map<const VectorX>(x + u.begin, u.size).squaredNorm() - 1.0;
+    for (const UnitNormBlock& u : model_.unit_norm_blocks())
+      c[row++] = Eigen::Map<const VectorX>(x + u.begin, u.size).squaredNorm() - 1.0;
     for (int i = 0; i < ns_; ++i) {
       c[row + i] = stance_.feet()[i].normal.head(d_).dot(lambda.segment(d_ * i, d_)) - n_min_[i];
     }
@@ -211,7 +200,7 @@ class Problem {
           right_jacobian_inverse(e) * get_frame_jacobian(model_, data_, ori_, ReferenceFrame::Local).bottomRows<3>() * T_;
       row += 3;
     }
-    for (const UnitBlock& u : unit_blocks_) {
+    for (const UnitNormBlock& u : model_.unit_norm_blocks()) {
       J.block(row, u.begin, 1, u.size) = 2.0 * Eigen::Map<const VectorX>(x + u.begin, u.size).transpose();
       ++row;
     }
@@ -239,7 +228,7 @@ class Problem {
   // A^T lambda - h_k(q, 0) at the q held in x (kinematics left in data_).
   void generalized_force(const double* x, const Eigen::Map<const VectorX>& lambda, VectorX& out) {
     qn_ = Eigen::Map<const VectorX>(x, nq_);
-    normalize_unit_blocks(unit_blocks_, qn_.data());
+    normalize_unit_blocks(model_, qn_.data());
     detail::kinematics_pass(model_, data_, qn_.data(), nullptr, nullptr);
     detail::joint_jacobians_pass(model_, data_);
     detail::rnea_pass(model_, data_, false, data_.g);
@@ -286,7 +275,6 @@ class Problem {
     T_.block<3, 4>(3, 3) = Gq * (Eigen::Matrix4d::Identity() - u * u.transpose()) / n;
   }
 
-  std::vector<UnitBlock> unit_blocks_;
   const Model& model_;
   const Stance& stance_;
   const CompliantPlane* plane_;

@@ -9,7 +9,7 @@ its own ground plane, through the foot's normal. The compliant plane is a fricti
 penetration, as in eq. (12).
 
 Coordinates. MuJoCo orders joints depth first; legstiff keeps its own order. The maps are built by joint name
-(`Scene.qpos_index`, `Scene.dof_index`). A spatial floating base differs in convention: legstiff (like Pinocchio)
+(`Scene.root_qpos`, `Scene.joint_q` and `Scene.joint_qpos`, `Scene.dof_index`). A spatial floating base differs in convention: legstiff (like Pinocchio)
 stores the base quaternion as (x, y, z, w) and the linear velocity in the base frame; MuJoCo's free joint stores
 (w, x, y, z) and the linear velocity in the world frame: v_mj = [R v_base; w; joints]. A continuous joint is
 (cos, sin) in legstiff and an unlimited hinge angle in MuJoCo.
@@ -40,26 +40,23 @@ class Scene:
         self.mj_data = mj.MjData(self.mj_model)
         mm = self.mj_model
         self.spatial = model.floating_base == _core.FloatingBase.Spatial
-        self.qpos_index = np.zeros(model.nq, int)  # legstiff q index -> MuJoCo qpos index (joints); a continuous
-                                                   # joint's cos and sin both map to its hinge angle
-        self.dof_index = np.zeros(model.nv, int)   # legstiff v index -> MuJoCo dof index
+        self.dof_index = np.zeros(model.nv, int)  # legstiff v index -> MuJoCo dof index
+        self.root_qpos = np.zeros(0, int)         # the floating base's qpos indices, in MuJoCo's order
+        joint_q, joint_qpos, continuous = [], [], []  # per joint below the root: its first q index, its qpos index
         for body in model.bodies:
             if body.nv == 0:
                 continue
-            if body.parent < 0:
-                name = ROOT_JOINT if self.spatial else f"{ROOT_JOINT}_0"
-            else:
-                name = body.joint_name
+            name = body.joint_name if body.parent >= 0 else ROOT_JOINT if self.spatial else f"{ROOT_JOINT}_0"
             j = mj.mj_name2id(mm, mj.mjtObj.mjOBJ_JOINT, name)
-            continuous = body.joint_type == _core.JointType.Continuous
-            self.qpos_index[body.idx_q:body.idx_q + body.nq] = mm.jnt_qposadr[j] + (0 if continuous else np.arange(body.nq))
             self.dof_index[body.idx_v:body.idx_v + body.nv] = mm.jnt_dofadr[j] + np.arange(body.nv)
-        root_nq = model.bodies[0].nq
-        joints = model.bodies[1:]
-        self._joint_q = np.array([b.idx_q for b in joints], int)  # each joint's first q index, its qpos below
-        self._joint_qpos = self.qpos_index[self._joint_q] if joints else np.zeros(0, int)
-        self._continuous = np.array([b.joint_type == _core.JointType.Continuous for b in joints], bool)
-        self._root_q = np.arange(root_nq)
+            if body.parent < 0:
+                self.root_qpos = mm.jnt_qposadr[j] + np.arange(body.nq)
+            else:
+                joint_q.append(body.idx_q)
+                joint_qpos.append(mm.jnt_qposadr[j])
+                continuous.append(body.joint_type == _core.JointType.Continuous)  # (cos, sin) <-> one hinge angle
+        self.joint_q, self.joint_qpos = np.array(joint_q, int), np.array(joint_qpos, int)
+        self._continuous = np.array(continuous, bool)
         self.actuated_dofs = self.dof_index[model.nv - model.na:]
         self.foot_geoms = [mj.mj_name2id(mm, mj.mjtObj.mjOBJ_GEOM, f"foot_{i}") for i in range(stance.size)]
         self.ground_geoms = [mj.mj_name2id(mm, mj.mjtObj.mjOBJ_GEOM, f"ground_{i}") for i in range(stance.size)]
@@ -87,14 +84,13 @@ class Scene:
         d = self.mj_data
         q, v = np.asarray(q, float), np.asarray(v, float)
         if self.spatial:
-            d.qpos[self.qpos_index[:3]] = q[:3]
-            d.qpos[self.qpos_index[0] + 3:self.qpos_index[0] + 7] = [q[6], q[3], q[4], q[5]]
+            d.qpos[self.root_qpos] = [q[0], q[1], q[2], q[6], q[3], q[4], q[5]]
         else:
-            d.qpos[self.qpos_index[self._root_q]] = q[self._root_q]
-        angles = q[self._joint_q].copy()
-        c = self._joint_q[self._continuous]
+            d.qpos[self.root_qpos] = q[:len(self.root_qpos)]
+        angles = q[self.joint_q].copy()
+        c = self.joint_q[self._continuous]
         angles[self._continuous] = np.arctan2(q[c + 1], q[c])
-        d.qpos[self._joint_qpos] = angles
+        d.qpos[self.joint_qpos] = angles
         d.qvel[self.dof_index] = self.velocity_map(q) @ v
         if self.plate_joint >= 0:
             d.qpos[self.mj_model.jnt_qposadr[self.plate_joint]] = 0.0
@@ -106,15 +102,13 @@ class Scene:
         d = self.mj_data
         q = np.zeros(self.model.nq)
         if self.spatial:
-            a = self.qpos_index[0]
-            q[:3] = d.qpos[a:a + 3]
-            w, x, y, z = d.qpos[a + 3:a + 7]
-            q[3:7] = [x, y, z, w]
+            px, py, pz, w, x, y, z = d.qpos[self.root_qpos]
+            q[:7] = [px, py, pz, x, y, z, w]
         else:
-            q[self._root_q] = d.qpos[self.qpos_index[self._root_q]]
-        angles = d.qpos[self._joint_qpos]
-        q[self._joint_q] = np.where(self._continuous, np.cos(angles), angles)
-        c = self._joint_q[self._continuous]
+            q[:len(self.root_qpos)] = d.qpos[self.root_qpos]
+        angles = d.qpos[self.joint_qpos]
+        q[self.joint_q] = np.where(self._continuous, np.cos(angles), angles)
+        c = self.joint_q[self._continuous]
         q[c + 1] = np.sin(angles[self._continuous])
         v = np.linalg.solve(self.velocity_map(q), d.qvel[self.dof_index]) if self.spatial else d.qvel[self.dof_index]
         return q, np.array(v)
@@ -209,9 +203,7 @@ def check_dynamics(scene: Scene, samples: int = 5, seed: int = 0) -> Dict[str, f
     data = _core.Data(m)
     err_M = err_h = 0.0
     for _ in range(samples):
-        step = np.zeros(m.nv)  # the joints moved from neutral on their manifold (a continuous joint stays unit)
-        step[m.nv - m.na:] = rng.uniform(-1.0, 1.0, m.na)
-        q = np.array(m.integrate(m.neutral(), step))
+        q = np.array(m.integrate_joints(m.neutral(), rng.uniform(-1.0, 1.0, m.na)))  # on the joints' manifold
         if scene.spatial:
             quat = rng.normal(size=4)
             q[3:7] = quat / np.linalg.norm(quat)

@@ -70,9 +70,8 @@ def local_minima(sc: Scenario, stance, plane, target):
         rng = np.random.default_rng(MULTISTART_SEED)
         m = sc.model
         for k in range(MULTISTART_STARTS):
-            step = np.zeros(m.nv)  # the actuated joints moved, on their manifold (a continuous joint stays unit)
-            step[m.nv - m.na:] = rng.uniform(-MULTISTART_SPREAD, MULTISTART_SPREAD, m.na)
-            starts.append((f"perturbed {k + 1}", np.array(m.integrate(sc.q0, step))))
+            step = rng.uniform(-MULTISTART_SPREAD, MULTISTART_SPREAD, m.na)  # joints only, on their manifold
+            starts.append((f"perturbed {k + 1}", np.array(m.integrate_joints(sc.q0, step))))
     tried = []
     for backend in backends:
         settings.backend = _core.PlannerBackend.Ipopt if backend == "ipopt" else _core.PlannerBackend.NloptSlsqp

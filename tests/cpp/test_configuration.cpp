@@ -94,3 +94,32 @@ TEST(Configuration, ACosSinPairOffTheCircleIsNamedAndNormalizeFixesIt) {
   q.segment<2>(k).setZero();
   EXPECT_THROW(normalize(m, q), Error);
 }
+
+TEST(Configuration, IntegrateJointsIsIntegrateWithTheBaseStillAndChecksItsSizes) {
+  const Model revolute = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);
+  const Model continuous = rebuilt_with(revolute, b1_arm_joints(), JointType::Continuous);
+  const PaperScene paper;
+  std::mt19937 rng(11);
+  for (const Model* m : {&revolute, &continuous, &paper.model}) {
+    for (int trial = 0; trial < 10; ++trial) {
+      VectorX q, v;
+      random_state(*m, rng, m->neutral(), q, v, 2.0);
+      VectorX full = VectorX::Zero(m->nv());
+      full.tail(m->na()) = v.tail(m->na());
+      VectorX expected(m->nq()), got(m->nq());
+      integrate(*m, q, full, expected);
+      integrate_joints(*m, q, v.tail(m->na()), got);
+      EXPECT_LT((got - expected).cwiseAbs().maxCoeff(), 1e-12) << m->name();
+      EXPECT_EQ(got.head(m->root_nq()), q.head(m->root_nq())) << "the base is copied exactly";
+      integrate_joints(*m, q, v.tail(m->na()), q);  // in place
+      EXPECT_LT((q - expected).cwiseAbs().maxCoeff(), 1e-12) << m->name();
+    }
+  }
+  VectorX q = revolute.neutral(), out(revolute.nq());
+  try {
+    integrate_joints(revolute, q, VectorX::Zero(revolute.nv()), out);
+    ADD_FAILURE() << "a step of size nv was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("dq_joints"), std::string::npos) << e.what();
+  }
+}

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "legstiff/controller.hpp"
 #include "legstiff/error.hpp"
 #include "legstiff/path_check.hpp"
@@ -116,4 +118,31 @@ TEST(Model, AnInertiaNoRigidBodyHasIsNotedNamingTheBody) {
   EXPECT_NE(m.notes()[0].find("body 'paddle'"), std::string::npos) << m.notes()[0];
   EXPECT_NE(m.notes()[0].find("triangle inequality"), std::string::npos) << m.notes()[0];
   EXPECT_EQ(m.nv(), 7);  // still built: the dynamics are defined
+}
+
+TEST(Model, UnitNormBlocksListTheQuaternionAndEachContinuousPairInTheOrderOfQ) {
+  const Model revolute = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);
+  const std::vector<std::string> arm = b1_arm_joints();
+  const Model m = rebuilt_with(revolute, arm, JointType::Continuous);
+  const auto& blocks = m.unit_norm_blocks();
+  ASSERT_EQ(blocks.size(), 1 + arm.size());
+  EXPECT_EQ(blocks[0].begin, 3);  // the base quaternion
+  EXPECT_EQ(blocks[0].size, 4);
+  EXPECT_EQ(blocks[0].body, 0);
+  std::vector<std::string> seen;
+  for (std::size_t k = 1; k < blocks.size(); ++k) {
+    const Body& b = m.bodies()[blocks[k].body];
+    EXPECT_EQ(b.joint_type, JointType::Continuous);
+    EXPECT_EQ(blocks[k].begin, b.idx_q);
+    EXPECT_EQ(blocks[k].size, 2);
+    EXPECT_GT(blocks[k].begin, blocks[k - 1].begin);
+    seen.push_back(b.joint_name);
+  }
+  std::vector<std::string> expected = arm;
+  std::sort(expected.begin(), expected.end());
+  std::sort(seen.begin(), seen.end());
+  EXPECT_EQ(seen, expected);
+  // The revolute robot has only the quaternion; the paper model (planar base, revolute joints) has none.
+  EXPECT_EQ(revolute.unit_norm_blocks().size(), 1u);
+  EXPECT_TRUE(paper_quadruped().unit_norm_blocks().empty());
 }

@@ -58,9 +58,7 @@ def random_state(model, rng, q_ref=None, spread=1.0):
         q[3:7] = quat / np.linalg.norm(quat)
     elif nq0 == 3:
         q[:3] += rng.uniform(-0.5, 0.5, 3) * spread
-    step = np.zeros(model.nv)  # the joints moved on their manifold: a continuous joint's (cos, sin) stays unit
-    step[model.nv - model.na:] = rng.uniform(-1, 1, model.na) * spread
-    q = np.array(model.integrate(q, step)) if model.na else q
+    q = np.array(model.integrate_joints(q, rng.uniform(-1, 1, model.na) * spread))  # a (cos, sin) stays unit
     v = rng.uniform(-1, 1, model.nv) * 2.0
     return q, v
 

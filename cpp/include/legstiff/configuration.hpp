@@ -11,6 +11,9 @@ using VectorRef = Eigen::Ref<VectorX>;
 void integrate(const Model& model, ConstVectorRef q, ConstVectorRef v, VectorRef q_out);
 // v_out = q1 (-) q0: the velocity that integrate() turns q0 into q1 with.
 void difference(const Model& model, ConstVectorRef q0, ConstVectorRef q1, VectorRef v_out);
+// q_out = q with only the joints below the root moved by dq_joints (size na, one entry per actuated dof), each on
+// its manifold (a continuous joint turns its (cos, sin)); the floating base is copied. q_out may alias q.
+void integrate_joints(const Model& model, ConstVectorRef q, ConstVectorRef dq_joints, VectorRef q_out);
 // Rescales the base quaternion and each continuous joint's (cos, sin) to unit norm.
 void normalize(const Model& model, VectorRef q);
 

@@ -31,9 +31,15 @@ inline bool moves_inertia(JointType type, double subtree_mass, double subtree_ro
   return subtree_mass > 0.0 || (rotates && subtree_rotational > 0.0);
 }
 
-// Whether the principal moments of a rotational inertia (about the centre of mass, kg m^2) break the triangle
-// inequality A + B >= C beyond round-off: no rigid body has them, and MuJoCo rejects such a body.
-bool breaks_triangle_inequality(const Matrix3& rotational);
+// The principal moments of a rotational inertia (about the centre of mass, kg m^2), ascending.
+Vector3 principal_moments(const Matrix3& rotational);
+// Whether ascending principal moments break the triangle inequality A + B >= C beyond round-off: no rigid body has
+// them, and MuJoCo rejects such a body.
+bool breaks_triangle_inequality(const Vector3& moments);
+// The same test on a rotational inertia.
+inline bool breaks_triangle_inequality(const Matrix3& rotational) {
+  return breaks_triangle_inequality(principal_moments(rotational));
+}
 
 // Position limits apply to revolute and prismatic joints (a continuous joint has none); velocity and effort limits
 // to every dof of the joint.
@@ -61,6 +67,14 @@ struct Frame {
   std::string name;
   int body = 0;
   SE3 placement;  // in the body's frame
+};
+
+// Coordinates of q that hold a unit vector: a FreeFlyer's quaternion (size 4), a continuous joint's (cos, sin)
+// (size 2). Every check, normalisation and planner constraint on unit norm walks this one list.
+struct UnitNormBlock {
+  int begin = 0;  // first index in q
+  int size = 0;   // 4 or 2
+  int body = 0;   // the body whose joint owns it
 };
 
 class ModelBuilder;
@@ -112,6 +126,9 @@ class Model {
   const VectorX& velocity_limit() const { return velocity_limit_; }   // size nv
   const VectorX& effort_limit() const { return effort_limit_; }       // size nv
 
+  // The unit-norm blocks of q, in the order of q.
+  const std::vector<UnitNormBlock>& unit_norm_blocks() const { return unit_norm_blocks_; }
+
   // Zero joint positions (a continuous joint at cos = 1, sin = 0), identity base orientation.
   VectorX neutral() const;
   // Total mass of the robot (kg).
@@ -132,6 +149,7 @@ class Model {
   double total_mass_ = 0.0;
   std::uint64_t signature_ = 0;
   std::vector<std::string> notes_;
+  std::vector<UnitNormBlock> unit_norm_blocks_;
 };
 
 // Assembles a Model body by body. Bodies must be added parent first.
