@@ -132,17 +132,28 @@ bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noe
   return true;
 }
 
-Status Controller::solve_relaxed(ControllerOutput& out, bool exact_rows_first) noexcept {
-  if (settings_.bound_margin == 0.0) return solve_relaxed_once(out);
-  if (exact_rows_first) {
-    // The last tick failed even without the margins. Those rows first: the margined ones are a subset of them,
-    // so if they still cannot be met, FAILED costs one infeasible solve instead of two. The answer is the same.
-    fill_inequalities(qp_, false);
-    if (solve_relaxed_once(out) == Status::Failed) {
-      last_failed_ = true;
-      return Status::Failed;
-    }
+bool Controller::still_failed(ControllerOutput& out) noexcept {
+  // The last tick failed even without the margins. The relaxed rows without them first: every problem the update
+  // tries (the least-effort candidate, the reduced QP, the relaxed QP with margins) asks at least those rows, so if
+  // they still cannot be met FAILED costs one infeasible solve instead of three. The answer is the same.
+  pose_qp();
+  fill_inequalities(qp_, false);
+  const bool failed = solve_relaxed_once(out) == Status::Failed;
+  last_failed_ = failed;
+  if (!failed) {
+    last_relaxed_ = false;
     fill_inequalities(qp_, true);
+    out.diagnostics.slack_norm = 0.0;  // the rest of the update answers; only the iterations add up
+    out.diagnostics.active_families = out.diagnostics.binding_family = kNoFamily;
+  }
+  return failed;
+}
+
+Status Controller::solve_relaxed(ControllerOutput& out) noexcept {
+  if (settings_.bound_margin == 0.0) {
+    const Status s = solve_relaxed_once(out);
+    last_failed_ = s == Status::Failed;
+    return s;
   }
   const Status s = solve_relaxed_once(out);
   if (s != Status::Failed) return s;
@@ -153,6 +164,24 @@ Status Controller::solve_relaxed(ControllerOutput& out, bool exact_rows_first) n
   out.diagnostics.margins_dropped = retry == Status::Relaxed;
   last_failed_ = retry == Status::Failed;
   return retry;
+}
+
+bool Controller::contact_rows_unreachable(const DenseQP& qp) const noexcept {
+  // Bound propagation over the torque box: a contact row whose largest value over every tau within the limits is
+  // still below zero cannot be met, so no QP need be solved to say FAILED. It is a certificate (the converse is the
+  // solver's to find), and its tolerance is wider than the one a solver's answer is accepted with.
+  const int na = model_.na();
+  for (int i = 0; i < n_normal_ + n_friction_; ++i) {
+    double best = qp.ci0[i], scale = 1.0 + std::abs(qp.ci0[i]);
+    for (int j = 0; j < na; ++j) {
+      const double c = qp.CI(i, j), bound = c > 0.0 ? tau_max_[j] : tau_min_[j];
+      if (c == 0.0) continue;
+      best += c * bound;  // +inf for an unbounded joint that enters the row
+      scale += std::abs(c * bound);
+    }
+    if (best < -1e-6 * scale) return true;
+  }
+  return false;
 }
 
 Status Controller::solve_relaxed_once(ControllerOutput& out) noexcept {
@@ -169,6 +198,7 @@ Status Controller::solve_relaxed_once(ControllerOutput& out) noexcept {
   for (std::size_t j = 0; j < free.size(); ++j) qp_relaxed_.g[free[j]] = -settings_.slack_weight * rhs[dk + j];
   qp_relaxed_.CI.topRows(n_normal_ + n_friction_).leftCols(na) = qp_.CI.topRows(n_normal_ + n_friction_);
   qp_relaxed_.ci0.head(n_normal_ + n_friction_) = qp_.ci0.head(n_normal_ + n_friction_);
+  if (contact_rows_unreachable(qp_relaxed_)) return Status::Failed;
   const QPStatus st = solver_relaxed_->solve(qp_relaxed_, x_relaxed_);
   dg.qp_iterations += solver_relaxed_->iterations();
   dg.warm_started = solver_relaxed_->warm_started();
@@ -187,13 +217,14 @@ Status Controller::solve_relaxed_once(ControllerOutput& out) noexcept {
 Status Controller::stage_qp(ControllerOutput& out) noexcept {
   ControllerDiagnostics& dg = out.diagnostics;
   last_relaxed_ = false;
-  const bool failed_before = last_failed_;
-  last_failed_ = false;
   if (settings_.mode == ControllerMode::Baseline) {
+    last_failed_ = false;
     if (!projection_.min_norm(ones_na_, out.tau)) return Status::Failed;
     predict_forces(out.tau, out);
     return Status::Baseline;
   }
+  if (last_failed_ && still_failed(out)) return Status::Failed;
+  last_failed_ = false;
   // The least-effort solution of the tracking equality alone, tau_p: (26)'s answer when no row binds there
   // (strictly convex, every multiplier zero). Its rows are checked on its reactions alone, without the maps.
   const bool have_tau_p = dof_ <= model_.na() && projection_.min_norm(weight_inv_, x_);
@@ -231,7 +262,7 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     if (checked) contact_reactions(model_, stance_, cd_, x_);
     dg.active_set_size = solver_->active_set_size();
   }
-  dg.qp_iterations = solver_->iterations();
+  dg.qp_iterations += solver_->iterations();
   dg.warm_started = solver_->warm_started();
   if (checked) {
     out.tau = x_;
@@ -241,7 +272,7 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     return Status::Optimal;
   }
   pose_qp();
-  return solve_relaxed(out, failed_before);
+  return solve_relaxed(out);
 }
 
 }  // namespace legstiff

@@ -116,8 +116,8 @@ TEST(ControllerQP, WarmStartGivesTheColdControllersAnswersAlongAMovingState) {
   }
 }
 
-// After a FAILED tick the controller tries the exact rows before the margined ones (one infeasible solve, not two,
-// while it stays FAILED). Along speeds that go in and out of what the torque limits can hold, each tick must give
+// After a FAILED tick the controller tries the relaxed exact rows before anything else (one infeasible solve, not
+// three, while it stays FAILED). Along speeds that go in and out of what the torque limits can hold, each tick must give
 // what a fresh controller gives on that input alone: the same status, torques and margins_dropped.
 TEST(ControllerQP, AfterAFailedTickTheAnswersAreAFreshControllers) {
   for (const Case& c : cases()) {
@@ -135,9 +135,10 @@ TEST(ControllerQP, AfterAFailedTickTheAnswersAreAFreshControllers) {
     s.tau_max = VectorX::Constant(c.model.na(), 1.2 * hold);
     Controller ctrl(c.model, c.stance, c.plane, s);
     std::vector<Status> seen;
-    int dropped = 0;
+    int dropped = 0, by_bounds = 0;
     std::vector<double> speeds{0.0, 30.0, 0.0};
     for (double v = 3.0; v < 10.0; v += 0.25) speeds.insert(speeds.end(), {10.0, v});  // across the edge, from FAILED
+    for (int k = 0; k < 3; ++k) speeds.insert(speeds.end(), {10.0, 0.0});              // and back to rest
     for (double speed : speeds) {
       in.v.setConstant(speed);
       const Status st = ctrl.update(in, out);
@@ -145,17 +146,55 @@ TEST(ControllerQP, AfterAFailedTickTheAnswersAreAFreshControllers) {
       ASSERT_EQ(st, fresh.update(in, fresh_out)) << c.model.name() << " at " << speed;
       EXPECT_LT((out.tau - fresh_out.tau).norm(), 1e-12 * (1.0 + out.tau.norm())) << c.model.name() << " " << speed;
       EXPECT_EQ(out.diagnostics.margins_dropped, fresh_out.diagnostics.margins_dropped) << speed;
+      EXPECT_EQ(ctrl.last_qp_relaxed(), fresh.last_qp_relaxed()) << c.model.name() << " " << speed;
+      EXPECT_EQ(out.diagnostics.slack_norm, fresh_out.diagnostics.slack_norm) << c.model.name() << " " << speed;
+      EXPECT_EQ(out.diagnostics.binding_family, fresh_out.diagnostics.binding_family) << speed;
       seen.push_back(st);
       dropped += out.diagnostics.margins_dropped;
+      by_bounds += st == Status::Failed && out.diagnostics.qp_iterations == 0;
     }
-    int failed_twice = 0, recovered = 0;
+    int failed_twice = 0, recovered = 0, optimal_after = 0;
     for (std::size_t k = 1; k < seen.size(); ++k) {
       failed_twice += seen[k - 1] == Status::Failed && seen[k] == Status::Failed;
       recovered += seen[k - 1] == Status::Failed && seen[k] == Status::Relaxed;
+      optimal_after += seen[k - 1] == Status::Failed && seen[k] == Status::Optimal;
     }
     EXPECT_GE(failed_twice, 10) << c.model.name();  // the shortcut was taken
-    EXPECT_GE(recovered, 5) << c.model.name();      // and left, through the exact rows then the margined ones
-    std::printf("%s: %d FAILED after FAILED, %d RELAXED after FAILED, %d with the margins dropped\n",
-                c.model.name().c_str(), failed_twice, recovered, dropped);
+    EXPECT_GE(recovered, 5) << c.model.name();      // and left, to RELAXED through the margined rows
+    EXPECT_GE(optimal_after, 3) << c.model.name();  // and to OPTIMAL
+    std::printf("%s: %d FAILED after FAILED (%d certified by the torque box alone), %d RELAXED and %d OPTIMAL after "
+                "FAILED, %d with the margins dropped\n",
+                c.model.name().c_str(), failed_twice, by_bounds, recovered, optimal_after, dropped);
+  }
+}
+
+// A stance no torque within the limits can hold (1 kN on every foot from +-1e-3 N m): after the first FAILED tick
+// the bound propagation over the torque box answers FAILED with no QP solved. Its certificate is checked against
+// eiquadprog, which must find that very QP infeasible, and the output is the safe one, as a fresh controller's.
+TEST(ControllerQP, ContactRowsNoTorqueWithinTheLimitsMeetsGiveFailedWithoutASolve) {
+  for (const Case& c : cases()) {
+    ControllerSettings s;
+    s.min_normal_force = 1000.0;
+    s.tau_min = VectorX::Constant(c.model.na(), -1e-3);
+    s.tau_max = VectorX::Constant(c.model.na(), 1e-3);
+    Controller ctrl(c.model, c.stance, c.plane, s), fresh(c.model, c.stance, c.plane, s);
+    ControllerInput in(c.model);
+    ControllerOutput out(c.model, c.stance), fresh_out(c.model, c.stance);
+    in.q = c.q0;
+    in.q_des = c.q0;
+    ASSERT_EQ(ctrl.update(in, out), Status::Failed) << c.model.name();
+    in.v.setConstant(0.01);
+    ASSERT_EQ(ctrl.update(in, out), Status::Failed) << c.model.name();
+    EXPECT_EQ(out.diagnostics.qp_iterations, 0) << c.model.name() << ": the certificate, not a solver, answered";
+    ASSERT_TRUE(ctrl.last_qp_relaxed());
+    const DenseQP qp = ctrl.last_qp();
+    VectorX x(qp.n());
+    auto cold = make_eiquadprog_solver();
+    cold->reserve(qp.n(), qp.n_eq(), qp.n_in());
+    EXPECT_NE(cold->solve(qp, x), QPStatus::Optimal) << c.model.name();
+    ASSERT_EQ(fresh.update(in, fresh_out), Status::Failed);
+    EXPECT_GT(fresh_out.diagnostics.qp_iterations, 0) << "a fresh controller solves the reduced QP first";
+    EXPECT_EQ(out.tau, fresh_out.tau) << c.model.name();
+    EXPECT_TRUE(out.tau.allFinite());
   }
 }

@@ -193,7 +193,12 @@ class Controller : public TorqueController {
   bool meets_rows(const VectorX& tau, double rel_tol) const noexcept;
   // The reduced QP's rows in z, from tau_p_, Z_ and the reactions of tau_p in cd_.
   void reduce_rows() noexcept;
-  Status solve_relaxed(ControllerOutput& out, bool exact_rows_first) noexcept;
+  // The relaxed QP with the margins, then without them when it is infeasible; sets last_failed_.
+  Status solve_relaxed(ControllerOutput& out) noexcept;
+  // Whether a contact row of qp (on tau, its first na columns) is below zero for every tau within the limits.
+  bool contact_rows_unreachable(const DenseQP& qp) const noexcept;
+  // After a FAILED tick: whether the relaxed rows without margins still cannot be met (then FAILED is the answer).
+  bool still_failed(ControllerOutput& out) noexcept;
 
   Model model_;
   Stance stance_;
