@@ -81,41 +81,42 @@ void check_parts(const Model& model, const Data& data, const Stance& stance, con
 void bind_contact(py::module_& m) {
   py::class_<Foot>(m, "Foot", "A point foot held at a fixed world point.")
       .def(py::init([](const std::string& frame, const Eigen::VectorXd& anchor, const Eigen::VectorXd& normal,
-                       double friction) {
+                       double friction_coefficient) {
              Foot f;
              f.frame = frame;
              f.anchor = as_vector3(anchor, "anchor");
              f.normal = optional_normal(normal);
-             f.friction = friction;
+             f.friction_coefficient = friction_coefficient;
              return f;
            }),
-           py::arg("frame"), py::arg("anchor"), py::arg("normal") = Eigen::VectorXd(), py::arg("friction") = 0.5,
+           py::arg("frame"), py::arg("anchor"), py::arg("normal") = Eigen::VectorXd(),
+           py::arg("friction_coefficient") = 0.5,
            "frame: foot frame name; anchor: (2,) or (3,) world point, m; normal: ground normal (normalised; "
-           "default up); friction: mu for the simulator's slip flags")
+           "default up); friction_coefficient: mu, for the simulator's slip flags")
       .def_readwrite("frame", &Foot::frame)
       .def_readwrite("anchor", &Foot::anchor)
       .def_readwrite("normal", &Foot::normal)
-      .def_readwrite("friction", &Foot::friction);
+      .def_readwrite("friction_coefficient", &Foot::friction_coefficient, "mu (dimensionless)")
+      .def_readwrite("friction", &Foot::friction_coefficient, "alias of friction_coefficient (its earlier name)");
   py::class_<StanceFoot>(m, "StanceFoot")
       .def_readonly("frame_name", &StanceFoot::frame_name)
       .def_readonly("frame", &StanceFoot::frame)
       .def_readonly("anchor", &StanceFoot::anchor)
       .def_readonly("normal", &StanceFoot::normal)
       .def_readonly("tangents", &StanceFoot::tangents)
-      .def_readonly("friction", &StanceFoot::friction);
+      .def_readonly("friction_coefficient", &StanceFoot::friction_coefficient, "mu (dimensionless)")
+      .def_readonly("friction", &StanceFoot::friction_coefficient, "alias of friction_coefficient");
   py::class_<Stance>(m, "Stance", "Point feet at fixed world points, each with its own ground normal.")
       .def(py::init([](const Model& model, const py::list& feet) { return Stance(model, feet_from_python(feet)); }),
            py::arg("model"), py::arg("feet"))
       .def_static(
           "at_configuration",
           [](const Model& model, const VectorX& q, const std::vector<std::string>& frames,
-             const Eigen::VectorXd& normal, double friction) {
-            return Stance::at_configuration(model, q, frames,
-                                            optional_normal(normal),
-                                            friction);
+             const Eigen::VectorXd& normal, double friction_coefficient) {
+            return Stance::at_configuration(model, q, frames, optional_normal(normal), friction_coefficient);
           },
           py::arg("model"), py::arg("q"), py::arg("frames"), py::arg("normal") = Eigen::VectorXd(),
-          py::arg("friction") = 0.5, "Feet anchored where the frames are at q.")
+          py::arg("friction_coefficient") = 0.5, "Feet anchored where the frames are at q; mu for every foot.")
       .def_property_readonly("size", &Stance::size, "number of feet")
       .def_property_readonly("dim", &Stance::dim, "2 (planar) or 3")
       .def_property_readonly("rows", &Stance::rows, "dim * size")
@@ -178,8 +179,11 @@ void bind_contact(py::module_& m) {
       .def_readonly("tangent_offset", &ContactData::tangent_offset, "((d-1)*s,), N")
       .def_readonly("lambda_", &ContactData::lambda, "foot reactions, world frame, (d*s,), N")
       .def_readonly("ddq", &ContactData::ddq, "(nv,)")
-      .def_readonly("N", &ContactData::N, "(s,), N")
-      .def_readonly("f", &ContactData::f, "((d-1)*s,), N");
+      .def_readonly("normal_force", &ContactData::normal_force, "N: normal force per foot, (s,), N")
+      .def_readonly("tangential_force", &ContactData::tangential_force,
+                    "f: tangential force per foot, (d-1) each, ((d-1)*s,), N")
+      .def_readonly("N", &ContactData::normal_force, "alias of normal_force")
+      .def_readonly("f", &ContactData::tangential_force, "alias of tangential_force");
 
   m.def(
       "compute_constraint_terms",
@@ -214,7 +218,7 @@ void bind_contact(py::module_& m) {
       },
       py::arg("model"), py::arg("data"), py::arg("stance"), py::arg("plane"), py::arg("cd"), py::arg("q"),
       py::arg("v"), py::arg("tau"), py::arg("baumgarte") = Baumgarte(),
-      "KKT forward dynamics of (13); returns qdd (nv,), and fills cd.lambda_, cd.N, cd.f.");
+      "KKT forward dynamics of (13); returns qdd (nv,), and fills cd.lambda_, cd.normal_force, cd.tangential_force.");
 
   py::enum_<SimulationStatus>(m, "SimulationStatus")
       .value("COMPLETED", SimulationStatus::Completed)

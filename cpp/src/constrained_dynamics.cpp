@@ -25,8 +25,8 @@ ContactData::ContactData(const Model& model, const Stance& stance)
       tangent_offset(VectorX::Zero((stance.dim() - 1) * stance.size())),
       lambda(VectorX::Zero(stance.rows())),
       ddq(VectorX::Zero(model.nv())),
-      N(VectorX::Zero(stance.size())),
-      f(VectorX::Zero((stance.dim() - 1) * stance.size())),
+      normal_force(VectorX::Zero(stance.size())),
+      tangential_force(VectorX::Zero((stance.dim() - 1) * stance.size())),
       rhs(VectorX::Zero(stance.rows())),
       rhs_v(VectorX::Zero(model.nv())) {
   // Sized by a factorisation: LLT(size) leaves its info unset, which a copy would read.
@@ -123,7 +123,7 @@ void contact_reactions(const Model& model, const Stance& stance, ContactData& cd
   cd.rhs_v.tail(na) += tau;
   cd.rhs = -cd.contact_bias_acceleration;
   solve_reactions(cd);
-  split_contact_forces(stance, cd.lambda, cd.N, cd.f);
+  split_contact_forces(stance, cd.lambda, cd.normal_force, cd.tangential_force);
 }
 
 namespace detail {
@@ -148,7 +148,7 @@ bool forward_dynamics_unchecked(const Model& model, Data& data, const Stance& st
   cd.ddq = cd.rhs_v;
   cd.ddq.noalias() += cd.Y * cd.lambda;
   cd.M_factor.solve_l(cd.ddq);
-  split_contact_forces(stance, cd.lambda, cd.N, cd.f);
+  split_contact_forces(stance, cd.lambda, cd.normal_force, cd.tangential_force);
   return true;
 }
 

@@ -153,16 +153,16 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   }
   // The tracking equality is eliminated before the solver sees the QP: tau = tau_p + Z z, with tau_p the
   // least-effort solution of B^ tau = rhs and Z scaled so that the effort is |z|^2 plus a constant.
-  nz_ = na - dof_;
-  if (nz_ > 0) {
-    qp_reduced_.resize(nz_, 0, n_in);
+  n_free_torque_ = na - dof_;
+  if (n_free_torque_ > 0) {
+    qp_reduced_.resize(n_free_torque_, 0, n_in);
     qp_reduced_.H.setIdentity();
-    Z_.setZero(na, nz_);
-    BZ_.setZero(nv, nz_);
-    dlambda_.setZero(m_, nz_);
+    Z_.setZero(na, n_free_torque_);
+    BZ_.setZero(nv, n_free_torque_);
+    dlambda_.setZero(m_, n_free_torque_);
     tau_p_.setZero(na);
-    z_.setZero(nz_);
-    solver_->reserve(nz_, 0, n_in);
+    z_.setZero(n_free_torque_);
+    solver_->reserve(n_free_torque_, 0, n_in);
   } else {
     solver_->reserve(na, dof_, n_in);
   }
@@ -174,9 +174,9 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   x_relaxed_.setZero(na + dk);
 
   const int np = model_.root_nv();
-  A_o_.setZero(m_, np);
-  AoTAo_.setZero(np, np);
-  AoTAo_llt_.compute(MatrixX::Identity(np, np));  // sizes it; LLT(size) would leave its info unset
+  passive_jacobian_.setZero(m_, np);
+  passive_gram_.setZero(np, np);
+  passive_gram_llt_.compute(MatrixX::Identity(np, np));  // sizes it; LLT(size) would leave its info unset
   rhs_o_.setZero(m_);
   u_o_.setZero(np);
 }
@@ -190,20 +190,20 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
   const int na = model_.na(), np = model_.root_nv();
   bool passive_ok = true;
   if (np > 0) {
-    A_o_ = cd_.A.leftCols(np);
-    AoTAo_.noalias() = A_o_.transpose() * A_o_;
-    AoTAo_llt_.compute(AoTAo_);
+    passive_jacobian_ = cd_.A.leftCols(np);
+    passive_gram_.noalias() = passive_jacobian_.transpose() * passive_jacobian_;
+    passive_gram_llt_.compute(passive_gram_);
     // Too few contacts to fix the base (one or two point feet, one planar foot): A_o is rank-deficient and the
     // passive accelerations are not determined. NaN marks it, and update() reports FAILED with the safe output.
-    const auto L = AoTAo_llt_.matrixLLT().diagonal();
-    passive_ok = AoTAo_llt_.info() == Eigen::Success && L.minCoeff() > 1e-6 * std::max(1.0, L.maxCoeff());
+    const auto L = passive_gram_llt_.matrixLLT().diagonal();
+    passive_ok = passive_gram_llt_.info() == Eigen::Success && L.minCoeff() > 1e-6 * std::max(1.0, L.maxCoeff());
   }
   const VectorX* q_des = &in.q_des;
   const VectorX* v_des = &in.v_des;
   if (correction_ && correction_->enabled() && passive_ok) {
     // Only the plane's normal component of the measured force counts (a frictionless plane's is all of it).
     const double force = in.plane_force.allFinite() ? plane_->normal().dot(in.plane_force) : in.plane_force[0];
-    correction_->apply(model_, cd_, AoTAo_llt_, *goal_plane_, plane_->normal(), in.q_des, in.v_des, in.a_des, force, q_des_corrected_,
+    correction_->apply(model_, cd_, passive_gram_llt_, *goal_plane_, plane_->normal(), in.q_des, in.v_des, in.a_des, force, q_des_corrected_,
                        v_des_corrected_);
     q_des = &q_des_corrected_;
     v_des = &v_des_corrected_;
@@ -220,8 +220,8 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
   // Passive accelerations from A u = -dA v, least squares in the passive coordinates.
   rhs_o_ = -cd_.contact_bias_acceleration;
   rhs_o_.noalias() -= cd_.A.rightCols(na) * u.tail(na);
-  u_o_.noalias() = A_o_.transpose() * rhs_o_;
-  AoTAo_llt_.solveInPlace(u_o_);
+  u_o_.noalias() = passive_jacobian_.transpose() * rhs_o_;
+  passive_gram_llt_.solveInPlace(u_o_);
   u.head(np) = u_o_;
 }
 

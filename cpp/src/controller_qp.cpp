@@ -55,8 +55,8 @@ int Controller::families_of_active(const DenseQPSolver& s, int n_eq, int* bindin
 
 void Controller::predict_forces(const VectorX& tau, ControllerOutput& out) noexcept {
   contact_reactions(model_, stance_, cd_, tau);
-  out.normal_force = cd_.N;
-  out.tangential_force = cd_.f;
+  out.normal_force = cd_.normal_force;
+  out.tangential_force = cd_.tangential_force;
 }
 
 void Controller::safe_output(ControllerOutput& out, bool state_valid) noexcept {
@@ -87,7 +87,7 @@ bool Controller::meets_rows(const VectorX& tau, double rel_tol) const noexcept {
   for (int i = 0; i < stance_.size(); ++i) {
     const auto lambda = cd_.lambda.segment(d * i, d);
     const double tol = rel_tol * (1.0 + n_min_qp_[i] + lambda.norm());
-    if (!(cd_.N[i] - n_min_qp_[i] >= -tol)) return false;
+    if (!(cd_.normal_force[i] - n_min_qp_[i] >= -tol)) return false;
     const auto G = friction_G_.middleRows(per * i, per);
     for (int k = 0; k < per; ++k)
       if (!(G.row(k).dot(lambda) >= -tol)) return false;
@@ -101,14 +101,14 @@ void Controller::reduce_rows() noexcept {
   const int np = model_.root_nv(), d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
   BZ_.topRows(np).setZero();
   BZ_.bottomRows(model_.na()) = Z_;
-  for (int c = 0; c < nz_; ++c) cd_.M_factor.solve_lt(BZ_.col(c));
+  for (int c = 0; c < n_free_torque_; ++c) cd_.M_factor.solve_lt(BZ_.col(c));
   dlambda_.noalias() = -cd_.Y.transpose() * BZ_;
   cd_.AMinvAt_llt.solveInPlace(dlambda_);
   DenseQP& qp = qp_reduced_;
   for (int i = 0; i < stance_.size(); ++i) {
     const auto n = stance_.feet()[i].normal.head(d);
     qp.CI.row(i).noalias() = n.transpose() * dlambda_.middleRows(d * i, d);
-    qp.ci0[i] = cd_.N[i] - n_min_qp_[i];
+    qp.ci0[i] = cd_.normal_force[i] - n_min_qp_[i];
     const auto G = friction_G_.middleRows(per * i, per);
     qp.CI.middleRows(n_normal_ + per * i, per).noalias() = G * dlambda_.middleRows(d * i, d);
     qp.ci0.segment(n_normal_ + per * i, per).noalias() = G * cd_.lambda.segment(d * i, d);
@@ -233,14 +233,14 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     if (meets_rows(x_, 0.0)) {
       dg.active_set_size = dof_;
       out.tau = x_;
-      out.normal_force = cd_.N;
-      out.tangential_force = cd_.f;
+      out.normal_force = cd_.normal_force;
+      out.tangential_force = cd_.tangential_force;
       return Status::Optimal;
     }
   }
   QPStatus st = QPStatus::Error;
   bool checked = false;
-  if (nz_ > 0 && have_tau_p) {
+  if (n_free_torque_ > 0 && have_tau_p) {
     // tau = tau_p + Z z: (26) becomes min |z|^2 over the contact and torque rows alone.
     tau_p_ = x_;
     projection_.equality_null_space(weight_inv_, Z_);
@@ -251,11 +251,11 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
       x_.noalias() += Z_ * z_;
       // The solver's answer is checked, not trusted: with extreme inputs its arithmetic loses the rows.
       cd_.lambda.noalias() += dlambda_ * z_;
-      split_contact_forces(stance_, cd_.lambda, cd_.N, cd_.f);
+      split_contact_forces(stance_, cd_.lambda, cd_.normal_force, cd_.tangential_force);
       checked = st == QPStatus::Optimal && x_.allFinite() && meets_rows(x_, 1e-7);
     }
     dg.active_set_size = solver_->active_set_size() + dof_;
-  } else if (nz_ <= 0) {
+  } else if (n_free_torque_ <= 0) {
     pose_qp();
     st = solver_->solve(qp_, x_);
     checked = st == QPStatus::Optimal && x_.allFinite() && satisfies_inequalities(qp_, x_);
@@ -266,9 +266,9 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
   dg.warm_started = solver_->warm_started();
   if (checked) {
     out.tau = x_;
-    dg.active_families = families_of_active(*solver_, nz_ > 0 ? 0 : dof_, nullptr);
-    out.normal_force = cd_.N;
-    out.tangential_force = cd_.f;
+    dg.active_families = families_of_active(*solver_, n_free_torque_ > 0 ? 0 : dof_, nullptr);
+    out.normal_force = cd_.normal_force;
+    out.tangential_force = cd_.tangential_force;
     return Status::Optimal;
   }
   pose_qp();

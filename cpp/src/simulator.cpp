@@ -80,15 +80,15 @@ void Simulator::record(int k, double t, Status status, double compute_time) {
   L.v.row(k) = v_.transpose();
   L.tau.row(k) = tau_.transpose();
   L.lambda.row(k) = cd_.lambda.transpose();
-  L.normal_force.row(k) = cd_.N.transpose();
-  L.tangential_force.row(k) = cd_.f.transpose();
+  L.normal_force.row(k) = cd_.normal_force.transpose();
+  L.tangential_force.row(k) = cd_.tangential_force.transpose();
   for (int i = 0; i < s; ++i) {
-    const double N = cd_.N[i];
-    const auto fi = cd_.f.segment((d - 1) * i, d - 1);
+    const double N = cd_.normal_force[i];
+    const auto fi = cd_.tangential_force.segment((d - 1) * i, d - 1);
     const double ft = d == 2 ? fi[0] : fi.norm();
     L.friction_ratio(k, i) = N != 0.0 ? ft / N : std::copysign(INFINITY, ft);
     L.lift_off(k, i) = N < 0.0;
-    L.slip(k, i) = std::abs(ft) > stance_.feet()[i].friction * N;
+    L.slip(k, i) = std::abs(ft) > stance_.feet()[i].friction_coefficient * N;
     L.min_normal_force_step(k, i) = N;
     L.max_friction_ratio_step(k, i) = std::abs(L.friction_ratio(k, i));
   }
@@ -145,13 +145,13 @@ bool Simulator::track_step_forces(int k) noexcept {
   const int s = stance_.size(), d = stance_.dim();
   bool held = true;
   for (int i = 0; i < s; ++i) {
-    const double N = cd_.N[i];
-    const auto fi = cd_.f.segment((d - 1) * i, d - 1);
+    const double N = cd_.normal_force[i];
+    const auto fi = cd_.tangential_force.segment((d - 1) * i, d - 1);
     const double ft = d == 2 ? std::abs(fi[0]) : fi.norm();
     const double ratio = N > 0.0 ? ft / N : INFINITY;
     log_.min_normal_force_step(k, i) = std::min(log_.min_normal_force_step(k, i), N);
     log_.max_friction_ratio_step(k, i) = std::max(log_.max_friction_ratio_step(k, i), ratio);
-    held = held && N >= 0.0 && ft <= stance_.feet()[i].friction * N;
+    held = held && N >= 0.0 && ft <= stance_.feet()[i].friction_coefficient * N;
   }
   return held;
 }

@@ -29,7 +29,7 @@ Stance::Stance(const Model& model, const std::vector<Foot>& feet) : model_tag_(m
     for (const auto& other : feet_)
       if (other.frame_name == f.frame) throw Error(who + ": frame listed twice");
     if (!f.anchor.allFinite()) throw Error(who + ": anchor is not finite");
-    if (!(f.friction >= 0.0)) throw Error(who + ": friction must be non-negative");
+    if (!(f.friction_coefficient >= 0.0)) throw Error(who + ": friction_coefficient must be non-negative");
     StanceFoot s;
     s.frame_name = f.frame;
     s.frame = model.frame_id(f.frame);
@@ -47,20 +47,20 @@ Stance::Stance(const Model& model, const std::vector<Foot>& feet) : model_tag_(m
       s.tangents.col(0) = t1;
       s.tangents.col(1) = s.normal.cross(t1);
     }
-    s.friction = f.friction;
+    s.friction_coefficient = f.friction_coefficient;
     feet_.push_back(s);
   }
 }
 
 Stance Stance::at_configuration(const Model& model, const VectorX& q, const std::vector<std::string>& frames,
-                                const Vector3& normal, double friction) {
+                                const Vector3& normal, double friction_coefficient) {
   check_configuration(model, q);
   Data data(model);
   forward_kinematics(model, data, q);
   std::vector<Foot> feet;
   for (const auto& name : frames) {
     if (!model.has_frame(name)) throw Error("foot frame '" + name + "' is not in model '" + model.name() + "'");
-    feet.push_back(Foot{name, get_frame_placement(model, data, model.frame_id(name)).p, normal, friction});
+    feet.push_back(Foot{name, get_frame_placement(model, data, model.frame_id(name)).p, normal, friction_coefficient});
   }
   return Stance(model, feet);
 }

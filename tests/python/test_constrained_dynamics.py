@@ -68,8 +68,9 @@ def test_static_equilibrium_matches_hand_statics(depth):
     tau = np.linalg.lstsq(C.T @ sc.selector, C.T @ h_k, rcond=None)[0]
     qdd = legstiff.forward_dynamics(m, d, st, pl, cd, q, v, tau)
     assert np.abs(qdd).max() < 1e-10
-    N_E, N_F = cd.N
-    f_E, f_F = cd.f
+    N_E, N_F = cd.normal_force
+    f_E, f_F = cd.tangential_force
+    assert np.array_equal(cd.N, cd.normal_force) and np.array_equal(cd.f, cd.tangential_force)  # the aliases
 
     pos = {f: m.frame_position(q, f)[:2] for f in ["E", "F", "D", "rear_shank"]}
     plane_force = pl.force(m.frame_position(q, "D")) * pl.normal[:2]

@@ -47,8 +47,8 @@ struct ContactData {
 
   VectorX lambda;     // world-frame foot reactions, stacked (d*s)
   VectorX ddq;        // accelerations from forward_dynamics (nv)
-  VectorX N;          // normal force per foot (s)
-  VectorX f;          // tangential force per foot, (d-1) entries each
+  VectorX normal_force;      // N: normal force per foot (s), N
+  VectorX tangential_force;  // f: tangential force per foot, (d-1) entries each, N
   VectorX rhs;        // scratch (d*s)
   VectorX rhs_v;      // scratch (nv)
 };
@@ -66,7 +66,7 @@ bool factorize_contact_constraints(const Data& data, ContactData& cd);
 void contact_maps_from_factors(const Model& model, const Stance& stance, ContactData& cd);
 // After compute_constraint_terms: both of the above. Returns false when the factorisation fails.
 bool compute_contact_maps(const Model& model, const Data& data, const Stance& stance, ContactData& cd);
-// After factorize_contact_constraints: the reactions lambda, N and f that torques tau (na) give, eq. (14), at the
+// After factorize_contact_constraints: the reactions lambda, normal_force and tangential_force that torques tau (na) give, eq. (14), at the
 // cost of one solve with M instead of the na columns of B1.
 void contact_reactions(const Model& model, const Stance& stance, ContactData& cd, const VectorX& tau);
 

@@ -224,15 +224,15 @@ class Controller : public TorqueController {
   std::vector<double> torque_row_sign_;
 
   // Stage workspaces.
-  MatrixX A_o_;                          // passive columns of A
-  Eigen::LLT<MatrixX> AoTAo_llt_;
-  MatrixX AoTAo_;
+  MatrixX passive_jacobian_;              // A_o: the passive (floating-base) columns of A
+  MatrixX passive_gram_;                  // A_o^T A_o
+  Eigen::LLT<MatrixX> passive_gram_llt_;  // its factor, for the least-squares passive accelerations of (23)
   VectorX rhs_o_, u_o_;
   NullSpaceProjection projection_;  // C, B^ and the projected dynamics, eqs. (16)-(20)
   mutable DenseQP qp_;  // (26) as posed, filled by pose_qp
   DenseQP qp_relaxed_, qp_reduced_;
   VectorX ineq_;   // CI x of a solution being checked
-  int nz_ = 0;  // na - (nv - m): directions of tau left free by B^ tau = rhs
+  int n_free_torque_ = 0;  // nz = na - (nv - m): directions of tau left free by B^ tau = rhs
   MatrixX Z_;   // tau = tau_p + Z z (na x nz)
   MatrixX BZ_, dlambda_;  // L^-T B Z (nv x nz) and the reactions' response to z (m x nz)
   VectorX tau_p_, z_;

@@ -13,7 +13,8 @@ struct Foot {
   std::string frame;                     // foot frame of the model
   Vector3 anchor = Vector3::Zero();      // fixed world contact point (m)
   Vector3 normal = Vector3::Zero();      // ground normal, world frame; zero means "up" (+z, or +y for planar)
-  double friction = 0.5;                 // friction coefficient mu used to flag slip in simulation
+  double friction_coefficient = 0.5;     // mu: Coulomb friction, for the simulator's slip flags (the controller's
+                                         // bound is ControllerSettings::friction_ratio, zeta)
 };
 
 // A foot after validation: frame index, unit normal and the tangent basis of its ground.
@@ -23,17 +24,17 @@ struct StanceFoot {
   Vector3 anchor;
   Vector3 normal;                                  // unit
   Eigen::Matrix<double, 3, 2> tangents;            // orthonormal, perpendicular to normal; planar uses col 0
-  double friction = 0.5;
+  double friction_coefficient = 0.5;               // mu, as Foot's
 };
 
 class Stance {
  public:
   // Validates every foot: known frame, finite anchor, non-zero normal (normalised, in the xy plane for planar
-  // models), non-negative friction. Throws Error naming the foot otherwise.
+  // models), non-negative friction coefficient. Throws Error naming the foot otherwise.
   Stance(const Model& model, const std::vector<Foot>& feet);
   // Feet anchored where their frames are at configuration q, all on ground with the same normal.
   static Stance at_configuration(const Model& model, const VectorX& q, const std::vector<std::string>& frames,
-                                 const Vector3& normal = Vector3::Zero(), double friction = 0.5);
+                                 const Vector3& normal = Vector3::Zero(), double friction_coefficient = 0.5);
 
   int size() const { return static_cast<int>(feet_.size()); }  // number of feet
   int dim() const { return dim_; }                              // 2 for planar models, 3 for spatial or fixed
