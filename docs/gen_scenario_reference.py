@@ -1,4 +1,4 @@
-"""Writes scenario_reference.md from the scenario checks themselves (legstiff.scenario_reference), with
+"""Writes scenario_reference.md from the scenario schema itself (legstiff.scenario_schema), with
 the [mujoco] defaults of legstiff.mujoco_run, so that the page cannot drift from what `legstiff run` accepts."""
 import dataclasses
 import os

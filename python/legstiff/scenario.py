@@ -4,7 +4,6 @@ Every field is checked before anything runs; an error names the field (``section
 """
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, distribution
@@ -17,7 +16,7 @@ try:
 except ModuleNotFoundError:  # Python < 3.11
     import tomli as tomllib
 
-from . import _core, robots
+from . import _core, robots, scenario_schema
 from .geometry import rpy_matrix
 
 
@@ -25,96 +24,6 @@ class ScenarioError(ValueError):
     """A scenario file that cannot be run; the message names the field."""
 
 
-# section -> key -> (type description, checker)
-_NUM = "a number"
-_VEC = "a list of numbers"
-_STR = "a string"
-_STRS = "a list of strings"
-
-
-def _is_num(x):
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-
-
-def _is_vec(x):
-    return isinstance(x, list) and all(_is_num(v) for v in x)
-
-
-_SCHEMA: Dict[str, Dict[str, tuple]] = {
-    "robot": {
-        "urdf": (_STR, lambda x: isinstance(x, str)),
-        "urdf_package": ("a PyPI distribution name", lambda x: isinstance(x, str)),
-        "builtin": ("'paper_quadruped'", lambda x: x == "paper_quadruped"),
-        "arm": ("a table: urdf, parent, optional urdf_package, xyz, rpy, prefix",
-                lambda x: isinstance(x, dict) and isinstance(x.get("urdf"), str) and isinstance(x.get("parent"), str)
-                and set(x) <= {"urdf", "urdf_package", "parent", "xyz", "rpy", "prefix"}
-                and all(_is_vec(x[k]) and len(x[k]) == 3 for k in ("xyz", "rpy") if k in x)),
-        "floating_base": ("'spatial', 'planar' or 'fixed'", lambda x: x in ("spatial", "planar", "fixed")),
-        "feet": (_STRS, lambda x: isinstance(x, list) and x and all(isinstance(v, str) for v in x)),
-        "end_effector": (_STR, lambda x: isinstance(x, str)),
-        "q0": (_VEC, _is_vec),
-        "unbounded_zero_effort": ("true or false: read a URDF effort=\"0\" as unbounded (noted), else an error",
-                                  lambda x: isinstance(x, bool)),
-        "torque_limits": ("a table of joint name = limit (N m)",
-                          lambda x: isinstance(x, dict) and all(_is_num(v) and v >= 0 for v in x.values())),
-    },
-    "ground": {
-        "normal": (_VEC, _is_vec),
-        "normals": ("a table of foot frame = normal", lambda x: isinstance(x, dict) and all(_is_vec(v) for v in x.values())),
-    },
-    "plane": {
-        "normal": (_VEC, _is_vec),
-        "stiffness": ("a number >= 0 (N/m)", lambda x: _is_num(x) and x >= 0),
-    },
-    "task": {
-        "slide": (_VEC, _is_vec),
-        "press_force": ("a number > 0 (N)", lambda x: _is_num(x) and x > 0),
-        "press_depth": ("a number > 0 (m)", lambda x: _is_num(x) and x > 0),
-        "orientation_rpy": ("three numbers (rad)", lambda x: _is_vec(x) and len(x) == 3),
-        "orientation_frame": (_STR, lambda x: isinstance(x, str)),
-    },
-    "limits": {
-        "min_normal_force": ("a number >= 0 (N)", lambda x: _is_num(x) and x >= 0),
-        "friction_ratio": ("a number > 0", lambda x: _is_num(x) and x > 0),
-        "friction_facets": ("an integer >= 3", lambda x: isinstance(x, int) and not isinstance(x, bool) and x >= 3),
-        "stability_margin": ("a number >= 0 (m)", lambda x: _is_num(x) and x >= 0),
-    },
-    "control": {
-        "kp": ("a number >= 0 (1/s^2)", lambda x: _is_num(x) and x >= 0),
-        "kd": ("a number >= 0 (1/s)", lambda x: _is_num(x) and x >= 0),
-        "rate": ("a number > 0 (Hz)", lambda x: _is_num(x) and x > 0),
-        "trajectory": ("'task_space', 'quartic' or 'quintic'", lambda x: x in ("task_space", "quartic", "quintic")),
-        "duration": ("a number > 0 (s), or 'auto'", lambda x: (_is_num(x) and x > 0) or x == "auto"),
-        "ee_position_gain": ("a number >= 0 (1/s)", lambda x: _is_num(x) and x >= 0),
-        "ee_force_gain": ("a number >= 0 (1/s)", lambda x: _is_num(x) and x >= 0),
-        "estimate_environment": ("true or false", lambda x: isinstance(x, bool)),
-    },
-    "mujoco": {
-        "rate": ("a number > 0 (Hz)", lambda x: _is_num(x) and x > 0),
-        "timestep": ("a number > 0 (s)", lambda x: _is_num(x) and x > 0),
-        "foot_contact": ("'stiff' or 'default'", lambda x: x in ("stiff", "default")),
-        "settle": ("a number >= 0 (s)", lambda x: _is_num(x) and x >= 0),
-        "extra_duration": ("a number >= 0 (s)", lambda x: _is_num(x) and x >= 0),
-        "stiffness_scale": ("a number > 0", lambda x: _is_num(x) and x > 0),
-        "normal_tilt_deg": ("a number in [0, 45] (degrees)", lambda x: _is_num(x) and 0 <= x <= 45),
-    },
-    "simulation": {
-        "duration": ("a number > 0 (s)", lambda x: _is_num(x) and x > 0),
-        "step": ("a number > 0 (s)", lambda x: _is_num(x) and x > 0),
-        "friction": ("a number >= 0 (mu for the slip flags)", lambda x: _is_num(x) and x >= 0),
-    },
-    "claims": {
-        "baseline_leaves_friction_band": ("true or false", lambda x: isinstance(x, bool)),
-    },
-    "planner": {
-        "backend": ("'ipopt' or 'nlopt'", lambda x: x in ("ipopt", "nlopt")),
-        "posture_weight": ("a number >= 0, or 'auto'", lambda x: (_is_num(x) and x >= 0) or x == "auto"),
-        "multistart": ("true or false", lambda x: isinstance(x, bool)),
-        "joint_travel": ("a number > 0 (rad or m), or 'none'", lambda x: (_is_num(x) and x > 0) or x == "none"),
-        "max_iterations": ("an integer > 0", lambda x: isinstance(x, int) and not isinstance(x, bool) and x > 0),
-    },
-}
-_REQUIRED = {"robot": ["feet", "end_effector", "q0"], "plane": ["normal", "stiffness"], "task": ["slide"]}
 # The optional keys copied as given onto a Scenario attribute, whose default is then the key's: (section, key, attr).
 _COPIED = [("limits", "min_normal_force", "min_normal_force"), ("limits", "friction_ratio", "friction_ratio"),
            ("limits", "friction_facets", "friction_facets"), ("limits", "stability_margin", "stability_margin"),
@@ -192,21 +101,9 @@ def _vec3(x):
 
 
 def _check_schema(doc: dict, source: str):
-    for section, body in doc.items():
-        if section not in _SCHEMA:
-            raise ScenarioError(f"{source}: unknown section [{section}]; expected one of {sorted(_SCHEMA)}")
-        if not isinstance(body, dict):
-            raise ScenarioError(f"{source}: [{section}] must be a table")
-        for key, value in body.items():
-            if key not in _SCHEMA[section]:
-                raise ScenarioError(f"{source}: unknown key {section}.{key}; expected one of {sorted(_SCHEMA[section])}")
-            expected, ok = _SCHEMA[section][key]
-            if not ok(value):
-                raise ScenarioError(f"{source}: {section}.{key} must be {expected}, got {value!r}")
-    for section, keys in _REQUIRED.items():
-        for key in keys:
-            if key not in doc.get(section, {}):
-                raise ScenarioError(f"{source}: missing {section}.{key}")
+    problem = scenario_schema.first_problem(doc)  # every key's type and bounds, from the one schema
+    if problem:
+        raise ScenarioError(f"{source}: {problem}")
 
 
 def _resolve_urdf(robot: dict, base_dir: str, source: str, what: str = "robot.urdf") -> str:
