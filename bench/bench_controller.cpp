@@ -176,7 +176,7 @@ int main(int argc, char** argv) {
   bool ok = true;
   for (const Case& c : cases) {
     const Status want = c.path == Path::Optimal ? Status::Optimal : c.path == Path::Relaxed ? Status::Relaxed
-                        : c.path == Path::Failed ? Status::Failed : Status::Baseline;
+                        : c.path == Path::Failed ? Status::Failed : Status::Unconstrained;
     if (c.status != want) {
       std::fprintf(stderr, "bench_controller: %s %s reached %s\n", c.robot.c_str(), path_name(c.path), to_string(c.status));
       ok = false;

@@ -277,9 +277,10 @@ void bind_contact(py::module_& m) {
   py::class_<TorqueController>(m, "TorqueController", "Base of the C++ controllers the simulator can sample.");
 
   py::class_<Simulator>(m, "Simulator", "RK4 simulation of the stance-constrained dynamics.")
-      .def(py::init([](const Model& model, const Stance& stance, const CompliantPlane* plane,
+      .def(py::init([](std::shared_ptr<Model> model, const Stance& stance, const CompliantPlane* plane,
                        const SimulationSettings& s) {
-             return Simulator(model, stance, plane ? std::optional<CompliantPlane>(*plane) : std::nullopt, s);
+             return Simulator(ModelPtr(std::move(model)), stance,
+                              plane ? std::optional<CompliantPlane>(*plane) : std::nullopt, s);
            }),
            py::arg("model"), py::arg("stance"), py::arg("plane") = nullptr,
            py::arg("settings") = SimulationSettings())

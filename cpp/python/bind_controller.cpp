@@ -31,7 +31,11 @@ void bind_controller(py::module_& m) {
       .def_property_readonly("model_name", [](const Reference& r) { return r.model_tag().name; });
   py::class_<PolynomialTrajectory, Reference, std::shared_ptr<PolynomialTrajectory>>(
       m, "PolynomialTrajectory", "q0 (+) s(t/T) (q_f (-) q0): quartic (the paper's) or quintic, held after T.")
-      .def(py::init<const Model&, const VectorX&, const VectorX&, double, TrajectoryKind>(), py::arg("model"),
+      .def(py::init([](std::shared_ptr<Model> model, const VectorX& q0, const VectorX& qf, double duration,
+                       TrajectoryKind kind) {
+             return std::make_shared<PolynomialTrajectory>(ModelPtr(std::move(model)), q0, qf, duration, kind);
+           }),
+           py::arg("model"),
            py::arg("q0"), py::arg("q_f"), py::arg("duration"), py::arg("kind") = TrajectoryKind::Quartic)
       .def_property_readonly("duration", &PolynomialTrajectory::duration, "s")
       .def_property_readonly("kind", &PolynomialTrajectory::kind)
@@ -64,11 +68,12 @@ void bind_controller(py::module_& m) {
       m, "TaskSpaceReference",
       "A reference on the stance manifold: feet on their anchors at every instant, the end-effector on a "
       "press-then-slide Cartesian path that never presses past the target, the redundancy toward q_f.")
-      .def(py::init([](const Model& model, const Stance& stance, const std::string& ee, const VectorX& q0,
+      .def(py::init([](std::shared_ptr<Model> model, const Stance& stance, const std::string& ee, const VectorX& q0,
                        const VectorX& q_f, const Eigen::VectorXd& target, const Eigen::VectorXd& normal,
                        const TaskSpaceReferenceSettings& s) {
              if (target.size() != 3 || normal.size() != 3) throw Error("target and normal must have 3 entries");
-             return std::make_shared<TaskSpaceReference>(model, stance, ee, q0, q_f, Vector3(target), Vector3(normal), s);
+             return std::make_shared<TaskSpaceReference>(ModelPtr(std::move(model)), stance, ee, q0, q_f,
+                                                         Vector3(target), Vector3(normal), s);
            }),
            py::arg("model"), py::arg("stance"), py::arg("end_effector"), py::arg("q0"), py::arg("q_f"),
            py::arg("target"), py::arg("normal"), py::arg("settings") = TaskSpaceReferenceSettings(),
@@ -196,9 +201,10 @@ void bind_controller(py::module_& m) {
       .def_readonly("diagnostics", &ControllerOutput::diagnostics);
 
   py::class_<Controller, TorqueController>(m, "Controller", "The per-loop minimum-effort controller (26).")
-      .def(py::init([](const Model& model, const Stance& stance, const CompliantPlane* plane,
+      .def(py::init([](std::shared_ptr<Model> model, const Stance& stance, const CompliantPlane* plane,
                        const ControllerSettings& s) {
-             return new Controller(model, stance, plane ? std::optional<CompliantPlane>(*plane) : std::nullopt, s);
+             return new Controller(ModelPtr(std::move(model)), stance,
+                                   plane ? std::optional<CompliantPlane>(*plane) : std::nullopt, s);
            }),
            py::arg("model"), py::arg("stance"), py::arg("plane") = nullptr,
            py::arg("settings") = ControllerSettings())
@@ -227,7 +233,8 @@ void bind_controller(py::module_& m) {
       .def("set_reference", &Controller::set_reference, py::arg("reference"),
            "The trajectory compute() and the simulator track; safe while another thread runs the loop. "
            "Raises for a reference built on another model.")
-      .def("model", &Controller::model, py::return_value_policy::reference_internal)
+      .def("model", [](const Controller& c) { return std::const_pointer_cast<Model>(c.shared_model()); },
+           "the Model it was built on: the same object, shared")
       .def("stance", &Controller::stance, py::return_value_policy::reference_internal)
       .def("settings", &Controller::settings, py::return_value_policy::reference_internal)
       .def("contact_data", &Controller::contact_data, py::return_value_policy::reference_internal,

@@ -57,7 +57,7 @@ void bind_all(py::module_& m) {
       .value("RELAXED", Status::Relaxed)
       .value("FAILED", Status::Failed)
       .value("INVALID_INPUT", Status::InvalidInput)
-      .value("BASELINE", Status::Baseline);
+      .value("UNCONSTRAINED", Status::Unconstrained);
   py::enum_<FloatingBase>(m, "FloatingBase")
       .value("Fixed", FloatingBase::Fixed)
       .value("Planar", FloatingBase::Planar)
@@ -108,8 +108,10 @@ void bind_all(py::module_& m) {
       .def_readonly("body", &Frame::body)
       .def_readonly("placement", &Frame::placement);
 
-  py::class_<Model>(m, "Model",
-                    "Immutable robot description. The convenience methods build a fresh Data per call; "
+  // Held by shared_ptr, so that the Controller, Simulator and references built on one Python Model share it.
+  py::class_<Model, std::shared_ptr<Model>>(m, "Model",
+                    "Immutable robot description, shared (not copied) by the Controller, Simulator and "
+                    "references built on it. The convenience methods build a fresh Data per call; "
                     "use Data and the free functions in loops.")
       .def_static(
           "from_urdf",

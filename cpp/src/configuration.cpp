@@ -119,7 +119,7 @@ void normalize(const Model& model, VectorRef q) {
     auto unit = q.segment(u.begin, u.size);
     const double n = unit.norm();
     if (!(n > 0.0) || !std::isfinite(n))
-      throw Error(u.size == 4 ? std::string("q[3:7] is a zero or non-finite quaternion")
+      throw Error(u.kind == UnitNormKind::Quaternion ? std::string("q[3:7] is a zero or non-finite quaternion")
                               : "q[" + std::to_string(u.begin) + ":" + std::to_string(u.begin + 2) +
                                     "], the (cos, sin) of continuous joint '" + model.bodies()[u.body].joint_name +
                                     "', is zero or non-finite");

@@ -46,11 +46,16 @@ VectorX per_item(const VectorX& given, double fallback, int n, const char* name,
 
 Controller::Controller(const Model& model, const Stance& stance, std::optional<CompliantPlane> plane,
                        const ControllerSettings& settings, std::unique_ptr<DenseQPSolver> solver)
-    : model_(model), stance_(stance), plane_(std::move(plane)), settings_(settings), solver_(std::move(solver)),
-      data_(model_), cd_(model_, stance_), projection_(model_, stance_), in_(model_), out_(model_, stance_) {
-  if (plane_) check_same_model(model_, plane_->model_tag(), "the compliant plane");
+    : Controller(std::make_shared<const Model>(model), stance, std::move(plane), settings, std::move(solver)) {}
+
+Controller::Controller(ModelPtr model, const Stance& stance, std::optional<CompliantPlane> plane,
+                       const ControllerSettings& settings, std::unique_ptr<DenseQPSolver> solver)
+    : model_(require_model(model, "Controller")), stance_(stance), plane_(std::move(plane)), settings_(settings),
+      solver_(std::move(solver)), data_(*model_), cd_(*model_, stance_), projection_(*model_, stance_), in_(*model_),
+      out_(*model_, stance_) {
+  if (plane_) check_same_model(*model_, plane_->model_tag(), "the compliant plane");
   goal_plane_ = plane_;
-  const int na = model_.na(), nv = model_.nv(), s = stance_.size(), d = stance_.dim();
+  const int na = model_->na(), nv = model_->nv(), s = stance_.size(), d = stance_.dim();
   m_ = stance_.rows();
   dof_ = nv - m_;
   if (na == 0) throw Error("the model has no actuated joints");
@@ -82,7 +87,7 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
     cs.backoff_gain = settings.ee_force_gain > 0.0 ? settings.ee_backoff_gain : 0.0;
     cs.control_period = settings.control_period;
     cs.max_offset = settings.ee_max_offset;
-    correction_.emplace(model_, plane_->frame(), cs);
+    correction_.emplace(*model_, plane_->frame(), cs);
   }
   if (settings.estimate_environment) {
     if (!(plane_->stiffness() > 0.0))
@@ -90,9 +95,9 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
                   std::to_string(plane_->stiffness()));
     estimator_.emplace(plane_->point(), plane_->normal(), plane_->stiffness());
   }
-  q_des_corrected_.setZero(model_.nq());
-  e_q_.setZero(model_.na());
-  v_des_corrected_.setZero(model_.nv());
+  q_des_corrected_.setZero(model_->nq());
+  e_q_.setZero(model_->na());
+  v_des_corrected_.setZero(model_->nv());
   if (!(settings.bound_margin >= 0.0 && settings.bound_margin < 1.0))
     throw Error("bound_margin must be in [0, 1), got " + std::to_string(settings.bound_margin));
   n_min_qp_ = (1.0 + settings.bound_margin) * n_min_;
@@ -101,12 +106,12 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
     throw Error("slack_weight must be finite and > 0");
   if (d == 3 && settings.friction_facets < 3)
     throw Error("friction_facets must be >= 3, got " + std::to_string(settings.friction_facets));
-  const VectorX effort = model_.effort_limit().tail(na);
+  const VectorX effort = model_->effort_limit().tail(na);
   tau_min_ = settings.tau_min.size() ? settings.tau_min : VectorX(-effort);
   tau_max_ = settings.tau_max.size() ? settings.tau_max : effort;
   if (tau_min_.size() != na) throw Error("tau_min has size " + std::to_string(tau_min_.size()) + ", expected " + std::to_string(na));
   if (tau_max_.size() != na) throw Error("tau_max has size " + std::to_string(tau_max_.size()) + ", expected " + std::to_string(na));
-  const auto names = model_.actuated_joint_names();
+  const auto names = model_->actuated_joint_names();
   for (int j = 0; j < na; ++j) {
     if (std::isnan(tau_min_[j]) || std::isnan(tau_max_[j])) throw Error("torque limit of '" + names[j] + "' is NaN");
     if (tau_min_[j] > tau_max_[j])
@@ -173,7 +178,7 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
   x_.setZero(na);
   x_relaxed_.setZero(na + dk);
 
-  const int np = model_.root_nv();
+  const int np = model_->root_nv();
   passive_jacobian_.setZero(m_, np);
   passive_gram_.setZero(np, np);
   passive_gram_llt_.compute(MatrixX::Identity(np, np));  // sizes it; LLT(size) would leave its info unset
@@ -182,12 +187,12 @@ Controller::Controller(const Model& model, const Stance& stance, std::optional<C
 }
 
 void Controller::set_reference(std::shared_ptr<const Reference> reference) {
-  if (reference) check_same_model(model_, reference->model_tag(), "the reference");
+  if (reference) check_same_model(*model_, reference->model_tag(), "the reference");
   reference_.publish(std::move(reference));
 }
 
 void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX& u) noexcept {
-  const int na = model_.na(), np = model_.root_nv();
+  const int na = model_->na(), np = model_->root_nv();
   bool passive_ok = true;
   if (np > 0) {
     passive_jacobian_ = cd_.A.leftCols(np);
@@ -203,13 +208,13 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
   if (correction_ && correction_->enabled() && passive_ok) {
     // Only the plane's normal component of the measured force counts (a frictionless plane's is all of it).
     const double force = in.plane_force.allFinite() ? plane_->normal().dot(in.plane_force) : in.plane_force[0];
-    correction_->apply(model_, cd_, passive_gram_llt_, *goal_plane_, plane_->normal(), in.q_des, in.v_des, in.a_des, force, q_des_corrected_,
-                       v_des_corrected_);
+    correction_->apply(*model_, cd_, passive_gram_llt_, *goal_plane_, plane_->normal(), in.q_des, in.v_des, in.a_des,
+                       force, q_des_corrected_, v_des_corrected_);
     q_des = &q_des_corrected_;
     v_des = &v_des_corrected_;
   }
   // Eq. (23) on the actuated coordinates.
-  detail::difference_joints(model_, in.q.data(), q_des->data(), e_q_.data());  // q_des - q, a continuous joint's the
+  detail::difference_joints(*model_, in.q.data(), q_des->data(), e_q_.data());  // q_des - q, a continuous joint's the
                                                                              // shortest angle
   u.tail(na) = in.a_des.tail(na) + kd_.cwiseProduct(v_des->tail(na) - in.v.tail(na)) + kp_.cwiseProduct(e_q_);
   if (np == 0) return;
@@ -233,8 +238,8 @@ bool Controller::stage_projection(const VectorX& u) noexcept {
 
 Status Controller::update(const ControllerInput& in, ControllerOutput& out) noexcept {
   const auto t0 = std::chrono::steady_clock::now();
-  if (out.tau.size() != model_.na() || out.normal_force.size() != stance_.size() ||
-      out.tangential_force.size() != (stance_.dim() - 1) * stance_.size() || out.u.size() != model_.nv()) {
+  if (out.tau.size() != model_->na() || out.normal_force.size() != stance_.size() ||
+      out.tangential_force.size() != (stance_.dim() - 1) * stance_.size() || out.u.size() != model_->nv()) {
     return out.status = Status::InvalidInput;  // cannot be written without allocating
   }
   out.diagnostics = ControllerDiagnostics();
@@ -249,19 +254,19 @@ Status Controller::update(const ControllerInput& in, ControllerOutput& out) noex
     out.diagnostics.solve_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return s;
   };
-  const bool sizes_ok = in.q_des.size() == model_.nq() && in.v_des.size() == model_.nv() &&
-                        in.a_des.size() == model_.nv();
-  if (!sizes_ok || !is_valid_state(model_, in.q, in.v) || !in.q_des.allFinite() || !in.v_des.allFinite() ||
+  const bool sizes_ok = in.q_des.size() == model_->nq() && in.v_des.size() == model_->nv() &&
+                        in.a_des.size() == model_->nv();
+  if (!sizes_ok || !is_valid_state(*model_, in.q, in.v) || !in.q_des.allFinite() || !in.v_des.allFinite() ||
       !in.a_des.allFinite()) {
     safe_output(out, false);
     out.u.setZero();
     return finish(Status::InvalidInput);
   }
-  detail::compute_all_terms_unchecked(model_, data_, in.q.data(), in.v.data(), false);
+  detail::compute_all_terms_unchecked(*model_, data_, in.q.data(), in.v.data(), false);
   if (estimator_ && in.plane_force.allFinite() &&
       estimator_->update(data_.oMf[plane_->frame()].p, in.plane_force) && estimator_->ready())
     plane_->set_geometry(estimator_->point(), estimator_->normal(), estimator_->stiffness());
-  compute_constraint_terms(model_, data_, stance_, plane_ ? &*plane_ : nullptr, cd_);
+  compute_constraint_terms(*model_, data_, stance_, plane_ ? &*plane_ : nullptr, cd_);
   if (settings_.closure_kd > 0.0 || settings_.closure_kp > 0.0) {
     // Closure feedback enters where dA v does, so stage 1 and the force maps (15) ask the same of the feet.
     cd_.contact_bias_acceleration.noalias() += settings_.closure_kd * (cd_.A * in.v);
@@ -280,7 +285,7 @@ Status Controller::update(const ControllerInput& in, ControllerOutput& out) noex
 }
 
 Status Controller::compute(double t, const VectorX& q, const VectorX& v, VectorX& tau) noexcept {
-  if (q.size() != model_.nq() || v.size() != model_.nv() || tau.size() != model_.na()) return Status::InvalidInput;
+  if (q.size() != model_->nq() || v.size() != model_->nv() || tau.size() != model_->na()) return Status::InvalidInput;
   in_.q = q;
   in_.v = v;
   if (const Reference* reference = reference_.current()) {

@@ -8,7 +8,7 @@
 namespace legstiff {
 
 void Controller::fill_inequalities(DenseQP& qp, bool with_margins) const noexcept {
-  const int na = model_.na(), d = stance_.dim();
+  const int na = model_->na(), d = stance_.dim();
   for (int i = 0; i < stance_.size(); ++i) {
     qp.CI.row(i).head(na) = cd_.normal_map.row(i);
     qp.ci0[i] = cd_.normal_offset[i] - (with_margins ? n_min_qp_[i] : n_min_[i]);
@@ -26,7 +26,7 @@ void Controller::fill_inequalities(DenseQP& qp, bool with_margins) const noexcep
 
 void Controller::pose_qp() const noexcept {
   if (qp_posed_ || !factors_valid_) return;  // posed already, or the update stopped before (26)
-  contact_maps_from_factors(model_, stance_, cd_);
+  contact_maps_from_factors(*model_, stance_, cd_);
   qp_.CE = projection_.actuation();
   qp_.ce0 = -projection_.rhs();
   fill_inequalities(qp_);
@@ -54,7 +54,7 @@ int Controller::families_of_active(const DenseQPSolver& s, int n_eq, int* bindin
 }
 
 void Controller::predict_forces(const VectorX& tau, ControllerOutput& out) noexcept {
-  contact_reactions(model_, stance_, cd_, tau);
+  contact_reactions(*model_, stance_, cd_, tau);
   out.normal_force = cd_.normal_force;
   out.tangential_force = cd_.tangential_force;
 }
@@ -98,9 +98,9 @@ bool Controller::meets_rows(const VectorX& tau, double rel_tol) const noexcept {
 void Controller::reduce_rows() noexcept {
   // With tau = tau_p + Z z the reactions are lambda_p + L_z z, L_z = -(A M^-1 A^T)^-1 A M^-1 B Z: nz solves
   // with M, where the maps B1, B2 of (15) would take m. cd_.lambda holds lambda_p.
-  const int np = model_.root_nv(), d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
+  const int np = model_->root_nv(), d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
   BZ_.topRows(np).setZero();
-  BZ_.bottomRows(model_.na()) = Z_;
+  BZ_.bottomRows(model_->na()) = Z_;
   for (int c = 0; c < n_free_torque_; ++c) cd_.M_factor.solve_lt(BZ_.col(c));
   dlambda_.noalias() = -cd_.Y.transpose() * BZ_;
   cd_.AMinvAt_llt.solveInPlace(dlambda_);
@@ -124,7 +124,7 @@ bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noe
   // The solver's answer is checked, not trusted: with extreme inputs (a joint 1e9 rad off its reference) its
   // arithmetic loses the constraints, and a torque past its limit must not reach the robot.
   ineq_.noalias() = qp.CI * x;
-  const double scale = 1.0 + x.head(model_.na()).lpNorm<Eigen::Infinity>();  // the rows act on tau alone
+  const double scale = 1.0 + x.head(model_->na()).lpNorm<Eigen::Infinity>();  // the rows act on tau alone
   for (int i = 0; i < ineq_.size(); ++i) {
     const double tol = 1e-7 * (1.0 + std::abs(qp.ci0[i]) + qp.CI.row(i).lpNorm<Eigen::Infinity>() * scale);
     if (!(ineq_[i] + qp.ci0[i] >= -tol)) return false;
@@ -132,45 +132,51 @@ bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noe
   return true;
 }
 
-bool Controller::still_failed(ControllerOutput& out) noexcept {
+bool Controller::still_failed(ControllerDiagnostics& dg) noexcept {
   // The last tick failed even without the margins. The relaxed rows without them first: every problem the update
   // tries (the least-effort candidate, the reduced QP, the relaxed QP with margins) asks at least those rows, so if
   // they still cannot be met FAILED costs one infeasible solve instead of three. The answer is the same.
   pose_qp();
   fill_inequalities(qp_, false);
-  const bool failed = solve_relaxed_once(out) == Status::Failed;
-  last_failed_ = failed;
-  if (!failed) {
-    last_relaxed_ = false;
-    fill_inequalities(qp_, true);
-    out.diagnostics.slack_norm = 0.0;  // the rest of the update answers; only the iterations add up
-    out.diagnostics.active_families = out.diagnostics.binding_family = kNoFamily;
-  }
-  return failed;
+  last_failed_ = !solve_relaxed_qp(dg, true);
+  if (last_failed_) return true;
+  // Feasible: the rest of the update answers. Without margins this solve is the relaxed QP that update would pose
+  // last, so it is kept for it (the solver's active set is still this solve's).
+  exact_relaxed_solved_ = settings_.bound_margin == 0.0;
+  last_relaxed_ = false;
+  fill_inequalities(qp_, true);
+  return false;
 }
 
 Status Controller::solve_relaxed(ControllerOutput& out) noexcept {
-  if (settings_.bound_margin == 0.0) {
-    const Status s = solve_relaxed_once(out);
-    last_failed_ = s == Status::Failed;
-    return s;
+  ControllerDiagnostics& dg = out.diagnostics;
+  const bool margins = settings_.bound_margin > 0.0;
+  // With margins the certificate would rarely answer; it is kept for the rows FAILED is judged on.
+  bool solved = exact_relaxed_solved_ || solve_relaxed_qp(dg, !margins);
+  if (!solved && margins) {
+    // FAILED is kept for when no torque within the limits can hold the stance: retry without the margin, which
+    // only guards the time between samples.
+    fill_inequalities(qp_, false);
+    solved = dg.margins_dropped = solve_relaxed_qp(dg, true);
   }
-  const Status s = solve_relaxed_once(out);
-  if (s != Status::Failed) return s;
-  // FAILED is kept for when no torque within the limits can hold the stance: retry without the margin, which
-  // only guards the time between samples.
-  fill_inequalities(qp_, false);
-  const Status retry = solve_relaxed_once(out);
-  out.diagnostics.margins_dropped = retry == Status::Relaxed;
-  last_failed_ = retry == Status::Failed;
-  return retry;
+  last_relaxed_ = true;
+  last_failed_ = !solved;
+  if (!solved) return Status::Failed;
+  out.tau = x_relaxed_.head(model_->na());
+  dg.slack_norm = relaxed_.slack_norm;
+  dg.active_families = relaxed_.active_families;
+  dg.binding_family = relaxed_.binding_family;
+  dg.active_set_size = relaxed_.active_set_size;
+  dg.warm_started = relaxed_.warm_started;
+  predict_forces(out.tau, out);
+  return Status::Relaxed;
 }
 
 bool Controller::contact_rows_unreachable(const DenseQP& qp) const noexcept {
   // Bound propagation over the torque box: a contact row whose largest value over every tau within the limits is
   // still below zero cannot be met, so no QP need be solved to say FAILED. It is a certificate (the converse is the
   // solver's to find), and its tolerance is wider than the one a solver's answer is accepted with.
-  const int na = model_.na();
+  const int na = model_->na();
   for (int i = 0; i < n_normal_ + n_friction_; ++i) {
     double best = qp.ci0[i], scale = 1.0 + std::abs(qp.ci0[i]);
     for (int j = 0; j < na; ++j) {
@@ -184,34 +190,31 @@ bool Controller::contact_rows_unreachable(const DenseQP& qp) const noexcept {
   return false;
 }
 
-Status Controller::solve_relaxed_once(ControllerOutput& out) noexcept {
+bool Controller::solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexcept {
   // Relaxed: B^ tau - sigma = rhs, with the contact and torque rows unchanged and sigma penalised. On the feet's
   // dofs the equality stays in the problem: substituting sigma there puts w = 1e6 beside the effort in one dense
   // Hessian, and eiquadprog's answers then lost about 1e-5 of the objective against this form's diagonal one.
-  ControllerDiagnostics& dg = out.diagnostics;
-  const int na = model_.na(), dk = projection_.equations_on_feet();
+  const int na = model_->na(), dk = projection_.equations_on_feet();
   const VectorX& rhs = projection_.rhs();
-  last_relaxed_ = true;
+  last_relaxed_ = true;  // last_qp() reports the relaxed QP, solved or not
   qp_relaxed_.CE.leftCols(na) = projection_.actuation().topRows(dk);
   qp_relaxed_.ce0 = -rhs.head(dk);
   const std::vector<int>& free = projection_.free_actuators();
   for (std::size_t j = 0; j < free.size(); ++j) qp_relaxed_.g[free[j]] = -settings_.slack_weight * rhs[dk + j];
   qp_relaxed_.CI.topRows(n_normal_ + n_friction_).leftCols(na) = qp_.CI.topRows(n_normal_ + n_friction_);
   qp_relaxed_.ci0.head(n_normal_ + n_friction_) = qp_.ci0.head(n_normal_ + n_friction_);
-  if (contact_rows_unreachable(qp_relaxed_)) return Status::Failed;
+  if (certify && contact_rows_unreachable(qp_relaxed_)) return false;
   const QPStatus st = solver_relaxed_->solve(qp_relaxed_, x_relaxed_);
   dg.qp_iterations += solver_relaxed_->iterations();
-  dg.warm_started = solver_relaxed_->warm_started();
-  dg.active_set_size = solver_relaxed_->active_set_size() + static_cast<int>(free.size());
+  relaxed_.warm_started = solver_relaxed_->warm_started();
+  relaxed_.active_set_size = solver_relaxed_->active_set_size() + static_cast<int>(free.size());
   if (st != QPStatus::Optimal || !x_relaxed_.allFinite() || !satisfies_inequalities(qp_relaxed_, x_relaxed_))
-    return Status::Failed;
-  out.tau = x_relaxed_.head(na);
+    return false;
   double slack2 = x_relaxed_.tail(dk).squaredNorm();
-  for (std::size_t j = 0; j < free.size(); ++j) slack2 += std::pow(out.tau[free[j]] - rhs[dk + j], 2);
-  dg.slack_norm = std::sqrt(slack2);
-  dg.active_families = families_of_active(*solver_relaxed_, dk, &dg.binding_family);
-  predict_forces(out.tau, out);
-  return Status::Relaxed;
+  for (std::size_t j = 0; j < free.size(); ++j) slack2 += std::pow(x_relaxed_[free[j]] - rhs[dk + j], 2);
+  relaxed_.slack_norm = std::sqrt(slack2);
+  relaxed_.active_families = families_of_active(*solver_relaxed_, dk, &relaxed_.binding_family);
+  return true;
 }
 
 Status Controller::stage_qp(ControllerOutput& out) noexcept {
@@ -221,15 +224,16 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     last_failed_ = false;
     if (!projection_.min_norm(ones_na_, out.tau)) return Status::Failed;
     predict_forces(out.tau, out);
-    return Status::Baseline;
+    return Status::Unconstrained;
   }
-  if (last_failed_ && still_failed(out)) return Status::Failed;
+  exact_relaxed_solved_ = false;
+  if (last_failed_ && still_failed(dg)) return Status::Failed;
   last_failed_ = false;
   // The least-effort solution of the tracking equality alone, tau_p: (26)'s answer when no row binds there
   // (strictly convex, every multiplier zero). Its rows are checked on its reactions alone, without the maps.
-  const bool have_tau_p = dof_ <= model_.na() && projection_.min_norm(weight_inv_, x_);
+  const bool have_tau_p = dof_ <= model_->na() && projection_.min_norm(weight_inv_, x_);
   if (have_tau_p) {
-    contact_reactions(model_, stance_, cd_, x_);
+    contact_reactions(*model_, stance_, cd_, x_);
     if (meets_rows(x_, 0.0)) {
       dg.active_set_size = dof_;
       out.tau = x_;
@@ -259,7 +263,7 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     pose_qp();
     st = solver_->solve(qp_, x_);
     checked = st == QPStatus::Optimal && x_.allFinite() && satisfies_inequalities(qp_, x_);
-    if (checked) contact_reactions(model_, stance_, cd_, x_);
+    if (checked) contact_reactions(*model_, stance_, cd_, x_);
     dg.active_set_size = solver_->active_set_size();
   }
   dg.qp_iterations += solver_->iterations();

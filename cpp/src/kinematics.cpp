@@ -49,7 +49,7 @@ void check_configuration(const Model& model, ConstVectorRef q, const char* name)
   const UnitNormBlock* u = first_off_unit_norm(model, q.data(), n);
   if (u == nullptr) return;
   const Body& b = model.bodies()[u->body];
-  if (b.joint_type == JointType::FreeFlyer)
+  if (u->kind == UnitNormKind::Quaternion)
     throw Error(std::string(name) + "[3:7] is a quaternion of norm " + std::to_string(n) +
                 "; legstiff rejects quaternions that are not unit to within 1e-6 (normalise it first)");
   throw Error(std::string(name) + "[" + std::to_string(b.idx_q) + ":" + std::to_string(b.idx_q + 2) +

@@ -250,6 +250,11 @@ void check_same_model(const Model& model, const ModelTag& tag, const std::string
               "'");
 }
 
+const ModelPtr& require_model(const ModelPtr& model, const char* who) {
+  if (!model) throw Error(std::string(who) + ": the model is null");
+  return model;
+}
+
 Vector3 principal_moments(const Matrix3& rotational) {
   return Eigen::SelfAdjointEigenSolver<Matrix3>(rotational).eigenvalues();
 }
@@ -296,8 +301,9 @@ Model ModelBuilder::build() const {
   m.unit_norm_blocks_.clear();
   for (int i = 0; i < nb; ++i) {
     const Body& b = m.bodies_[i];
-    if (b.joint_type == JointType::FreeFlyer) m.unit_norm_blocks_.push_back({b.idx_q + 3, 4, i});
-    if (b.joint_type == JointType::Continuous) m.unit_norm_blocks_.push_back({b.idx_q, 2, i});
+    if (b.joint_type == JointType::FreeFlyer)
+      m.unit_norm_blocks_.push_back({b.idx_q + 3, 4, i, UnitNormKind::Quaternion});
+    if (b.joint_type == JointType::Continuous) m.unit_norm_blocks_.push_back({b.idx_q, 2, i, UnitNormKind::CosSin});
   }
   m.total_mass_ = sub_mass[0];
   m.signature_ = model_signature(m);

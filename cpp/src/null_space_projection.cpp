@@ -67,19 +67,19 @@ bool NullSpaceProjection::compute_basis(const MatrixX& A) noexcept {
   return CK_.allFinite();
 }
 
-void NullSpaceProjection::project(const MatrixX& M, const VectorX& u, const VectorX& h_k) noexcept {
-  Mu_ = h_k;
+void NullSpaceProjection::project(const MatrixX& M, const VectorX& u, const VectorX& bias_with_plane) noexcept {
+  Mu_ = bias_with_plane;
   Mu_.noalias() += M * u;
   project_bias(Mu_);
 }
 
-void NullSpaceProjection::project_bias(const VectorX& h_k) noexcept {
+void NullSpaceProjection::project_bias(const VectorX& bias_with_plane) noexcept {
   for (int c = 0; c < dk_; ++c) {
     double s = 0.0;
-    for (int r = 0; r < nk_; ++r) s += CK_(r, c) * h_k[constrained_[r]];
+    for (int r = 0; r < nk_; ++r) s += CK_(r, c) * bias_with_plane[constrained_[r]];
     rhs_[c] = s;
   }
-  for (int j = 0; j < nf_; ++j) rhs_[dk_ + j] = h_k[np_ + free_actuated_[j]];
+  for (int j = 0; j < nf_; ++j) rhs_[dk_ + j] = bias_with_plane[np_ + free_actuated_[j]];
 }
 
 bool NullSpaceProjection::min_norm(const VectorX& w_inv, VectorX& tau) noexcept {

@@ -61,7 +61,7 @@ class Problem {
     for (int i = 0; i < ns_; ++i) friction_cone_rows(stance.feet()[i], d_, zeta_[i], s.friction_facets, G_.middleRows(per_ * i, per_));
     if (s.static_stability) support_ = support_polygon(model, stance, s.stability_margin);
 
-    const int dee = d_ == 2 ? 2 : 3;
+    const int ee_rows = d_ == 2 ? 2 : 3;
     int row = 0;
     auto add = [&](const std::string& name, int size, double lo, double hi) {
       families_.push_back({name, row, size});
@@ -73,11 +73,12 @@ class Problem {
     };
     add("equilibrium", nv_, 0.0, 0.0);
     add("foot_closure", m_, 0.0, 0.0);
-    add("end_effector_position", dee, 0.0, 0.0);
+    add("end_effector_position", ee_rows, 0.0, 0.0);
     if (target.orientation) add("end_effector_orientation", 3, 0.0, 0.0);
     if (model.floating_base() == FloatingBase::Spatial) add("quaternion_norm", 1, 0.0, 0.0);
-    const int n_continuous = static_cast<int>(std::count_if(
-        model.unit_norm_blocks().begin(), model.unit_norm_blocks().end(), [](const UnitNormBlock& u) { return u.size == 2; }));
+    const int n_continuous = static_cast<int>(
+        std::count_if(model.unit_norm_blocks().begin(), model.unit_norm_blocks().end(),
+                      [](const UnitNormBlock& u) { return u.kind == UnitNormKind::CosSin; }));
     if (n_continuous > 0) add("continuous_joint_norm", n_continuous, 0.0, 0.0);
     n_equalities_ = row;
     add("normal_force", ns_, 0.0, kInf);
@@ -144,9 +145,9 @@ class Problem {
       c.segment(row + d_ * i, d_) = (data_.oMf[foot.frame].p - foot.anchor).head(d_);
     }
     row += m_;
-    const int dee = d_ == 2 ? 2 : 3;
-    c.segment(row, dee) = (get_frame_placement(model_, data_, ee_).p - target_.position).head(dee);
-    row += dee;
+    const int ee_rows = d_ == 2 ? 2 : 3;
+    c.segment(row, ee_rows) = (get_frame_placement(model_, data_, ee_).p - target_.position).head(ee_rows);
+    row += ee_rows;
     if (target_.orientation) {
       c.segment<3>(row) = log3(target_.orientation->transpose() * get_frame_placement(model_, data_, ori_).R);
       row += 3;
@@ -191,9 +192,9 @@ class Problem {
     int row = nv_;
     J.block(row, 0, m_, nq_) = A * T_;
     row += m_;
-    const int dee = d_ == 2 ? 2 : 3;
-    J.block(row, 0, dee, nq_) = get_frame_jacobian(model_, data_, ee_).topRows(dee) * T_;
-    row += dee;
+    const int ee_rows = d_ == 2 ? 2 : 3;
+    J.block(row, 0, ee_rows, nq_) = get_frame_jacobian(model_, data_, ee_).topRows(ee_rows) * T_;
+    row += ee_rows;
     if (target_.orientation) {
       const Vector3 e = log3(target_.orientation->transpose() * get_frame_placement(model_, data_, ori_).R);
       J.block(row, 0, 3, nq_) =

@@ -21,9 +21,13 @@ const char* to_string(SimulationStatus s) {
 
 Simulator::Simulator(const Model& model, const Stance& stance, std::optional<CompliantPlane> plane,
                      const SimulationSettings& settings)
-    : model_(model), stance_(stance), plane_(std::move(plane)), settings_(settings), data_(model_),
-      cd_(model_, stance_) {
-  if (plane_) check_same_model(model_, plane_->model_tag(), "the compliant plane");
+    : Simulator(std::make_shared<const Model>(model), stance, std::move(plane), settings) {}
+
+Simulator::Simulator(ModelPtr model, const Stance& stance, std::optional<CompliantPlane> plane,
+                     const SimulationSettings& settings)
+    : model_(require_model(model, "Simulator")), stance_(stance), plane_(std::move(plane)), settings_(settings),
+      data_(*model_), cd_(*model_, stance_) {
+  if (plane_) check_same_model(*model_, plane_->model_tag(), "the compliant plane");
   if (!(settings.control_rate > 0.0) || !std::isfinite(settings.control_rate))
     throw Error("control_rate must be positive and finite, got " + std::to_string(settings.control_rate) + " Hz");
   if (!(settings.duration > 0.0) || !std::isfinite(settings.duration))
@@ -40,7 +44,7 @@ Simulator::Simulator(const Model& model, const Stance& stance, std::optional<Com
   h_ = period / substeps_;
 
   const int K = static_cast<int>(std::floor(settings.duration * settings.control_rate + 1e-9)) + 1;
-  const int nq = model_.nq(), nv = model_.nv(), na = model_.na(), s = stance_.size(), d = stance_.dim();
+  const int nq = model_->nq(), nv = model_->nv(), na = model_->na(), s = stance_.size(), d = stance_.dim();
   log_.t = VectorX::Zero(K);
   log_.q = MatrixX::Zero(K, nq);
   log_.v = MatrixX::Zero(K, nv);
@@ -65,7 +69,7 @@ Simulator::Simulator(const Model& model, const Stance& stance, std::optional<Com
 }
 
 bool Simulator::accelerations(const VectorX& q, const VectorX& v, const VectorX& tau, VectorX& a) {
-  if (!detail::forward_dynamics_unchecked(model_, data_, stance_, plane_ ? &*plane_ : nullptr, cd_, q.data(),
+  if (!detail::forward_dynamics_unchecked(*model_, data_, stance_, plane_ ? &*plane_ : nullptr, cd_, q.data(),
                                           v.data(), tau.data(), settings_.baumgarte))
     return false;
   a = cd_.ddq;
@@ -113,7 +117,7 @@ const SimulationLog& Simulator::run(const VectorX& q0, const VectorX& v0, Torque
   for (int k = 0; k < K; ++k) {
     const double t = k * period;
     const Status st = controller.compute(t, q_, v_, tau_);
-    if (!tau_.allFinite() || tau_.size() != model_.na()) {
+    if (!tau_.allFinite() || tau_.size() != model_->na()) {
       log_.status = SimulationStatus::ControllerNonFinite;
       log_.stop_time = t;
       return log_;
@@ -164,15 +168,15 @@ SimulationStatus Simulator::integrate_period(int& sub, int k) noexcept {
     if (ok && sub > 0 && k >= 0 && !track_step_forces(k) && settings_.stop_on_contact_loss)
       return SimulationStatus::ContactLost;
     vs_ = v_ + 0.5 * h * a1_;
-    detail::integrate_unchecked(model_, q_.data(), (dq_ = 0.5 * h * v_).data(), qs_.data());
+    detail::integrate_unchecked(*model_, q_.data(), (dq_ = 0.5 * h * v_).data(), qs_.data());
     vsum_ = v_;
     ok = ok && accelerations(qs_, vs_, tau_, a2_);
     vsum_ += 2.0 * vs_;
-    detail::integrate_unchecked(model_, q_.data(), (dq_ = 0.5 * h * vs_).data(), qs_.data());
+    detail::integrate_unchecked(*model_, q_.data(), (dq_ = 0.5 * h * vs_).data(), qs_.data());
     vs_ = v_ + 0.5 * h * a2_;
     ok = ok && accelerations(qs_, vs_, tau_, a3_);
     vsum_ += 2.0 * vs_;
-    detail::integrate_unchecked(model_, q_.data(), (dq_ = h * vs_).data(), qs_.data());
+    detail::integrate_unchecked(*model_, q_.data(), (dq_ = h * vs_).data(), qs_.data());
     vs_ = v_ + h * a3_;
     ok = ok && accelerations(qs_, vs_, tau_, a4_);
     vsum_ += vs_;
@@ -181,26 +185,26 @@ SimulationStatus Simulator::integrate_period(int& sub, int k) noexcept {
       const bool finite = qs_.allFinite() && vs_.allFinite() && a1_.allFinite() && a2_.allFinite() && a3_.allFinite();
       return finite ? SimulationStatus::Singular : SimulationStatus::Diverged;
     }
-    detail::integrate_unchecked(model_, q_.data(), (dq_ = (h / 6.0) * vsum_).data(), q_.data());
+    detail::integrate_unchecked(*model_, q_.data(), (dq_ = (h / 6.0) * vsum_).data(), q_.data());
     v_ += (h / 6.0) * (a1_ + 2.0 * a2_ + 2.0 * a3_ + a4_);
     if (!q_.allFinite() || !v_.allFinite()) {
       ++sub;
       return SimulationStatus::Diverged;
     }
-    if (model_.floating_base() == FloatingBase::Spatial) q_.segment<4>(3).normalize();
+    if (model_->floating_base() == FloatingBase::Spatial) q_.segment<4>(3).normalize();
   }
   return SimulationStatus::Completed;
 }
 
 void Simulator::reset(const VectorX& q0, const VectorX& v0) {
-  check_configuration(model_, q0, "q0");
-  check_velocity(model_, v0, "v0");
+  check_configuration(*model_, q0, "q0");
+  check_velocity(*model_, v0, "v0");
   q_ = q0;
   v_ = v0;
 }
 
 SimulationStatus Simulator::advance(const VectorX& tau) noexcept {
-  if (tau.size() != model_.na() || !tau.allFinite()) return SimulationStatus::ControllerNonFinite;
+  if (tau.size() != model_->na() || !tau.allFinite()) return SimulationStatus::ControllerNonFinite;
   tau_ = tau;
   if (!accelerations(q_, v_, tau_, a1_)) return SimulationStatus::Singular;
   int sub = 0;

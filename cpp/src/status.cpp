@@ -8,7 +8,7 @@ const char* to_string(Status s) {
     case Status::Relaxed: return "RELAXED";
     case Status::Failed: return "FAILED";
     case Status::InvalidInput: return "INVALID_INPUT";
-    case Status::Baseline: return "BASELINE";
+    case Status::Unconstrained: return "UNCONSTRAINED";
   }
   return "UNKNOWN";
 }

@@ -33,15 +33,21 @@ void PressSlidePath::sample(double t, Vector3& p, Vector3& dp, Vector3& ddp) con
 TaskSpaceReference::TaskSpaceReference(const Model& model, const Stance& stance, const std::string& end_effector,
                                        const VectorX& q0, const VectorX& q_f, const Vector3& target,
                                        const Vector3& normal, const TaskSpaceReferenceSettings& s)
-    : Reference(model), model_(model), stance_(stance), settings_(s), data_(model_) {
-  check_same_model(model_, stance_.model_tag(), "the stance");
-  check_configuration(model_, q0, "q0");
-  check_configuration(model_, q_f, "q_f");
-  if (!model_.has_frame(end_effector))
-    throw Error("end-effector frame '" + end_effector + "' is not in model '" + model_.name() + "'");
-  ee_ = model_.frame_id(end_effector);
+    : TaskSpaceReference(std::make_shared<const Model>(model), stance, end_effector, q0, q_f, target, normal, s) {}
+
+TaskSpaceReference::TaskSpaceReference(ModelPtr model, const Stance& stance, const std::string& end_effector,
+                                       const VectorX& q0, const VectorX& q_f, const Vector3& target,
+                                       const Vector3& normal, const TaskSpaceReferenceSettings& s)
+    : Reference(*require_model(model, "TaskSpaceReference")), model_(std::move(model)), stance_(stance), settings_(s),
+      data_(*model_) {
+  check_same_model(*model_, stance_.model_tag(), "the stance");
+  check_configuration(*model_, q0, "q0");
+  check_configuration(*model_, q_f, "q_f");
+  if (!model_->has_frame(end_effector))
+    throw Error("end-effector frame '" + end_effector + "' is not in model '" + model_->name() + "'");
+  ee_ = model_->frame_id(end_effector);
   if (!target.allFinite()) throw Error("task-space reference: target is not finite");
-  const Vector3 n = unit_direction(model_, normal, "task-space reference: normal");
+  const Vector3 n = unit_direction(*model_, normal, "task-space reference: normal");
   if (!(s.duration > 0.0) || !std::isfinite(s.duration))
     throw Error("task-space reference: duration must be positive, got " + std::to_string(s.duration) + " s");
   if (!(s.press_end > 0.0 && s.press_end <= 1.0))
@@ -53,7 +59,7 @@ TaskSpaceReference::TaskSpaceReference(const Model& model, const Stance& stance,
   for (double g : {s.task_kp, s.task_kd, s.posture_kp, s.posture_kd})
     if (!(g >= 0.0) || !std::isfinite(g)) throw Error("task-space reference: gains must be finite and >= 0");
 
-  const int nq = model_.nq(), nv = model_.nv(), m = stance_.rows(), d = stance_.dim();
+  const int nq = model_->nq(), nv = model_->nv(), m = stance_.rows(), d = stance_.dim();
   J_.setZero(m, nv);
   c_.setZero(m);
   dJv_.setZero(m);
@@ -76,8 +82,8 @@ TaskSpaceReference::TaskSpaceReference(const Model& model, const Stance& stance,
   if (drift > 1e-9)
     throw Error("task-space reference: q0 cannot be brought onto the stance (feet " + std::to_string(drift) +
                 " m from their anchors)");
-  forward_kinematics(model_, data_, q);
-  path_.start = get_frame_placement(model_, data_, ee_).p;
+  forward_kinematics(*model_, data_, q);
+  path_.start = get_frame_placement(*model_, data_, ee_).p;
   const Vector3 delta = target - path_.start;
   path_.press = n.dot(delta) * n;
   path_.slide = delta - path_.press;
@@ -96,13 +102,13 @@ TaskSpaceReference::TaskSpaceReference(const Model& model, const Stance& stance,
     foot_terms(q, &v);
     E.topRows(m) = J_;
     b.head(m) = -dJv_;
-    E.bottomRows(d) = get_frame_jacobian(model_, data_, ee_).topRows(d);
-    const Vector3 p = get_frame_placement(model_, data_, ee_).p;
-    const auto dJv_D = get_frame_bias_acceleration(model_, data_, ee_).head(d);
+    E.bottomRows(d) = get_frame_jacobian(*model_, data_, ee_).topRows(d);
+    const Vector3 p = get_frame_placement(*model_, data_, ee_).p;
+    const auto dJv_D = get_frame_bias_acceleration(*model_, data_, ee_).head(d);
     path_.sample(t, pd, dpd, ddpd);
     b.tail(d) = (ddpd - s.task_kp * (p - pd)).head(d) - dJv_D + s.task_kd * (dpd.head(d) - E.bottomRows(d) * v);
     posture.sample(t, q_ref, v_ref, a_ref);
-    difference(model_, q, q_ref, e_q);
+    difference(*model_, q, q_ref, e_q);
     a_post = a_ref + s.posture_kd * (v_ref - v) + s.posture_kp * e_q;
     // Closest acceleration to the posture's that meets the stance and the path (a tiny damping keeps it defined
     // near a singular arm; the stance rows are then made exact below).
@@ -125,27 +131,27 @@ TaskSpaceReference::TaskSpaceReference(const Model& model, const Stance& stance,
     max_drift_ = std::max(max_drift_, drift);
     max_closure_v_ = std::max(max_closure_v_, cv);
     max_closure_a_ = std::max(max_closure_a_, ca);
-    forward_kinematics(model_, data_, q);
-    const Vector3 path_error = get_frame_placement(model_, data_, ee_).p - pd;
+    forward_kinematics(*model_, data_, q);
+    const Vector3 path_error = get_frame_placement(*model_, data_, ee_).p - pd;
     // Fixed-size heads: GCC 12 misreads a dynamic head of a 3-vector as out of bounds (-Warray-bounds).
     max_path_error_ = std::max(max_path_error_, d == 2 ? path_error.head<2>().norm() : path_error.norm());
     if (k == K) break;
     // Semi-implicit step, then back onto the stance.
     dq_ = h_ * v + (0.5 * h_ * h_) * a;
-    detail::integrate_unchecked(model_, q.data(), dq_.data(), q.data());
+    detail::integrate_unchecked(*model_, q.data(), dq_.data(), q.data());
     v += h_ * a;
   }
 }
 
 void TaskSpaceReference::foot_terms(const VectorX& q, const VectorX* v) const noexcept {
   const int d = stance_.dim();
-  detail::kinematics_pass(model_, data_, q.data(), v ? v->data() : nullptr, nullptr);
-  detail::joint_jacobians_pass(model_, data_);
+  detail::kinematics_pass(*model_, data_, q.data(), v ? v->data() : nullptr, nullptr);
+  detail::joint_jacobians_pass(*model_, data_);
   for (int i = 0; i < stance_.size(); ++i) {
     const StanceFoot& f = stance_.feet()[i];
-    J_.middleRows(d * i, d) = get_frame_jacobian(model_, data_, f.frame).topRows(d);
-    c_.segment(d * i, d) = (get_frame_placement(model_, data_, f.frame).p - f.anchor).head(d);
-    if (v) dJv_.segment(d * i, d) = get_frame_bias_acceleration(model_, data_, f.frame).head(d);
+    J_.middleRows(d * i, d) = get_frame_jacobian(*model_, data_, f.frame).topRows(d);
+    c_.segment(d * i, d) = (get_frame_placement(*model_, data_, f.frame).p - f.anchor).head(d);
+    if (v) dJv_.segment(d * i, d) = get_frame_bias_acceleration(*model_, data_, f.frame).head(d);
   }
 }
 
@@ -160,7 +166,7 @@ void TaskSpaceReference::project(VectorX& q, VectorX& v, VectorX& a, double* dri
     y_ = c_;
     JJt_llt_.solveInPlace(y_);
     step_.noalias() = -J_.transpose() * y_;
-    detail::integrate_unchecked(model_, q.data(), step_.data(), q.data());
+    detail::integrate_unchecked(*model_, q.data(), step_.data(), q.data());
   }
   if (drift) *drift = c_.cwiseAbs().maxCoeff();
   // Least change of v and a that makes A v = 0 and A a + dA v = 0.
@@ -197,7 +203,7 @@ void TaskSpaceReference::sample(double t, VectorX& q, VectorX& v, VectorX& a) co
   const int k = static_cast<int>(std::floor(x));
   const double tau = t - k * h_;
   dq_ = tau * V_.col(k) + (0.5 * tau * tau) * A_.col(k);
-  detail::integrate_unchecked(model_, Q_.col(k).data(), dq_.data(), q.data());
+  detail::integrate_unchecked(*model_, Q_.col(k).data(), dq_.data(), q.data());
   v = V_.col(k) + tau * A_.col(k);
   a = A_.col(k) + (tau / h_) * (A_.col(k + 1) - A_.col(k));
   project(q, v, a, nullptr, nullptr, nullptr);

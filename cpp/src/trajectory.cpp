@@ -7,16 +7,20 @@
 
 namespace legstiff {
 
-PolynomialTrajectory::PolynomialTrajectory(const Model& model, const VectorX& q0, const VectorX& qf, double duration,
+PolynomialTrajectory::PolynomialTrajectory(ModelPtr model, const VectorX& q0, const VectorX& qf, double duration,
                                            TrajectoryKind kind)
-    : Reference(model), model_(model), q0_(q0), qf_(qf), delta_(VectorX::Zero(model.nv())), T_(duration), kind_(kind),
-      step_(VectorX::Zero(model.nv())) {
-  check_configuration(model, q0, "q0");
-  check_configuration(model, qf, "q_f");
+    : Reference(*require_model(model, "PolynomialTrajectory")), model_(std::move(model)), q0_(q0), qf_(qf),
+      delta_(VectorX::Zero(model_->nv())), T_(duration), kind_(kind), step_(VectorX::Zero(model_->nv())) {
+  check_configuration(*model_, q0, "q0");
+  check_configuration(*model_, qf, "q_f");
   if (!(duration > 0.0) || !std::isfinite(duration))
     throw Error("trajectory duration must be positive and finite, got " + std::to_string(duration) + " s");
-  difference(model, q0, qf, delta_);
+  difference(*model_, q0, qf, delta_);
 }
+
+PolynomialTrajectory::PolynomialTrajectory(const Model& model, const VectorX& q0, const VectorX& qf, double duration,
+                                           TrajectoryKind kind)
+    : PolynomialTrajectory(std::make_shared<const Model>(model), q0, qf, duration, kind) {}
 
 ConstantReference::ConstantReference(const Model& model, const VectorX& q) : Reference(model), q_(q) {
   check_configuration(model, q, "q");
@@ -50,7 +54,7 @@ void PolynomialTrajectory::sample(double t, VectorX& q, VectorX& v, VectorX& a) 
   double s, ds, dds;
   profile(kind_, t / T_, s, ds, dds);
   step_ = s * delta_;
-  detail::integrate_unchecked(model_, q0_.data(), step_.data(), q.data());
+  detail::integrate_unchecked(*model_, q0_.data(), step_.data(), q.data());
   v = (ds / T_) * delta_;
   a = (dds / (T_ * T_)) * delta_;
   if (s == 1.0) q = qf_;

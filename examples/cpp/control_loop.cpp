@@ -8,7 +8,9 @@
 
 int main() {
   using namespace legstiff;
-  const Model model = paper_quadruped();
+  // One robot, shared by the controller, the simulator and the references (none holds a copy).
+  const ModelPtr robot = std::make_shared<const Model>(paper_quadruped());
+  const Model& model = *robot;
   const VectorX q0 = paper_quadruped_q0();
   const Stance stance = Stance::at_configuration(model, q0, {"E", "F"});
   Data data(model);
@@ -16,11 +18,11 @@ int main() {
   const Vector3 n(-0.8660254037844387, -0.5, 0.0);
   const CompliantPlane plane(model, "D", get_frame_placement(model, data, model.frame_id("D")).p, n, 1000.0);
 
-  Controller controller(model, stance, plane);  // the paper's defaults: kp 300, kd 120, N_L 10 N, zeta 0.2
+  Controller controller(robot, stance, plane);  // the paper's defaults: kp 300, kd 120, N_L 10 N, zeta 0.2
   VectorX qf = q0;
   qf[8] += 0.05;
-  controller.set_reference(std::make_shared<PolynomialTrajectory>(model, q0, qf, 0.6));
-  Simulator sim(model, stance, plane, SimulationSettings());  // stands in for the robot
+  controller.set_reference(std::make_shared<PolynomialTrajectory>(robot, q0, qf, 0.6));
+  Simulator sim(robot, stance, plane, SimulationSettings());  // stands in for the robot
   const SimulationLog& log = sim.run(q0, VectorX::Zero(model.nv()), controller);
 
   int optimal = 0;

@@ -109,21 +109,23 @@ int main(int argc, char** argv) {
   }
 
   // Set-up: everything is built and allocated here, before the loop.
-  const Model model = paper_quadruped();
+  // One robot, shared by the controller, the simulator and the references (none holds a copy).
+  const ModelPtr robot = std::make_shared<const Model>(paper_quadruped());
+  const Model& model = *robot;
   const VectorX q0 = paper_quadruped_q0();
   const Stance stance = Stance::at_configuration(model, q0, {"E", "F"});
   Data data(model);
   forward_kinematics(model, data, q0);
   const Vector3 n(-0.8660254037844387, -0.5, 0.0);
   const CompliantPlane plane(model, "D", get_frame_placement(model, data, model.frame_id("D")).p, n, 1000.0);
-  Controller controller(model, stance, plane);
+  Controller controller(robot, stance, plane);
   VectorX qf = q0;
   qf[8] += 0.05;
-  controller.set_reference(std::make_shared<PolynomialTrajectory>(model, q0, qf, 0.6));
+  controller.set_reference(std::make_shared<PolynomialTrajectory>(robot, q0, qf, 0.6));
   SimulationSettings sim_settings;
   sim_settings.control_rate = rate;
   sim_settings.time_step = std::min(1e-3, 1.0 / rate);
-  Simulator sim(model, stance, plane, sim_settings);
+  Simulator sim(robot, stance, plane, sim_settings);
   sim.reset(q0, VectorX::Zero(model.nv()));
   SimulatedPlant plant(sim);
 
@@ -142,7 +144,7 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(std::chrono::duration<double>(duration / 2));
     VectorX q_back = qf;
     q_back[8] -= 0.03;
-    controller.set_reference(std::make_shared<PolynomialTrajectory>(model, qf, q_back, 0.6));
+    controller.set_reference(std::make_shared<PolynomialTrajectory>(robot, qf, q_back, 0.6));
   });
 
   if (realtime) try_realtime();

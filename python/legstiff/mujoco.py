@@ -9,8 +9,8 @@ its own ground plane, through the foot's normal. The compliant plane is a fricti
 penetration, as in eq. (12).
 
 Coordinates. MuJoCo orders joints depth first; legstiff keeps its own order. The maps are built by joint name
-(`Scene.root_qpos`, `Scene.joint_q` and `Scene.joint_qpos`, `Scene.dof_index`). A spatial floating base differs in convention: legstiff (like Pinocchio)
-stores the base quaternion as (x, y, z, w) and the linear velocity in the base frame; MuJoCo's free joint stores
+(`Scene.root_qpos`, `Scene.joint_q` and `Scene.joint_qpos`, `Scene.dof_index`). A spatial floating base differs
+in convention: legstiff (like Pinocchio) stores the base quaternion as (x, y, z, w) and the linear velocity in the base frame; MuJoCo's free joint stores
 (w, x, y, z) and the linear velocity in the world frame: v_mj = [R v_base; w; joints]. A continuous joint is
 (cos, sin) in legstiff and an unlimited hinge angle in MuJoCo.
 """

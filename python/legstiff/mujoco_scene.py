@@ -164,7 +164,8 @@ def scene_xml(model, stance, plane, options: SceneOptions = SceneOptions()) -> s
         for i, foot, p in feet_on_body.get(b, []):
             ET.SubElement(e, "geom", name=f"foot_{i}", type="sphere", size=f"{options.foot_radius:.17g}",
                           pos=_vec(p), contype=str(1 << i), conaffinity="0", condim="3",
-                          friction=f"{foot.friction_coefficient:.17g} 0 0", solref=foot_ref, solimp=foot_imp, rgba="1 0.3 0.2 1")
+                          friction=f"{foot.friction_coefficient:.17g} 0 0", solref=foot_ref, solimp=foot_imp,
+                          rgba="1 0.3 0.2 1")
             ET.SubElement(e, "site", name=f"foot_{i}", pos=_vec(p), size="0.01")
     if options.visual_meshes:
         asset = ET.SubElement(root, "asset")
@@ -178,8 +179,8 @@ def scene_xml(model, stance, plane, options: SceneOptions = SceneOptions()) -> s
         # Each ground plane passes one radius below its anchor, so the sphere centre sits on the anchor.
         ET.SubElement(world, "geom", name=f"ground_{i}", type="plane", size="0 0 1",
                       pos=_vec(_as3(foot.anchor) - options.foot_radius * n), quat=_vec(_zaxis_quat(n)),
-                      contype="0", conaffinity=str(1 << i), condim="3", friction=f"{foot.friction_coefficient:.17g} 0 0",
-                      solref=foot_ref, solimp=foot_imp, rgba="0.6 0.6 0.6 0.3")
+                      contype="0", conaffinity=str(1 << i), condim="3",
+                      friction=f"{foot.friction_coefficient:.17g} 0 0", solref=foot_ref, solimp=foot_imp, rgba="0.6 0.6 0.6 0.3")
     if plane is not None:
         b, p = _frame_point(model, plane.frame_name)
         ET.SubElement(elems[b], "geom", name="tip", type="sphere", size=f"{options.tip_radius:.17g}", pos=_vec(p),

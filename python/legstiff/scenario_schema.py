@@ -152,19 +152,23 @@ class ScenarioFile(_Section):
     planner: Optional[Planner] = key("the final-configuration planner (27)")
 
 
-def sections() -> Dict[str, type]:
-    """section name -> its model, in the file's order."""
-    return {name: f.annotation if isinstance(f.annotation, type) else _inner(f.annotation)
-            for name, f in ScenarioFile.model_fields.items()}
-
-
 def _inner(annotation) -> type:
     return next(a for a in annotation.__args__ if isinstance(a, type) and issubclass(a, BaseModel))
 
 
+# Read once from the file's model: the messages, keys() and the reference page all look sections up here.
+_SECTIONS: Dict[str, type] = {name: f.annotation if isinstance(f.annotation, type) else _inner(f.annotation)
+                              for name, f in ScenarioFile.model_fields.items()}
+
+
+def sections() -> Dict[str, type]:
+    """section name -> its model, in the file's order (a copy: the schema itself is fixed)."""
+    return dict(_SECTIONS)
+
+
 def keys() -> Iterator[Tuple[str, str, str, bool]]:
     """(section, key, what it must be, required) for every key, in the file's order."""
-    for section, model in sections().items():
+    for section, model in _SECTIONS.items():
         for name, f in model.model_fields.items():
             yield section, name, f.description, f.is_required()
 
@@ -194,10 +198,10 @@ def _message(err: dict, doc: dict) -> str:
     loc = [p for p in err["loc"] if isinstance(p, str)]
     section = loc[0]
     if len(loc) == 1:  # a required section left out: named by its first required key, as an empty one would be
-        first = next(k for k, f in sections()[section].model_fields.items() if f.is_required())
+        first = next(k for k, f in _SECTIONS[section].model_fields.items() if f.is_required())
         return f"missing {section}.{first}"
     name = loc[1]
-    model = sections()[section]
+    model = _SECTIONS[section]
     if err["type"] == "extra_forbidden" and len(loc) == 2:
         return f"unknown key {section}.{name}; expected one of {sorted(model.model_fields)}"
     if err["type"] == "missing" and len(loc) == 2:

@@ -1,9 +1,13 @@
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <map>
+#include <optional>
 #include "alloc_counter.hpp"
 #include "legstiff/controller.hpp"
 #include "legstiff/error.hpp"
+#include "legstiff/simulator.hpp"
+#include "legstiff/task_space_reference.hpp"
 #include "legstiff/sample_models.hpp"
 #include "legstiff/urdf.hpp"
 #include "test_support.hpp"
@@ -78,7 +82,7 @@ TEST(Controller, NoHeapAllocationOnFailedBaselineSingularAndReferencePaths) {
     ControllerSettings base;
     base.mode = ControllerMode::Baseline;
     Controller baseline(c.model, c.stance, c.plane, base);
-    twice(baseline, Status::Baseline, "baseline");
+    twice(baseline, Status::Unconstrained, "baseline");
 
     // No torque within +-1e-3 can give every foot 1 kN: even the relaxed QP is infeasible.
     ControllerSettings impossible;
@@ -263,4 +267,62 @@ TEST(Controller, ContinuousArmJointsGiveTheRevoluteTwinsTorques) {
   }
   EXPECT_GT(seen[Status::Optimal], 0);  // both paths reached
   EXPECT_GT(seen[Status::Relaxed] + seen[Status::Failed], 0);
+}
+
+// A ModelPtr is shared, not copied: the controller, simulator and reference built on it hold that one object, keep
+// it alive after the caller lets go, and run exactly as objects built on copies do.
+TEST(Controller, SharesOneModelWithTheSimulatorAndTheReferenceAndKeepsItAlive) {
+  const PaperScene s;
+  const CompliantPlane plane = paper_plane(s.model, s.q0, 0.005);
+  VectorX qf = s.q0;
+  qf.tail(2).array() += 0.05;
+  SimulationSettings ss;
+  ss.duration = 0.1;
+  const VectorX v0 = VectorX::Zero(s.model.nv());
+
+  Controller copied(s.model, s.stance, plane);
+  EXPECT_NE(&copied.model(), &s.model);  // built on a reference: its own copy
+  copied.set_reference(std::make_shared<PolynomialTrajectory>(s.model, s.q0, qf, 0.1));
+  Simulator copied_sim(s.model, s.stance, plane, ss);
+  const MatrixX tau_copied = copied_sim.run(s.q0, v0, copied).tau;
+
+  ModelPtr model = std::make_shared<const Model>(s.model);
+  const std::weak_ptr<const Model> watch = model;
+  std::optional<Controller> c(std::in_place, model, s.stance, plane);
+  std::optional<Simulator> sim(std::in_place, model, s.stance, plane, ss);
+  auto ref = std::make_shared<PolynomialTrajectory>(model, s.q0, qf, 0.1);
+  EXPECT_EQ(&c->model(), model.get());
+  EXPECT_EQ(c->shared_model(), model);
+  EXPECT_EQ(model.use_count(), 4);  // the caller, the controller, the simulator, the trajectory
+  c->set_reference(ref);
+  model.reset();
+  ASSERT_FALSE(watch.expired());
+  const SimulationLog& log = sim->run(s.q0, v0, *c);
+  ASSERT_EQ(log.status, SimulationStatus::Completed);
+  EXPECT_EQ(log.tau, tau_copied);  // bit for bit
+  c.reset();
+  sim.reset();
+  EXPECT_FALSE(watch.expired());  // the trajectory still holds it
+  ref.reset();
+  EXPECT_TRUE(watch.expired());
+}
+
+TEST(Controller, ANullModelIsRejectedByName) {
+  const PaperScene s;
+  const ModelPtr none;
+  const auto message = [](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message([&] { Controller(none, s.stance, s.plane); }), "Controller: the model is null");
+  EXPECT_EQ(message([&] { Simulator(none, s.stance, s.plane); }), "Simulator: the model is null");
+  EXPECT_EQ(message([&] { PolynomialTrajectory(none, s.q0, s.q0, 1.0); }), "PolynomialTrajectory: the model is null");
+  EXPECT_EQ(message([&] {
+              TaskSpaceReference(none, s.stance, "D", s.q0, s.q0, Vector3::Zero(), Vector3::UnitX());
+            }),
+            "TaskSpaceReference: the model is null");
 }

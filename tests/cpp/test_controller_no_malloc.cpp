@@ -83,7 +83,7 @@ void every_path(const Model& model, const VectorX& q0, const Stance& stance, con
     seen.push_back(qp.compute(0.1, q0, v, tau));
   }
   const std::vector<Status> expected{Status::Optimal, Status::Relaxed, Status::Relaxed, Status::Failed, Status::Failed,
-                                     Status::Baseline, Status::InvalidInput, Status::Optimal};
+                                     Status::Unconstrained, Status::InvalidInput, Status::Optimal};
   EXPECT_EQ(seen, expected) << model.name();
   EXPECT_TRUE(warm_relaxed) << model.name();
   if (plane) corrections_and_estimate(model, q0, stance, *plane);

@@ -120,7 +120,7 @@ TEST(ControllerQP, WarmStartGivesTheColdControllersAnswersAlongAMovingState) {
 // three, while it stays FAILED). Along speeds that go in and out of what the torque limits can hold, each tick must give
 // what a fresh controller gives on that input alone: the same status, torques and margins_dropped.
 TEST(ControllerQP, AfterAFailedTickTheAnswersAreAFreshControllers) {
-  for (const Case& c : cases()) {
+  for (const Case& c : cases()) for (const double margin : {0.02, 0.0}) {
     ControllerInput in(c.model);
     ControllerOutput out(c.model, c.stance), fresh_out(c.model, c.stance);
     in.q = c.q0;
@@ -130,6 +130,7 @@ TEST(ControllerQP, AfterAFailedTickTheAnswersAreAFreshControllers) {
     // Limits 20% above the standing torques: held at rest, not at 10 rad/s on every joint (Coriolis terms).
     ControllerSettings s;
     s.warm_start = false;  // the reordering alone: the same solver calls as a fresh controller's
+    s.bound_margin = margin;
     const double hold = out.tau.lpNorm<Eigen::Infinity>();
     s.tau_min = VectorX::Constant(c.model.na(), -1.2 * hold);
     s.tau_max = VectorX::Constant(c.model.na(), 1.2 * hold);
@@ -149,6 +150,10 @@ TEST(ControllerQP, AfterAFailedTickTheAnswersAreAFreshControllers) {
       EXPECT_EQ(ctrl.last_qp_relaxed(), fresh.last_qp_relaxed()) << c.model.name() << " " << speed;
       EXPECT_EQ(out.diagnostics.slack_norm, fresh_out.diagnostics.slack_norm) << c.model.name() << " " << speed;
       EXPECT_EQ(out.diagnostics.binding_family, fresh_out.diagnostics.binding_family) << speed;
+      // Without margins, the exact relaxed QP solved first is the one a recovery ends with: solved once, so the
+      // solves add up to a fresh controller's (who tries it last).
+      if (margin == 0.0 && !seen.empty() && seen.back() == Status::Failed && st == Status::Relaxed)
+        EXPECT_EQ(out.diagnostics.qp_iterations, fresh_out.diagnostics.qp_iterations) << c.model.name() << " " << speed;
       seen.push_back(st);
       dropped += out.diagnostics.margins_dropped;
       by_bounds += st == Status::Failed && out.diagnostics.qp_iterations == 0;
@@ -162,9 +167,9 @@ TEST(ControllerQP, AfterAFailedTickTheAnswersAreAFreshControllers) {
     EXPECT_GE(failed_twice, 10) << c.model.name();  // the shortcut was taken
     EXPECT_GE(recovered, 5) << c.model.name();      // and left, to RELAXED through the margined rows
     EXPECT_GE(optimal_after, 3) << c.model.name();  // and to OPTIMAL
-    std::printf("%s: %d FAILED after FAILED (%d certified by the torque box alone), %d RELAXED and %d OPTIMAL after "
-                "FAILED, %d with the margins dropped\n",
-                c.model.name().c_str(), failed_twice, by_bounds, recovered, optimal_after, dropped);
+    std::printf("%s, margin %.2f: %d FAILED after FAILED (%d certified by the torque box alone), %d RELAXED and %d "
+                "OPTIMAL after FAILED, %d with the margins dropped\n",
+                c.model.name().c_str(), margin, failed_twice, by_bounds, recovered, optimal_after, dropped);
   }
 }
 

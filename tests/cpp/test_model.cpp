@@ -128,6 +128,7 @@ TEST(Model, UnitNormBlocksListTheQuaternionAndEachContinuousPairInTheOrderOfQ) {
   ASSERT_EQ(blocks.size(), 1 + arm.size());
   EXPECT_EQ(blocks[0].begin, 3);  // the base quaternion
   EXPECT_EQ(blocks[0].size, 4);
+  EXPECT_EQ(blocks[0].kind, UnitNormKind::Quaternion);
   EXPECT_EQ(blocks[0].body, 0);
   std::vector<std::string> seen;
   for (std::size_t k = 1; k < blocks.size(); ++k) {
@@ -135,6 +136,7 @@ TEST(Model, UnitNormBlocksListTheQuaternionAndEachContinuousPairInTheOrderOfQ) {
     EXPECT_EQ(b.joint_type, JointType::Continuous);
     EXPECT_EQ(blocks[k].begin, b.idx_q);
     EXPECT_EQ(blocks[k].size, 2);
+    EXPECT_EQ(blocks[k].kind, UnitNormKind::CosSin);
     EXPECT_GT(blocks[k].begin, blocks[k - 1].begin);
     seen.push_back(b.joint_name);
   }

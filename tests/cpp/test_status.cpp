@@ -13,7 +13,7 @@ TEST(Status, EveryStatusHasItsDocumentedName) {
   EXPECT_STREQ(to_string(Status::Relaxed), "RELAXED");
   EXPECT_STREQ(to_string(Status::Failed), "FAILED");
   EXPECT_STREQ(to_string(Status::InvalidInput), "INVALID_INPUT");
-  EXPECT_STREQ(to_string(Status::Baseline), "BASELINE");
+  EXPECT_STREQ(to_string(Status::Unconstrained), "UNCONSTRAINED");
   EXPECT_STREQ(to_string(static_cast<Status>(99)), "UNKNOWN");  // a corrupted value still prints
 }
 

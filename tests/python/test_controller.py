@@ -210,7 +210,7 @@ def test_baseline_is_the_min_norm_solution_of_eq24(rng):
     sc, c = paper_controller(mode=legstiff.ControllerMode.Baseline)
     q, v = random_state(sc.model, rng, sc.q0, spread=0.05)
     out = c.solve(q, v, sc.q0, np.zeros(9), np.zeros(9))
-    assert out.status == legstiff.Status.BASELINE
+    assert out.status == legstiff.Status.UNCONSTRAINED
     B, rhs = c.projected_actuation, c.projected_rhs
     assert np.allclose(out.tau, np.linalg.pinv(B) @ rhs, atol=1e-10)
     assert np.abs(B @ out.tau - rhs).max() < 1e-10
@@ -258,3 +258,29 @@ def test_failed_only_when_no_torque_can_hold_the_stance():
     assert st == legstiff.Status.RELAXED and dropped
     assert not status(n_star * 0.9, 0.02)[1]  # well inside: the margins hold
     assert status(n_star * 1.001, 0.02)[0] == legstiff.Status.FAILED
+
+
+def test_objects_built_on_a_model_share_it_and_keep_it_alive():
+    """The Controller, Simulator and references hold the very Model they were given (no copy), and keep it after
+    the caller lets go of it (the C++ test checks the count of holders); a None model is rejected by name."""
+    import gc
+    sc = paper_scene(0.005)
+    model = legstiff.models.paper_quadruped()  # a second object with the scene's tree: its stance and plane fit
+    signature = model.signature
+    c = legstiff.Controller(model, sc.stance, sc.plane)
+    assert c.model() is model and c.model() is not sc.model
+    qf = sc.q0.copy()
+    qf[-2:] += 0.05
+    c.set_reference(legstiff.PolynomialTrajectory(model, sc.q0, qf, 0.1))
+    settings = legstiff.SimulationSettings()
+    settings.duration = 0.1
+    sim = legstiff.Simulator(model, sc.stance, sc.plane, settings)
+    del model
+    gc.collect()
+    assert c.model().signature == signature and c.model().nq == 9
+    log = sim.run(sc.q0, np.zeros(9), c)
+    assert log.status == legstiff.SimulationStatus.COMPLETED and np.isfinite(log.tau[:log.samples]).all()
+    for make, who in [(lambda: legstiff.Controller(None, sc.stance, sc.plane), "Controller"),
+                      (lambda: legstiff.PolynomialTrajectory(None, sc.q0, sc.q0, 1.0), "PolynomialTrajectory")]:
+        with pytest.raises(Exception, match=f"{who}: the model is null"):
+            make()

@@ -66,8 +66,8 @@ bool factorize_contact_constraints(const Data& data, ContactData& cd);
 void contact_maps_from_factors(const Model& model, const Stance& stance, ContactData& cd);
 // After compute_constraint_terms: both of the above. Returns false when the factorisation fails.
 bool compute_contact_maps(const Model& model, const Data& data, const Stance& stance, ContactData& cd);
-// After factorize_contact_constraints: the reactions lambda, normal_force and tangential_force that torques tau (na) give, eq. (14), at the
-// cost of one solve with M instead of the na columns of B1.
+// After factorize_contact_constraints: the reactions lambda, normal_force and tangential_force that torques tau (na)
+// give, eq. (14), at the cost of one solve with M instead of the na columns of B1.
 void contact_reactions(const Model& model, const Stance& stance, ContactData& cd, const VectorX& tau);
 
 // Splits stacked reactions into normal forces N and tangential forces f per foot.

@@ -92,7 +92,7 @@ struct ControllerInput {
 };
 
 struct ControllerDiagnostics {
-  int qp_iterations = 0;       // active-set iterations of the last QP solved
+  int qp_iterations = 0;       // active-set iterations of the update's QP solves, added up
   int active_set_size = 0;     // active constraints at the solution, equalities included
   double solve_time = 0.0;     // wall time of the whole update (s)
   double slack_norm = 0.0;     // ||sigma|| of the relaxed QP (0 when OPTIMAL)
@@ -118,6 +118,10 @@ struct ControllerOutput {
 class Controller : public TorqueController {
  public:
   // Validates the settings (sizes, signs, tau_min <= tau_max, facets >= 3) and allocates everything.
+  Controller(ModelPtr model, const Stance& stance, std::optional<CompliantPlane> plane,
+             const ControllerSettings& settings = ControllerSettings(),
+             std::unique_ptr<DenseQPSolver> solver = make_eiquadprog_solver());
+  // The same on a copy of `model`; pass a ModelPtr to share one model.
   Controller(const Model& model, const Stance& stance, std::optional<CompliantPlane> plane,
              const ControllerSettings& settings = ControllerSettings(),
              std::unique_ptr<DenseQPSolver> solver = make_eiquadprog_solver());
@@ -161,7 +165,8 @@ class Controller : public TorqueController {
     pose_qp();
     return cd_;
   }
-  const Model& model() const { return model_; }
+  const Model& model() const { return *model_; }
+  const ModelPtr& shared_model() const { return model_; }  // the model, shared with whatever else holds it
   const Stance& stance() const { return stance_; }
   const ControllerSettings& settings() const { return settings_; }
   const VectorX& tau_min() const { return tau_min_; }
@@ -180,7 +185,9 @@ class Controller : public TorqueController {
  private:
   // The contact rows of (26); with_margins: N_L and zeta with bound_margin.
   void fill_inequalities(DenseQP& qp, bool with_margins = true) const noexcept;
-  Status solve_relaxed_once(ControllerOutput& out) noexcept;
+  // The relaxed QP on qp_'s contact rows as they stand: posed, solved into x_relaxed_ and checked, its figures kept
+  // in relaxed_. certify: the torque-box certificate first. Writes no output; adds its iterations to dg.
+  bool solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexcept;
   // CI x + ci0 >= 0 to a relative tolerance, for a solution the solver reported optimal.
   bool satisfies_inequalities(const DenseQP& qp, const VectorX& x) noexcept;
   // The maps of (15) and the rows of (26) with the tracking equality, once per update and only when needed.
@@ -193,14 +200,15 @@ class Controller : public TorqueController {
   bool meets_rows(const VectorX& tau, double rel_tol) const noexcept;
   // The reduced QP's rows in z, from tau_p_, Z_ and the reactions of tau_p in cd_.
   void reduce_rows() noexcept;
-  // The relaxed QP with the margins, then without them when it is infeasible; sets last_failed_.
+  // The relaxed QP with the margins, then without them when it is infeasible; writes the output when RELAXED and
+  // sets last_failed_.
   Status solve_relaxed(ControllerOutput& out) noexcept;
   // Whether a contact row of qp (on tau, its first na columns) is below zero for every tau within the limits.
   bool contact_rows_unreachable(const DenseQP& qp) const noexcept;
   // After a FAILED tick: whether the relaxed rows without margins still cannot be met (then FAILED is the answer).
-  bool still_failed(ControllerOutput& out) noexcept;
+  bool still_failed(ControllerDiagnostics& dg) noexcept;
 
-  Model model_;
+  ModelPtr model_;
   Stance stance_;
   std::optional<CompliantPlane> plane_;  // the model in use: as given, or the online estimate
   std::optional<CompliantPlane> goal_plane_;  // as given: the force asked for
@@ -239,6 +247,12 @@ class Controller : public TorqueController {
   VectorX x_, x_relaxed_;
   bool last_relaxed_ = false;
   bool last_failed_ = false;  // the last tick was FAILED even without the margins: try those rows first
+  bool exact_relaxed_solved_ = false;  // this update's relaxed QP without margins is already solved, in x_relaxed_
+  struct RelaxedAnswer {  // the figures of the last relaxed QP solved, read from its solver right after the solve
+    double slack_norm = 0.0;
+    int active_families = kNoFamily, binding_family = kNoFamily, active_set_size = 0;
+    bool warm_started = false;
+  } relaxed_;
   mutable bool qp_posed_ = false;  // qp_ holds (26) of the last update
   bool factors_valid_ = false;     // the last update reached (26): its factorisations and projection hold
 

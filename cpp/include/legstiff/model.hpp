@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -71,10 +72,12 @@ struct Frame {
 
 // Coordinates of q that hold a unit vector: a FreeFlyer's quaternion (size 4), a continuous joint's (cos, sin)
 // (size 2). Every check, normalisation and planner constraint on unit norm walks this one list.
+enum class UnitNormKind { Quaternion, CosSin };
 struct UnitNormBlock {
   int begin = 0;  // first index in q
   int size = 0;   // 4 or 2
   int body = 0;   // the body whose joint owns it
+  UnitNormKind kind = UnitNormKind::Quaternion;  // the FreeFlyer's quaternion, or a continuous joint's (cos, sin)
 };
 
 class ModelBuilder;
@@ -151,6 +154,12 @@ class Model {
   std::vector<std::string> notes_;
   std::vector<UnitNormBlock> unit_norm_blocks_;
 };
+
+// One robot shared by everything built on it (Controller, Simulator, the references): it is immutable, so the
+// objects can share it across threads, and it lives as long as the last of them.
+using ModelPtr = std::shared_ptr<const Model>;
+// `model`, or Error naming `who` when it is null.
+const ModelPtr& require_model(const ModelPtr& model, const char* who);
 
 // Assembles a Model body by body. Bodies must be added parent first.
 class ModelBuilder {

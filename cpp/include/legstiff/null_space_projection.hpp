@@ -22,10 +22,10 @@ class NullSpaceProjection {
 
   // C and B^ from the contact Jacobian A (m x nv). False when A lost rank (redundant or singular contacts).
   bool compute_basis(const MatrixX& A) noexcept;
-  // rhs = C^T (M u + h_k), eq. (20), after compute_basis.
-  void project(const MatrixX& M, const VectorX& u, const VectorX& h_k) noexcept;
+  // rhs = C^T (M u + h_k), eq. (20), after compute_basis; bias_with_plane is h_k (nv), ContactData's.
+  void project(const MatrixX& M, const VectorX& u, const VectorX& bias_with_plane) noexcept;
   // rhs = C^T h_k: the projected dynamics of holding still (u = 0).
-  void project_bias(const VectorX& h_k) noexcept;
+  void project_bias(const VectorX& bias_with_plane) noexcept;
 
   // tau with B^ tau = rhs() of least tau^T W tau, W = diag(1 / w_inv) (na); least squares in B^ tau = rhs when
   // there are more equations than actuators. False when B^ lost rank or the result is not finite.

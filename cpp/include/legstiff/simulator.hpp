@@ -51,6 +51,9 @@ struct SimulationLog {
 class Simulator {
  public:
   // Validates the settings (positive rate, step no larger than the control period, positive duration).
+  Simulator(ModelPtr model, const Stance& stance, std::optional<CompliantPlane> plane,
+            const SimulationSettings& settings = SimulationSettings());
+  // The same on a copy of `model`; pass a ModelPtr to share one model.
   Simulator(const Model& model, const Stance& stance, std::optional<CompliantPlane> plane,
             const SimulationSettings& settings = SimulationSettings());
 
@@ -80,7 +83,7 @@ class Simulator {
   // and the substep it happened in.
   SimulationStatus integrate_period(int& failed_substep, int k = -1) noexcept;
 
-  Model model_;
+  ModelPtr model_;
   Stance stance_;
   std::optional<CompliantPlane> plane_;
   SimulationSettings settings_;

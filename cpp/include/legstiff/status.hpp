@@ -8,7 +8,8 @@ enum class Status : int {
   Relaxed = 1,       // (26) was infeasible; tracking was relaxed, contact and torque limits held
   Failed = 2,        // no solution; the output holds the documented safe torques
   InvalidInput = 3,  // NaN/inf or wrongly sized input; the output holds the safe torques
-  Baseline = 4,      // the unconstrained pseudo-inverse baseline of eq. (24), no limits enforced
+  Unconstrained = 4,  // exact tracking by the pseudo-inverse (24) (ControllerMode::Baseline): no contact or
+                      // torque limit was enforced or checked
 };
 
 const char* to_string(Status s);

@@ -49,6 +49,10 @@ class TaskSpaceReference final : public Reference {
   // `target`: r_Df; `normal`: the plane's outward normal, along which the press is measured. q0 must satisfy
   // the stance (it is projected onto it), and q_f is the planned posture. Throws Error on bad input or when the
   // differential IK diverges (names the time).
+  TaskSpaceReference(ModelPtr model, const Stance& stance, const std::string& end_effector, const VectorX& q0,
+                     const VectorX& q_f, const Vector3& target, const Vector3& normal,
+                     const TaskSpaceReferenceSettings& settings = TaskSpaceReferenceSettings());
+  // The same on a copy of `model`; pass a ModelPtr to share one model.
   TaskSpaceReference(const Model& model, const Stance& stance, const std::string& end_effector, const VectorX& q0,
                      const VectorX& q_f, const Vector3& target, const Vector3& normal,
                      const TaskSpaceReferenceSettings& settings = TaskSpaceReferenceSettings());
@@ -73,7 +77,7 @@ class TaskSpaceReference final : public Reference {
   void project(VectorX& q, VectorX& v, VectorX& a, double* drift, double* cv, double* ca) const noexcept;
   void foot_terms(const VectorX& q, const VectorX* v) const noexcept;
 
-  Model model_;
+  ModelPtr model_;
   Stance stance_;
   int ee_ = 0;
   TaskSpaceReferenceSettings settings_;

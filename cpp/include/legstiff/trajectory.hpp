@@ -32,6 +32,9 @@ class Reference {
 // constant-twist screw motion, so the orientation moves along the quaternion manifold.
 class PolynomialTrajectory final : public Reference {
  public:
+  PolynomialTrajectory(ModelPtr model, const VectorX& q0, const VectorX& qf, double duration,
+                       TrajectoryKind kind = TrajectoryKind::Quartic);
+  // The same on a copy of `model`; pass a ModelPtr to share one model.
   PolynomialTrajectory(const Model& model, const VectorX& q0, const VectorX& qf, double duration,
                        TrajectoryKind kind = TrajectoryKind::Quartic);
   void sample(double t, VectorX& q, VectorX& v, VectorX& a) const noexcept override;
@@ -44,7 +47,7 @@ class PolynomialTrajectory final : public Reference {
   static void profile(TrajectoryKind kind, double x, double& s, double& ds, double& dds) noexcept;
 
  private:
-  Model model_;
+  ModelPtr model_;
   VectorX q0_, qf_, delta_;
   double T_;
   TrajectoryKind kind_;
