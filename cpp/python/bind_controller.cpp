@@ -182,6 +182,9 @@ void bind_controller(py::module_& m) {
                     "RELAXED only once bound_margin was dropped")
       .def_readonly("warm_started", &ControllerDiagnostics::warm_started,
                     "the last QP was answered by the last tick's active set, verified by its KKT conditions")
+      .def_readonly("certified_infeasible", &ControllerDiagnostics::certified_infeasible,
+                    "bound propagation over the torque box showed, with no solver, (26) infeasible (a row of "
+                    "B^ tau = rhs out of reach) or the relaxed QP (a contact row)")
       .def_readonly("ee_offset", &ControllerDiagnostics::ee_offset, "(3,) m: the integral loops' target offset")
       .def_readonly("plane_stiffness", &ControllerDiagnostics::plane_stiffness, "N/m: k of the plane model in use")
       .def_readonly("plane_normal", &ControllerDiagnostics::plane_normal, "(3,) its normal")

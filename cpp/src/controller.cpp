@@ -1,5 +1,6 @@
 #include "legstiff/controller.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "legstiff/configuration.hpp"
@@ -175,6 +176,10 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
   if (settings.warm_start) solver_relaxed_ = make_warm_started(std::move(solver_relaxed_));
   solver_relaxed_->reserve(na + dk, dk, n_in);
   ineq_.setZero(n_in);
+  ineq_row_max_.setZero(n_in);
+  box_min_.setZero(std::max(dof_, n_normal_ + n_friction_));
+  box_max_.setZero(box_min_.size());
+  box_scale_.setZero(box_min_.size());
   x_.setZero(na);
   x_relaxed_.setZero(na + dk);
 

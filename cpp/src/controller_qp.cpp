@@ -1,6 +1,8 @@
 // Stage 3 of Controller::update: QP (26), from the least-effort candidate to the relaxed problem, and the safe
 // output. Stages 1 and 2, construction and update() itself are in controller.cpp.
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "legstiff/controller.hpp"
 #include "legstiff/friction_cone.hpp"
@@ -125,8 +127,10 @@ bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noe
   // arithmetic loses the constraints, and a torque past its limit must not reach the robot.
   ineq_.noalias() = qp.CI * x;
   const double scale = 1.0 + x.head(model_->na()).lpNorm<Eigen::Infinity>();  // the rows act on tau alone
+  ineq_row_max_.setZero();
+  for (Eigen::Index j = 0; j < qp.CI.cols(); ++j) ineq_row_max_ = ineq_row_max_.cwiseMax(qp.CI.col(j).cwiseAbs());
   for (int i = 0; i < ineq_.size(); ++i) {
-    const double tol = 1e-7 * (1.0 + std::abs(qp.ci0[i]) + qp.CI.row(i).lpNorm<Eigen::Infinity>() * scale);
+    const double tol = 1e-7 * (1.0 + std::abs(qp.ci0[i]) + ineq_row_max_[i] * scale);
     if (!(ineq_[i] + qp.ci0[i] >= -tol)) return false;
   }
   return true;
@@ -172,20 +176,48 @@ Status Controller::solve_relaxed(ControllerOutput& out) noexcept {
   return Status::Relaxed;
 }
 
-bool Controller::contact_rows_unreachable(const DenseQP& qp) const noexcept {
-  // Bound propagation over the torque box: a contact row whose largest value over every tau within the limits is
-  // still below zero cannot be met, so no QP need be solved to say FAILED. It is a certificate (the converse is the
-  // solver's to find), and its tolerance is wider than the one a solver's answer is accepted with.
-  const int na = model_->na();
-  for (int i = 0; i < n_normal_ + n_friction_; ++i) {
-    double best = qp.ci0[i], scale = 1.0 + std::abs(qp.ci0[i]);
-    for (int j = 0; j < na; ++j) {
-      const double c = qp.CI(i, j), bound = c > 0.0 ? tau_max_[j] : tau_min_[j];
-      if (c == 0.0) continue;
-      best += c * bound;  // +inf for an unbounded joint that enters the row
-      scale += std::abs(c * bound);
+void Controller::ranges_over_torque_box(const Eigen::Ref<const MatrixX>& A) noexcept {
+  // Column by column (A is column-major, and every tick pays for the tracking rows' check).
+  const Eigen::Index rows = A.rows();
+  auto lo = box_min_.head(rows), hi = box_max_.head(rows), scale = box_scale_.head(rows);
+  lo.setZero();
+  hi.setZero();
+  scale.setOnes();
+  for (int j = 0; j < model_->na(); ++j) {
+    const auto c = A.col(j);
+    if (std::isfinite(tau_min_[j]) && std::isfinite(tau_max_[j])) {
+      lo += (c * tau_min_[j]).cwiseMin(c * tau_max_[j]);
+      hi += (c * tau_min_[j]).cwiseMax(c * tau_max_[j]);
+      scale += c.cwiseAbs() * std::max(std::abs(tau_min_[j]), std::abs(tau_max_[j]));
+      continue;
     }
-    if (best < -1e-6 * scale) return true;
+    for (Eigen::Index i = 0; i < rows; ++i) {
+      if (c[i] == 0.0) continue;  // an unbounded joint that does not enter the row
+      lo[i] += std::min(c[i] * tau_min_[j], c[i] * tau_max_[j]);  // -inf
+      hi[i] += std::max(c[i] * tau_min_[j], c[i] * tau_max_[j]);  // +inf
+      scale[i] = std::numeric_limits<double>::infinity();
+    }
+  }
+}
+
+// Both certificates below are bound propagation over the torque box: a row that no tau within the limits meets
+// makes its problem infeasible, so no QP need be solved to say so. They are certificates (the converse is the
+// solver's to find), and their tolerance, 1e-6 of the row's terms, is wider than the one a solver's answer is
+// accepted with, so they never overrule a solver that would have found a point.
+bool Controller::contact_rows_unreachable(const DenseQP& qp) noexcept {
+  const int rows = n_normal_ + n_friction_;
+  ranges_over_torque_box(qp.CI.topLeftCorner(rows, model_->na()));
+  for (int i = 0; i < rows; ++i)
+    if (qp.ci0[i] + box_max_[i] < -1e-6 * (box_scale_[i] + std::abs(qp.ci0[i]))) return true;
+  return false;
+}
+
+bool Controller::tracking_unreachable() noexcept {
+  const VectorX& rhs = projection_.rhs();
+  ranges_over_torque_box(projection_.actuation());
+  for (Eigen::Index i = 0; i < rhs.size(); ++i) {
+    const double tol = 1e-6 * (box_scale_[i] + std::abs(rhs[i]));
+    if (rhs[i] > box_max_[i] + tol || rhs[i] < box_min_[i] - tol) return true;
   }
   return false;
 }
@@ -203,7 +235,10 @@ bool Controller::solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexc
   for (std::size_t j = 0; j < free.size(); ++j) qp_relaxed_.g[free[j]] = -settings_.slack_weight * rhs[dk + j];
   qp_relaxed_.CI.topRows(n_normal_ + n_friction_).leftCols(na) = qp_.CI.topRows(n_normal_ + n_friction_);
   qp_relaxed_.ci0.head(n_normal_ + n_friction_) = qp_.ci0.head(n_normal_ + n_friction_);
-  if (certify && contact_rows_unreachable(qp_relaxed_)) return false;
+  if (certify && contact_rows_unreachable(qp_relaxed_)) {
+    dg.certified_infeasible = true;
+    return false;
+  }
   const QPStatus st = solver_relaxed_->solve(qp_relaxed_, x_relaxed_);
   dg.qp_iterations += solver_relaxed_->iterations();
   relaxed_.warm_started = solver_relaxed_->warm_started();
@@ -229,6 +264,12 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
   exact_relaxed_solved_ = false;
   if (last_failed_ && still_failed(dg)) return Status::Failed;
   last_failed_ = false;
+  if (tracking_unreachable()) {
+    // (26) is infeasible whatever the contacts, so the relaxed QP answers with no candidate and no reduced QP.
+    dg.certified_infeasible = true;
+    pose_qp();
+    return solve_relaxed(out);
+  }
   // The least-effort solution of the tracking equality alone, tau_p: (26)'s answer when no row binds there
   // (strictly convex, every multiplier zero). Its rows are checked on its reactions alone, without the maps.
   const bool have_tau_p = dof_ <= model_->na() && projection_.min_norm(weight_inv_, x_);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace legstiff {
 
@@ -28,6 +29,12 @@ void WarmStartQPSolver::reserve(int n, int n_eq, int n_in) {
   t_.setZero(capacity);
   mu_.setZero(capacity);
   ineq_.setZero(n_in);
+  ineq_terms_.setZero(n_in);
+  bound_.clear(), bound_col_.clear(), general_.clear(), free_.clear();
+  bound_.reserve(n_in), bound_col_.reserve(n_in), general_.reserve(n_in), free_.reserve(n);
+  bound_of_col_.assign(n, -1);
+  mu_reduced_.setZero(capacity);
+  xr_.setZero(n);
   have_guess_ = false;
   warm_ = false;
 }
@@ -70,8 +77,54 @@ void WarmStartQPSolver::solve_lt(VectorX& x) const noexcept {
 bool WarmStartQPSolver::try_guess(const DenseQP& qp, VectorX& x) noexcept {
   const int n = qp.n(), ne = qp.n_eq(), na = static_cast<int>(active_.size()), m = ne + na;
   // The guess is for the reserved shape only; the cold solver handles anything else.
-  if (n != H_.rows() || ne != n_eq_ || qp.n_in() != ineq_.size() || x.size() != n || m > n) return false;
-  if ((!H_valid_ || H_ != qp.H) && !factor_hessian(qp.H)) return false;
+  if (n != H_.rows() || qp.H.cols() != n || ne != n_eq_ || qp.n_in() != ineq_.size() || x.size() != n || m > n)
+    return false;
+  // H rarely changes between solves; a bytewise compare says it did not, at memcpy speed.
+  const bool same_h = H_valid_ && std::memcmp(H_.data(), qp.H.data(), sizeof(double) * H_.size()) == 0;
+  if (!same_h && !factor_hessian(qp.H)) return false;
+  auto mu = mu_.head(m);
+  if (H_diagonal_ && split_bounds(qp, x) > 0) {
+    if (!solve_with_bounds_fixed(qp, x, mu)) return false;
+  } else if (!solve_range_space(qp, x, mu)) {
+    return false;
+  }
+  if (!x.allFinite()) return false;
+  // Verify every KKT condition, each row to 1e-9 of the terms it sums (so that a large entry of x elsewhere, such
+  // as a relaxed QP's slack, loosens no row it does not enter): dual signs, rows, then stationarity, which the
+  // construction gives only as exactly as R is conditioned.
+  const double mu_tol = 1e-9 * (1.0 + (na > 0 ? mu.tail(na).lpNorm<Eigen::Infinity>() : 0.0));
+  for (int k = 0; k < na; ++k)
+    if (!(mu[ne + k] >= -mu_tol)) return false;
+  for (int j = 0; j < ne; ++j) {
+    const double tol = 1e-9 * (1.0 + std::abs(qp.ce0[j]) + qp.CE.row(j).cwiseAbs().dot(x.cwiseAbs()));
+    if (!(std::abs(qp.CE.row(j).dot(x) + qp.ce0[j]) <= tol)) return false;
+  }
+  ineq_.noalias() = qp.CI * x;
+  ineq_terms_.setZero();
+  for (int j = 0; j < n; ++j) ineq_terms_ += std::abs(x[j]) * qp.CI.col(j).cwiseAbs();  // by columns: CI is
+                                                                                         // column-major
+  for (int i = 0; i < qp.n_in(); ++i) {
+    const double tol = 1e-9 * (1.0 + std::abs(qp.ci0[i]) + ineq_terms_[i]);
+    if (!(ineq_[i] + qp.ci0[i] >= -tol)) return false;
+  }
+  gt_.noalias() = qp.H * x;  // H x + g - A^T mu = 0
+  double scale = gt_.lpNorm<Eigen::Infinity>() + qp.g.lpNorm<Eigen::Infinity>();
+  gt_ += qp.g;
+  for (int j = 0; j < ne; ++j) {
+    gt_.noalias() -= mu[j] * qp.CE.row(j).transpose();
+    scale += std::abs(mu[j]) * qp.CE.row(j).lpNorm<Eigen::Infinity>();
+  }
+  for (int k = 0; k < na; ++k) {
+    gt_.noalias() -= mu[ne + k] * qp.CI.row(active_[k]).transpose();
+    scale += std::abs(mu[ne + k]) * qp.CI.row(active_[k]).lpNorm<Eigen::Infinity>();
+  }
+  if (!(gt_.lpNorm<Eigen::Infinity>() <= 1e-9 * (1.0 + scale))) return false;
+  multiplier_.head(na) = mu.tail(na);
+  return true;
+}
+
+bool WarmStartQPSolver::solve_range_space(const DenseQP& qp, VectorX& x, Eigen::Ref<VectorX> mu) noexcept {
+  const int n = qp.n(), ne = qp.n_eq(), na = static_cast<int>(active_.size()), m = ne + na;
   // With H = L L^T, W = L^-1 A^T = Q [R; 0] for the guessed rows A x + b = 0, and y = Q^T L^-1 g:
   // R^T t = b, R mu = y_head - t, and L^T x = -Q [t; y_tail].
   auto W = W_.leftCols(m);
@@ -80,7 +133,6 @@ bool WarmStartQPSolver::try_guess(const DenseQP& qp, VectorX& x) noexcept {
   solve_l(W);
   gt_ = qp.g;
   solve_l(gt_);
-  auto mu = mu_.head(m);
   if (m > 0) {
     householder_qr_in_place(W, coeffs_.head(m));
     // Nearly dependent rows (relative to the largest pivot, whatever the rows' scale): the multipliers would be
@@ -103,35 +155,84 @@ bool WarmStartQPSolver::try_guess(const DenseQP& qp, VectorX& x) noexcept {
     x = -gt_;
   }
   solve_lt(x);
-  if (!x.allFinite()) return false;
-  // Verify every KKT condition, each row to 1e-9 of the terms it sums (so that a large entry of x elsewhere, such
-  // as a relaxed QP's slack, loosens no row it does not enter): dual signs, rows, then stationarity, which the
-  // construction gives only as exactly as R is conditioned.
-  const double mu_tol = 1e-9 * (1.0 + (na > 0 ? mu.tail(na).lpNorm<Eigen::Infinity>() : 0.0));
-  for (int k = 0; k < na; ++k)
-    if (!(mu[ne + k] >= -mu_tol)) return false;
-  for (int j = 0; j < ne; ++j) {
-    const double tol = 1e-9 * (1.0 + std::abs(qp.ce0[j]) + qp.CE.row(j).cwiseAbs().dot(x.cwiseAbs()));
-    if (!(std::abs(qp.CE.row(j).dot(x) + qp.ce0[j]) <= tol)) return false;
+  return true;
+}
+
+int WarmStartQPSolver::split_bounds(const DenseQP& qp, VectorX& x) noexcept {
+  const int n = qp.n();
+  std::fill(bound_of_col_.begin(), bound_of_col_.end(), -1);
+  bound_.clear();
+  bound_col_.clear();
+  general_.clear();
+  free_.clear();
+  for (int k = 0; k < static_cast<int>(active_.size()); ++k) {
+    const int row = active_[k];
+    int col = -1, nonzeros = 0;
+    for (int j = 0; j < n && nonzeros < 2; ++j)
+      if (qp.CI(row, j) != 0.0) col = j, ++nonzeros;
+    if (nonzeros == 1 && bound_of_col_[col] < 0) {
+      bound_of_col_[col] = k;
+      bound_.push_back(k);
+      bound_col_.push_back(col);
+      x[col] = -qp.ci0[row] / qp.CI(row, col);
+    } else {
+      general_.push_back(k);
+    }
   }
-  ineq_.noalias() = qp.CI * x;
-  for (int i = 0; i < qp.n_in(); ++i) {
-    const double tol = 1e-9 * (1.0 + std::abs(qp.ci0[i]) + qp.CI.row(i).cwiseAbs().dot(x.cwiseAbs()));
-    if (!(ineq_[i] + qp.ci0[i] >= -tol)) return false;
+  for (int j = 0; j < n; ++j)
+    if (bound_of_col_[j] < 0) free_.push_back(j);
+  return static_cast<int>(bound_.size());
+}
+
+bool WarmStartQPSolver::solve_with_bounds_fixed(const DenseQP& qp, VectorX& x, Eigen::Ref<VectorX> mu) noexcept {
+  // The fixed variables leave the problem (H is diagonal, so they do not couple to the rest through it): the
+  // range-space solve of the free variables on CE and the general rows, their right-hand sides moved by the fixed
+  // values; then each bound row's multiplier from stationarity on its own variable.
+  const int ne = qp.n_eq(), nf = static_cast<int>(free_.size()), ng = static_cast<int>(general_.size());
+  const int mr = ne + ng;
+  if (mr > nf) return false;
+  auto W = W_.topLeftCorner(nf, mr);
+  for (int i = 0; i < nf; ++i) {
+    const int j = free_[i];
+    for (int e = 0; e < ne; ++e) W(i, e) = qp.CE(e, j) * inv_sqrt_h_[j];
+    for (int c = 0; c < ng; ++c) W(i, ne + c) = qp.CI(active_[general_[c]], j) * inv_sqrt_h_[j];
+    gt_[i] = qp.g[j] * inv_sqrt_h_[j];
   }
-  gt_.noalias() = qp.H * x;  // H x + g - A^T mu = 0
-  double scale = gt_.lpNorm<Eigen::Infinity>() + qp.g.lpNorm<Eigen::Infinity>();
-  gt_ += qp.g;
-  for (int j = 0; j < ne; ++j) {
-    gt_.noalias() -= mu[j] * qp.CE.row(j).transpose();
-    scale += std::abs(mu[j]) * qp.CE.row(j).lpNorm<Eigen::Infinity>();
+  auto t = t_.head(mr);
+  for (int e = 0; e < ne; ++e) t[e] = qp.ce0[e];
+  for (int c = 0; c < ng; ++c) t[ne + c] = qp.ci0[active_[general_[c]]];
+  for (std::size_t b = 0; b < bound_.size(); ++b) {
+    const int j = bound_col_[b];
+    for (int e = 0; e < ne; ++e) t[e] += qp.CE(e, j) * x[j];
+    for (int c = 0; c < ng; ++c) t[ne + c] += qp.CI(active_[general_[c]], j) * x[j];
   }
-  for (int k = 0; k < na; ++k) {
-    gt_.noalias() -= mu[ne + k] * qp.CI.row(active_[k]).transpose();
-    scale += std::abs(mu[ne + k]) * qp.CI.row(active_[k]).lpNorm<Eigen::Infinity>();
+  auto mur = mu_reduced_.head(mr);
+  if (mr > 0) {
+    householder_qr_in_place(W, coeffs_.head(mr));
+    const auto pivots = W.topRows(mr).diagonal().cwiseAbs();
+    if (!(pivots.minCoeff() > 1e-10 * pivots.maxCoeff())) return false;
+    const auto R = W.topRows(mr).triangularView<Eigen::Upper>();
+    y_.head(nf) = gt_.head(nf);
+    apply_householder_qt(W, coeffs_.head(mr), y_);
+    R.transpose().solveInPlace(t);
+    mur = y_.head(mr) - t;
+    R.solveInPlace(mur);
+    xr_.head(mr) = -t;
+    xr_.segment(mr, nf - mr) = -y_.segment(mr, nf - mr);
+    apply_householder_q(W, coeffs_.head(mr), xr_);
+  } else {
+    xr_.head(nf) = -gt_.head(nf);
   }
-  if (!(gt_.lpNorm<Eigen::Infinity>() <= 1e-9 * (1.0 + scale))) return false;
-  multiplier_.head(na) = mu.tail(na);
+  for (int i = 0; i < nf; ++i) x[free_[i]] = inv_sqrt_h_[free_[i]] * xr_[i];
+  for (int e = 0; e < ne; ++e) mu[e] = mur[e];
+  for (int c = 0; c < ng; ++c) mu[ne + general_[c]] = mur[ne + c];
+  for (std::size_t b = 0; b < bound_.size(); ++b) {  // on the bound's variable j:
+    const int k = bound_[b], j = bound_col_[b];       // H_jj x_j + g_j - CE_j^T mu_E - CI_Gj^T mu_G - a mu_k = 0
+    double r = qp.H(j, j) * x[j] + qp.g[j];
+    for (int e = 0; e < ne; ++e) r -= mu[e] * qp.CE(e, j);
+    for (int c = 0; c < ng; ++c) r -= mu[ne + general_[c]] * qp.CI(active_[general_[c]], j);
+    mu[ne + k] = r / qp.CI(active_[k], j);
+  }
   return true;
 }
 

@@ -53,7 +53,10 @@ void every_path(const Model& model, const VectorX& q0, const Stance& stance, con
   impossible.tau_max = VectorX::Constant(model.na(), 1e-3);
   ControllerSettings baseline;
   baseline.mode = ControllerMode::Baseline;
+  ControllerSettings heavy_feet;  // N_L beyond the weight's share: contact rows that only the solvers find infeasible
+  heavy_feet.min_normal_force = 1.2 * model.total_mass() * 9.81 / stance.size();
   Controller qp(model, stance, plane), failed(model, stance, plane, impossible), base(model, stance, plane, baseline);
+  Controller heavy(model, stance, plane, heavy_feet);
   VectorX qf = q0;
   qf.tail(2).array() += 0.02;
   qp.set_reference(std::make_shared<PolynomialTrajectory>(model, q0, qf, 0.5));
@@ -64,8 +67,8 @@ void every_path(const Model& model, const VectorX& q0, const Stance& stance, con
   VectorX tau(model.na());
   const VectorX v = VectorX::Zero(model.nv());
   std::vector<Status> seen;
-  seen.reserve(8);
-  bool warm_relaxed = false;
+  seen.reserve(9);
+  bool warm_relaxed = false, certified_relaxed = false, solver_relaxed = false;
   {
     Forbid forbid;
     seen.push_back(qp.update(in, out));
@@ -73,7 +76,10 @@ void every_path(const Model& model, const VectorX& q0, const Stance& stance, con
     seen.push_back(qp.update(in, out));
     seen.push_back(qp.update(in, out));  // again: the warm start's guess is tried, and kept
     warm_relaxed = out.diagnostics.warm_started;
+    certified_relaxed = out.diagnostics.certified_infeasible;
     in.a_des.setZero();
+    seen.push_back(heavy.update(in, out));  // the least-effort candidate, the reduced QP, then the relaxed one
+    solver_relaxed = !out.diagnostics.certified_infeasible;
     seen.push_back(failed.update(in, out));
     seen.push_back(failed.update(in, out));  // again: the exact rows first, and FAILED after one solve
     seen.push_back(base.update(in, out));
@@ -82,10 +88,13 @@ void every_path(const Model& model, const VectorX& q0, const Stance& stance, con
     in.q = q0;
     seen.push_back(qp.compute(0.1, q0, v, tau));
   }
-  const std::vector<Status> expected{Status::Optimal, Status::Relaxed, Status::Relaxed, Status::Failed, Status::Failed,
+  const std::vector<Status> expected{Status::Optimal,      Status::Relaxed, Status::Relaxed,
+                                     Status::Relaxed,      Status::Failed,  Status::Failed,
                                      Status::Unconstrained, Status::InvalidInput, Status::Optimal};
   EXPECT_EQ(seen, expected) << model.name();
   EXPECT_TRUE(warm_relaxed) << model.name();
+  EXPECT_TRUE(certified_relaxed) << model.name() << ": the tracking rows out of the limits, certified";
+  EXPECT_TRUE(solver_relaxed) << model.name() << ": RELAXED found by the solvers";
   if (plane) corrections_and_estimate(model, q0, stance, *plane);
 }
 

@@ -156,7 +156,10 @@ TEST(ControllerQP, AfterAFailedTickTheAnswersAreAFreshControllers) {
         EXPECT_EQ(out.diagnostics.qp_iterations, fresh_out.diagnostics.qp_iterations) << c.model.name() << " " << speed;
       seen.push_back(st);
       dropped += out.diagnostics.margins_dropped;
-      by_bounds += st == Status::Failed && out.diagnostics.qp_iterations == 0;
+      if (st == Status::Failed && out.diagnostics.qp_iterations == 0) {
+        EXPECT_TRUE(out.diagnostics.certified_infeasible) << "no solve, so the certificate answered";
+        ++by_bounds;
+      }
     }
     int failed_twice = 0, recovered = 0, optimal_after = 0;
     for (std::size_t k = 1; k < seen.size(); ++k) {
@@ -167,8 +170,8 @@ TEST(ControllerQP, AfterAFailedTickTheAnswersAreAFreshControllers) {
     EXPECT_GE(failed_twice, 10) << c.model.name();  // the shortcut was taken
     EXPECT_GE(recovered, 5) << c.model.name();      // and left, to RELAXED through the margined rows
     EXPECT_GE(optimal_after, 3) << c.model.name();  // and to OPTIMAL
-    std::printf("%s, margin %.2f: %d FAILED after FAILED (%d certified by the torque box alone), %d RELAXED and %d "
-                "OPTIMAL after FAILED, %d with the margins dropped\n",
+    std::printf("%s, margin %.2f: %d FAILED after FAILED, %d FAILED ticks certified by the torque box alone, %d "
+                "RELAXED and %d OPTIMAL after FAILED, %d with the margins dropped\n",
                 c.model.name().c_str(), margin, failed_twice, by_bounds, recovered, optimal_after, dropped);
   }
 }
@@ -198,8 +201,94 @@ TEST(ControllerQP, ContactRowsNoTorqueWithinTheLimitsMeetsGiveFailedWithoutASolv
     cold->reserve(qp.n(), qp.n_eq(), qp.n_in());
     EXPECT_NE(cold->solve(qp, x), QPStatus::Optimal) << c.model.name();
     ASSERT_EQ(fresh.update(in, fresh_out), Status::Failed);
-    EXPECT_GT(fresh_out.diagnostics.qp_iterations, 0) << "a fresh controller solves the reduced QP first";
+    EXPECT_GT(fresh_out.diagnostics.qp_iterations, 0) << "a fresh controller solves the relaxed QP with margins first";
     EXPECT_EQ(out.tau, fresh_out.tau) << c.model.name();
     EXPECT_TRUE(out.tau.allFinite());
+  }
+}
+
+namespace {
+
+// Whether a row of B^ tau = rhs misses rhs by more than `gap` (relative) for every tau within [lo, hi]: the
+// certificate, recomputed here by whole-matrix products.
+bool some_tracking_row_out_of_reach(const MatrixX& B, const VectorX& rhs, const VectorX& lo, const VectorX& hi,
+                                    double gap) {
+  const MatrixX pos = B.cwiseMax(0.0), neg = B.cwiseMin(0.0);
+  const VectorX row_min = pos * lo + neg * hi, row_max = pos * hi + neg * lo;
+  const VectorX scale = (B.cwiseAbs() * lo.cwiseAbs().cwiseMax(hi.cwiseAbs())).array() + 1.0 + rhs.array().abs();
+  return ((rhs - row_max).array() > gap * scale.array()).any() || ((row_min - rhs).array() > gap * scale.array()).any();
+}
+
+// (26) as posed on the last update, with an effort-free objective: only its feasibility is asked.
+bool exact_qp_feasible(const Controller& ctrl) {
+  const int na = ctrl.model().na();
+  const DenseQP& relaxed = ctrl.last_qp();  // its rows on tau are (26)'s contact and torque rows
+  DenseQP qp;
+  qp.resize(na, static_cast<int>(ctrl.projected_actuation().rows()), relaxed.n_in());
+  qp.H.setIdentity();
+  qp.CE = ctrl.projected_actuation();
+  qp.ce0 = -ctrl.projected_rhs();
+  qp.CI = relaxed.CI.leftCols(na);
+  qp.ci0 = relaxed.ci0;
+  auto cold = make_eiquadprog_solver();
+  cold->reserve(qp.n(), qp.n_eq(), qp.n_in());
+  VectorX x = VectorX::Zero(na);
+  return cold->solve(qp, x) == QPStatus::Optimal;
+}
+
+}  // namespace
+
+// A tracking equality B^ tau = rhs that no tau within the limits meets makes (26) infeasible whatever the
+// contacts, so the update goes straight to the relaxed QP. Along a sweep of desired accelerations, from what the
+// limits allow to far past it: wherever the certificate answered, it is recomputed here, a cold eiquadprog finds
+// (26) infeasible, and the torques are the relaxed QP's optimum as a cold eiquadprog finds it. RELAXED ticks the
+// certificate leaves to the solvers (contact rows that bind) are reached too.
+TEST(ControllerQP, TrackingOutOfTheTorqueLimitsGoesStraightToTheRelaxedQP) {
+  std::mt19937 rng(33);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (const Case& c : cases()) {
+    int certified = 0, relaxed_by_solver = 0;
+    for (double share : {0.0, 1.2}) {  // N_L per foot as a share of the weight per foot: 1.2 binds on the sum
+      ControllerSettings s;
+      s.friction_ratio = 0.5;
+      if (share > 0.0) s.min_normal_force = share * c.model.total_mass() * 9.81 / c.stance.size();
+      Controller ctrl(c.model, c.stance, c.plane, s);
+      ControllerInput in(c.model);
+      ControllerOutput out(c.model, c.stance);
+      in.q = c.q0;
+      in.q_des = c.q0;
+      for (int k = 0; k < 24; ++k) {
+        const double scale = std::pow(10.0, -1.0 + 5.0 * k / 23.0);  // 0.1 to 1e4 rad/s^2
+        for (int j = 0; j < c.model.nv(); ++j) in.a_des[j] = scale * unit(rng), in.v[j] = 0.01 * unit(rng);
+        const Status st = ctrl.update(in, out);
+        ASSERT_TRUE(out.tau.allFinite());
+        const bool out_of_reach = some_tracking_row_out_of_reach(ctrl.projected_actuation(), ctrl.projected_rhs(),
+                                                                 ctrl.tau_min(), ctrl.tau_max(), 1e-6);
+        if (!out.diagnostics.certified_infeasible || st != Status::Relaxed) {
+          EXPECT_FALSE(out_of_reach && st == Status::Optimal) << c.model.name() << " " << k;
+          relaxed_by_solver += st == Status::Relaxed;
+          continue;
+        }
+        ++certified;
+        EXPECT_TRUE(out_of_reach) << c.model.name() << " " << k;
+        EXPECT_FALSE(exact_qp_feasible(ctrl)) << c.model.name() << " " << k;
+        const DenseQP& qp = ctrl.last_qp();
+        auto cold = make_eiquadprog_solver();
+        cold->reserve(qp.n(), qp.n_eq(), qp.n_in());
+        VectorX x = VectorX::Zero(qp.n());
+        ASSERT_EQ(cold->solve(qp, x), QPStatus::Optimal) << c.model.name() << " " << k;
+        // The slack weight fixes tau only to about sqrt(eps objective): compare objectives, and the torques loosely.
+        const VectorX& mine = ctrl.last_qp_solution();
+        auto objective = [&](const VectorX& y) { return 0.5 * y.dot(qp.H * y) + qp.g.dot(y); };
+        EXPECT_LE(objective(mine), objective(x) + 1e-9 * (1.0 + std::abs(objective(x)))) << c.model.name() << " " << k;
+        EXPECT_LT((mine.head(c.model.na()) - out.tau).norm(), 1e-300);
+        EXPECT_LT((x.head(c.model.na()) - out.tau).norm(), 1e-4 * (1.0 + x.head(c.model.na()).norm()))
+            << c.model.name() << " " << k;
+      }
+    }
+    std::printf("%s: %d RELAXED ticks certified by the torque box, %d RELAXED ticks left to the solvers\n",
+                c.model.name().c_str(), certified, relaxed_by_solver);
+    EXPECT_GE(certified, 5) << c.model.name();
+    EXPECT_GE(relaxed_by_solver, 3) << c.model.name();
   }
 }

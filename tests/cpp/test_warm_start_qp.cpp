@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "alloc_counter.hpp"
@@ -19,7 +20,8 @@ struct MovingQP {
   MatrixX H0, CE0, CI0;
   VectorX g0, x0;
   // diagonal: H as the controller's QPs have it (the solver's scaling path), else dense (its LLT path).
-  MovingQP(int n, int n_eq, int n_in, std::mt19937& rng, bool diagonal = false) {
+  // box: 2n rows more, a lower and an upper bound on each variable (one nonzero each, scaled), as torque limits.
+  MovingQP(int n, int n_eq, int n_in, std::mt19937& rng, bool diagonal = false, bool box = false) {
     std::normal_distribution<double> u(0.0, 1.0);
     auto rnd = [&](int r, int c) { return MatrixX(MatrixX::NullaryExpr(r, c, [&] { return u(rng); })); };
     const MatrixX R = rnd(n, n);
@@ -27,9 +29,14 @@ struct MovingQP {
     if (diagonal) H0 = MatrixX(H0.diagonal().asDiagonal());
     CE0 = rnd(n_eq, n);
     CI0 = rnd(n_in, n);
+    if (box) {
+      CI0.conservativeResize(n_in + 2 * n, n);
+      CI0.bottomRows(2 * n).setZero();
+      for (int j = 0; j < n; ++j) CI0(n_in + 2 * j, j) = 0.5 + std::abs(u(rng)), CI0(n_in + 2 * j + 1, j) = -2.0;
+    }
     g0 = 3.0 * rnd(n, 1);
     x0 = rnd(n, 1);
-    qp.resize(n, n_eq, n_in);
+    qp.resize(n, n_eq, static_cast<int>(CI0.rows()));
   }
   // Tick t: the data drift slowly, as a control loop's do; the rows stay satisfiable at x0 + 0.3 sin(t).
   void at(double t) {
@@ -44,6 +51,36 @@ struct MovingQP {
   }
 };
 
+// One tick of `m`, solved by both: the warm solver must give the cold one's x, active set and multipliers, in any
+// order. Returns how many active rows are at or past first_counted (-1 when a solve failed).
+int expect_cold_answer(MovingQP& m, double t, WarmStartQPSolver& solver, DenseQPSolver& cold, int first_counted) {
+  const int n = m.qp.n(), n_eq = m.qp.n_eq();
+  VectorX x(n), x_cold(n);
+  m.at(t);
+  if (cold.solve(m.qp, x_cold) != QPStatus::Optimal || solver.solve(m.qp, x) != QPStatus::Optimal) {
+    ADD_FAILURE() << "a solve failed at n = " << n << ", t = " << t;
+    return -1;
+  }
+  EXPECT_LT((x - x_cold).lpNorm<Eigen::Infinity>(), 1e-8 * (1.0 + x_cold.lpNorm<Eigen::Infinity>()))
+      << n << " " << t << (solver.warm_started() ? " warm" : " cold");
+  EXPECT_EQ(solver.active_set_size(), cold.active_set_size()) << n << " " << t;
+  int counted = 0;
+  for (int k = 0; k < solver.active_set_size() - n_eq; ++k) {
+    bool found = false;
+    for (int j = 0; j < cold.active_set_size() - n_eq; ++j)
+      if (cold.active_inequality(j) == solver.active_inequality(k)) {
+        found = true;
+        EXPECT_NEAR(solver.active_multiplier(k), cold.active_multiplier(j),
+                    1e-7 * (1.0 + std::abs(cold.active_multiplier(j))))
+            << "row " << solver.active_inequality(k) << " at " << n << " " << t;
+      }
+    EXPECT_TRUE(found) << "row " << solver.active_inequality(k) << " at " << n << " " << t;
+    counted += solver.active_inequality(k) >= first_counted;
+  }
+  EXPECT_EQ(solver.iterations() == 0, solver.warm_started());
+  return counted;
+}
+
 }  // namespace
 
 TEST(WarmStartQP, GivesTheColdSolversAnswerAlongMovingProblems) {
@@ -56,34 +93,40 @@ TEST(WarmStartQP, GivesTheColdSolversAnswerAlongMovingProblems) {
     solver.reserve(n, n_eq, n_in);
     auto cold = make_eiquadprog_solver();
     cold->reserve(n, n_eq, n_in);
-    VectorX x(n), x_cold(n);
     for (int t = 0; t < 200; ++t) {
-      m.at(t);
-      ASSERT_EQ(cold->solve(m.qp, x_cold), QPStatus::Optimal) << n << " " << t;
-      ASSERT_EQ(solver.solve(m.qp, x), QPStatus::Optimal) << n << " " << t;
-      EXPECT_LT((x - x_cold).lpNorm<Eigen::Infinity>(), 1e-8 * (1.0 + x_cold.lpNorm<Eigen::Infinity>()))
-          << n << " " << t << (solver.warm_started() ? " warm" : " cold");
-      // Same active set, same multipliers, in any order.
-      ASSERT_EQ(solver.active_set_size(), cold->active_set_size()) << n << " " << t;
-      for (int k = 0; k < solver.active_set_size() - n_eq; ++k) {
-        bool found = false;
-        for (int j = 0; j < cold->active_set_size() - n_eq; ++j)
-          if (cold->active_inequality(j) == solver.active_inequality(k)) {
-            found = true;
-            EXPECT_NEAR(solver.active_multiplier(k), cold->active_multiplier(j),
-                        1e-7 * (1.0 + std::abs(cold->active_multiplier(j))));
-          }
-        EXPECT_TRUE(found) << "row " << solver.active_inequality(k) << " at " << n << " " << t;
-      }
-      active += solver.active_set_size() - n_eq;
+      const int rows = expect_cold_answer(m, t, solver, *cold, 0);
+      ASSERT_GE(rows, 0);
+      active += rows;
       if (t > 0) (solver.warm_started() ? warm : refused)++;
-      EXPECT_EQ(solver.iterations() == 0, solver.warm_started());
     }
   }
   // Both branches were exercised, on problems whose rows bind.
   EXPECT_GT(warm, 500);
   EXPECT_GT(refused, 20);
   EXPECT_GT(active, 1000);
+}
+
+// Guessed rows that bound one variable each fix it, and with a diagonal H the KKT solve runs over the other
+// variables and rows only. Against eiquadprog on every tick: the same x, active set and multipliers (the bounds'
+// from stationarity on their own variable). Ticks answered warm with bounds in the set are counted: that path ran.
+TEST(WarmStartQP, BoundsInTheGuessAreFixedAndGiveTheColdSolversAnswer) {
+  std::mt19937 rng(20261218);
+  int warm_with_bounds = 0, warm_without = 0;
+  for (auto [n, n_eq, n_in, diagonal] : {std::tuple{8, 2, 4, true}, {25, 7, 20, true}, {12, 3, 6, false}}) {
+    MovingQP m(n, n_eq, n_in, rng, diagonal, true);
+    WarmStartQPSolver solver(make_eiquadprog_solver());
+    solver.reserve(n, n_eq, m.qp.n_in());
+    auto cold = make_eiquadprog_solver();
+    cold->reserve(n, n_eq, m.qp.n_in());
+    for (int t = 0; t < 200; ++t) {
+      const int bounds = expect_cold_answer(m, t, solver, *cold, n_in);  // the box rows come after the n_in
+      ASSERT_GE(bounds, 0);
+      if (t > 0 && solver.warm_started() && diagonal) (bounds > 0 ? warm_with_bounds : warm_without)++;
+    }
+  }
+  std::printf("diagonal H: %d ticks answered warm with bounds fixed, %d without a bound in the set\n",
+              warm_with_bounds, warm_without);
+  EXPECT_GT(warm_with_bounds, 100);
 }
 
 TEST(WarmStartQP, AnInfeasibleProblemIsReportedAndForgetsTheGuess) {
@@ -135,9 +178,9 @@ TEST(WarmStartQP, ADependentGuessOrAWrongSignIsRefusedForTheColdAnswer) {
 TEST(WarmStartQP, BothBranchesAllocateNothing) {
   std::mt19937 rng(5);
   for (bool diagonal : {false, true}) {
-  MovingQP m(10, 3, 20, rng, diagonal);
+  MovingQP m(10, 3, 20, rng, diagonal, diagonal);  // the diagonal one with bounds: the path that fixes them
   WarmStartQPSolver solver(make_eiquadprog_solver());
-  solver.reserve(10, 3, 20);
+  solver.reserve(10, 3, m.qp.n_in());
   VectorX x(10);
   m.at(0.0);
   ASSERT_EQ(solver.solve(m.qp, x), QPStatus::Optimal);

@@ -179,6 +179,22 @@ def test_infeasible_gives_relaxed_with_binding_family(setting, family):
     assert (qp.CI[:, :6] @ out.tau + qp.ci0).min() > -1e-9  # contact and torque limits stay hard
 
 
+@pytest.mark.parametrize("setting,certified", [
+    ({"tau_min": np.full(6, -1.0), "tau_max": np.full(6, 1.0)}, True),  # holding the robot needs more torque
+    ({"min_normal_force": 45.0}, False),  # the contact rows bind, the torques alone could track
+])
+def test_relaxed_is_certified_only_when_no_torque_within_the_limits_tracks(setting, certified):
+    """certified_infeasible on a RELAXED tick says that no tau within the limits meets B^ tau = rhs, so (26) was
+    not given to a solver. HiGHS (scipy's linprog) on that equality and box must agree, both ways."""
+    sc, c = paper_controller(**setting)
+    out = c.solve(sc.q0, np.zeros(9), sc.q0, np.zeros(9), np.zeros(9))
+    assert out.status == legstiff.Status.RELAXED
+    assert out.diagnostics.certified_infeasible == certified
+    lp = linprog(np.zeros(6), A_eq=c.projected_actuation, b_eq=c.projected_rhs,
+                 bounds=list(zip(c.tau_min, c.tau_max)), method="highs")
+    assert lp.status == (2 if certified else 0)  # 2: infeasible, 0: a point was found
+
+
 def test_impossible_gives_failed_with_static_hold():
     sc, c = paper_controller(min_normal_force=60.0, tau_min=np.full(6, -0.01), tau_max=np.full(6, 0.01))
     out = c.solve(sc.q0, np.zeros(9), sc.q0, np.zeros(9), np.zeros(9))

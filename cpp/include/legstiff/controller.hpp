@@ -100,6 +100,9 @@ struct ControllerDiagnostics {
   int active_families = kNoFamily;  // bit set of the families with an active constraint
   bool margins_dropped = false;     // RELAXED only once bound_margin was dropped
   bool warm_started = false;        // the last QP solved was answered by the last tick's active set
+  bool certified_infeasible = false;  // bound propagation over the torque box showed, with no solver, (26)
+                                      // infeasible (a row of B^ tau = rhs out of reach) or the relaxed QP
+                                      // (a contact row)
   Vector3 ee_offset = Vector3::Zero();  // the end-effector offset of the integral loops (m, world)
   double plane_stiffness = 0.0;     // k of the plane model in use (the estimate when estimating), N/m
   Vector3 plane_normal = Vector3::Zero();  // its normal
@@ -204,7 +207,11 @@ class Controller : public TorqueController {
   // sets last_failed_.
   Status solve_relaxed(ControllerOutput& out) noexcept;
   // Whether a contact row of qp (on tau, its first na columns) is below zero for every tau within the limits.
-  bool contact_rows_unreachable(const DenseQP& qp) const noexcept;
+  bool contact_rows_unreachable(const DenseQP& qp) noexcept;
+  // Whether a row of B^ tau = rhs misses rhs for every tau within the limits: then (26) is infeasible.
+  bool tracking_unreachable() noexcept;
+  // Each row of A tau over the torque box, [box_min_, box_max_], and the row's scale, box_scale_ (A: na columns).
+  void ranges_over_torque_box(const Eigen::Ref<const MatrixX>& A) noexcept;
   // After a FAILED tick: whether the relaxed rows without margins still cannot be met (then FAILED is the answer).
   bool still_failed(ControllerDiagnostics& dg) noexcept;
 
@@ -240,6 +247,8 @@ class Controller : public TorqueController {
   mutable DenseQP qp_;  // (26) as posed, filled by pose_qp
   DenseQP qp_relaxed_, qp_reduced_;
   VectorX ineq_;   // CI x of a solution being checked
+  VectorX ineq_row_max_;  // max_j |CI_ij| per row, the scale of its tolerance
+  VectorX box_min_, box_max_, box_scale_;  // ranges_over_torque_box's answer, for B^ or the contact rows
   int n_free_torque_ = 0;  // nz = na - (nv - m): directions of tau left free by B^ tau = rhs
   MatrixX Z_;   // tau = tau_p + Z z (na x nz)
   MatrixX BZ_, dlambda_;  // L^-T B Z (nv x nz) and the reactions' response to z (m x nz)

@@ -21,7 +21,8 @@ class WarmStartQPSolver final : public DenseQPSolver {
   // row of CI holds, CE holds, the guessed rows' multipliers are >= 0 and x is stationary (all to a relative
   // 1e-9). Convexity makes that the optimum. Else the cold solver, whose active set becomes the next guess.
   // The KKT solve is Goldfarb-Idnani's range-space one: a QR of L^-1 A^T, never the squared A H^-1 A^T, and x
-  // from the QR alone, not through the multipliers, which a relaxed QP's 1e6 slack weight makes huge.
+  // from the QR alone, not through the multipliers, which a relaxed QP's 1e6 slack weight makes huge. With a
+  // diagonal H, guessed rows that bound a single variable fix it first, and the QR spans the rest only.
   QPStatus solve(const DenseQP& qp, VectorX& x) noexcept override;
   int iterations() const noexcept override { return warm_ ? 0 : cold_->iterations(); }
   int active_set_size() const noexcept override { return n_eq_ + static_cast<int>(active_.size()); }
@@ -33,6 +34,14 @@ class WarmStartQPSolver final : public DenseQPSolver {
 
  private:
   bool try_guess(const DenseQP& qp, VectorX& x) noexcept;
+  // The KKT solve of the guessed set: x, and the multipliers mu of [CE; CI_active] in that order.
+  bool solve_range_space(const DenseQP& qp, VectorX& x, Eigen::Ref<VectorX> mu) noexcept;
+  // Guessed rows with one nonzero coefficient, each on its own variable, are bounds: they fix that variable in x.
+  // Returns how many; bound_, bound_col_, general_ and free_ hold the split.
+  int split_bounds(const DenseQP& qp, VectorX& x) noexcept;
+  // The KKT solve with the bounds' variables fixed (diagonal H): a QR over the free variables and the other rows
+  // only. A relaxed QP against its torque limits has most of its active rows of that kind.
+  bool solve_with_bounds_fixed(const DenseQP& qp, VectorX& x, Eigen::Ref<VectorX> mu) noexcept;
   bool factor_hessian(const MatrixX& H) noexcept;
   template <typename T>
   void solve_l(T&& x) const noexcept;   // x <- L^-1 x
@@ -53,6 +62,13 @@ class WarmStartQPSolver final : public DenseQPSolver {
   VectorX gt_, y_;              // L^-1 g, Q^T L^-1 g (n); gt_ is then the stationarity residual
   VectorX t_, mu_;              // R^-T b, the multipliers (capacity)
   VectorX ineq_;                // CI x + ci0 (n_in)
+  VectorX ineq_terms_;          // |CI| |x| (n_in), the scale of each row's tolerance
+  std::vector<int> bound_, bound_col_;  // the guessed rows that are bounds (indices into active_), and their variable
+  std::vector<int> general_;            // the other guessed rows (indices into active_)
+  std::vector<int> free_;               // the variables no bound fixes
+  std::vector<int> bound_of_col_;       // per variable: the bound fixing it, or -1 (n)
+  VectorX mu_reduced_;          // the multipliers of [CE; CI_general] in the solve with bounds fixed (capacity)
+  VectorX xr_;                  // that solve's x over the free variables, before the scaling by L^-T (n)
   bool warm_ = false;
 };
 
