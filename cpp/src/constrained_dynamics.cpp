@@ -1,5 +1,6 @@
 #include "legstiff/constrained_dynamics.hpp"
 
+#include "legstiff/cholesky_rows.hpp"
 #include "legstiff/dynamics.hpp"
 #include "legstiff/error.hpp"
 
@@ -13,11 +14,11 @@ ContactData::ContactData(const Model& model, const Stance& stance)
       bias_with_plane(VectorX::Zero(model.nv())),
       J_D(Matrix3X::Zero(3, model.nv())),
       M_factor(model),
-      Y(MatrixX::Zero(model.nv(), stance.rows())),
-      Minv_At(MatrixX::Zero(model.nv(), stance.rows())),
+      Y(RowMatrixX::Zero(model.nv(), stance.rows())),
+      Minv_At(RowMatrixX::Zero(model.nv(), stance.rows())),
       AMinvAt(MatrixX::Zero(stance.rows(), stance.rows())),
       AMinvAt_llt(stance.rows()),
-      force_from_torque(MatrixX::Zero(stance.rows(), model.na())),
+      force_from_torque(RowMatrixX::Zero(stance.rows(), model.na())),
       force_bias(VectorX::Zero(stance.rows())),
       normal_map(MatrixX::Zero(stance.size(), model.na())),
       normal_offset(VectorX::Zero(stance.size())),
@@ -36,8 +37,8 @@ ContactData::ContactData(const Model& model, const Stance& stance)
 bool factorize_contact_constraints(const Data& data, ContactData& cd) {
   // With M = L^T L: Y = L^-T A^T keeps each foot's column on that foot's ancestors, and A M^-1 A^T = Y^T Y.
   if (!cd.M_factor.compute(data.M)) return false;
-  cd.Y = cd.A.transpose();
-  for (Eigen::Index c = 0; c < cd.Y.cols(); ++c) cd.M_factor.solve_lt(cd.Y.col(c));
+  cd.Y = cd.A.transpose();  // the same memory order: a copy
+  cd.M_factor.solve_lt_rows(cd.Y);
   cd.AMinvAt.noalias() = cd.Y.transpose() * cd.Y;
   cd.AMinvAt_llt.compute(cd.AMinvAt);
   return cd.AMinvAt_llt.info() == Eigen::Success;
@@ -77,10 +78,10 @@ void split_contact_forces(const Stance& stance, const VectorX& lambda, VectorX& 
 void contact_maps_from_factors(const Model& model, const Stance& stance, ContactData& cd) {
   const int na = model.na(), d = stance.dim();
   cd.Minv_At = cd.Y;  // M^-1 A^T = L^-1 Y
-  for (Eigen::Index c = 0; c < cd.Minv_At.cols(); ++c) cd.M_factor.solve_l(cd.Minv_At.col(c));
+  cd.M_factor.solve_l_rows(cd.Minv_At);
   // B1 = -(A M^-1 A^T)^-1 A M^-1 B, and A M^-1 B is the last na columns of (M^-1 A^T)^T.
   cd.force_from_torque = -cd.Minv_At.bottomRows(na).transpose();
-  cd.AMinvAt_llt.solveInPlace(cd.force_from_torque);
+  cholesky_solve_rows(cd.AMinvAt_llt.matrixLLT(), cd.force_from_torque);
   // B2 = (A M^-1 A^T)^-1 (A M^-1 h_k - dA v).
   cd.force_bias.noalias() = cd.Minv_At.transpose() * cd.bias_with_plane;
   cd.force_bias -= cd.contact_bias_acceleration;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "legstiff/cholesky_rows.hpp"
 #include "legstiff/controller.hpp"
 #include "legstiff/friction_cone.hpp"
 
@@ -103,9 +104,9 @@ void Controller::reduce_rows() noexcept {
   const int np = model_->root_nv(), d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
   BZ_.topRows(np).setZero();
   BZ_.bottomRows(model_->na()) = Z_;
-  for (int c = 0; c < n_free_torque_; ++c) cd_.M_factor.solve_lt(BZ_.col(c));
+  cd_.M_factor.solve_lt_rows(BZ_);
   dlambda_.noalias() = -cd_.Y.transpose() * BZ_;
-  cd_.AMinvAt_llt.solveInPlace(dlambda_);
+  cholesky_solve_rows(cd_.AMinvAt_llt.matrixLLT(), dlambda_);
   DenseQP& qp = qp_reduced_;
   for (int i = 0; i < stance_.size(); ++i) {
     const auto n = stance_.feet()[i].normal.head(d);

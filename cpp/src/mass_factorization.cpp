@@ -38,4 +38,35 @@ bool MassFactorization::compute(const MatrixX& M) noexcept {
   return true;
 }
 
+void MassFactorization::solve_lt_rows(Eigen::Ref<RowMatrixX> X) const noexcept {
+  const Eigen::Index k = X.cols(), stride = X.outerStride();
+  for (int i = n_ - 1; i >= 0; --i) {
+    double* xi = X.data() + i * stride;
+    bool zero = true;
+    for (Eigen::Index c = 0; c < k && zero; ++c) zero = xi[c] == 0.0;
+    if (zero) continue;
+    const double lii = L_(i, i);
+    for (Eigen::Index c = 0; c < k; ++c) xi[c] /= lii;
+    for (int j = parent_[i]; j >= 0; j = parent_[j]) {
+      double* xj = X.data() + j * stride;
+      const double l = L_(i, j);
+      for (Eigen::Index c = 0; c < k; ++c) xj[c] -= l * xi[c];
+    }
+  }
+}
+
+void MassFactorization::solve_l_rows(Eigen::Ref<RowMatrixX> X) const noexcept {
+  const Eigen::Index k = X.cols(), stride = X.outerStride();
+  for (int i = 0; i < n_; ++i) {
+    double* xi = X.data() + i * stride;
+    for (int j = parent_[i]; j >= 0; j = parent_[j]) {
+      const double* xj = X.data() + j * stride;
+      const double l = L_(i, j);
+      for (Eigen::Index c = 0; c < k; ++c) xi[c] -= l * xj[c];
+    }
+    const double lii = L_(i, i);
+    for (Eigen::Index c = 0; c < k; ++c) xi[c] /= lii;
+  }
+}
+
 }  // namespace legstiff

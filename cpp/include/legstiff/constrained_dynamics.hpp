@@ -34,11 +34,11 @@ struct ContactData {
   double plane_force = 0.0;       // force on the plane (N)
 
   MassFactorization M_factor;      // tree-sparse M = L^T L
-  MatrixX Y;                       // L^-T A^T (nv x d*s): A M^-1 A^T = Y^T Y
-  MatrixX Minv_At;                 // M^-1 A^T (nv x d*s), by contact_maps_from_factors
+  RowMatrixX Y;                    // L^-T A^T (nv x d*s): A M^-1 A^T = Y^T Y; row-major for the tree solves
+  RowMatrixX Minv_At;              // M^-1 A^T (nv x d*s), by contact_maps_from_factors
   MatrixX AMinvAt;                 // A M^-1 A^T (d*s x d*s)
   Eigen::LLT<MatrixX> AMinvAt_llt;
-  MatrixX force_from_torque;       // B1 of lambda = B1 tau + B2, eq. (15) (d*s x na)
+  RowMatrixX force_from_torque;    // B1 of lambda = B1 tau + B2, eq. (15) (d*s x na); row-major, a foot's rows together
   VectorX force_bias;              // B2 of eq. (15) (d*s)
   MatrixX normal_map;              // N = normal_map tau + normal_offset, eq. (25) (s x na)
   VectorX normal_offset;

@@ -251,7 +251,8 @@ class Controller : public TorqueController {
   VectorX box_min_, box_max_, box_scale_;  // ranges_over_torque_box's answer, for B^ or the contact rows
   int n_free_torque_ = 0;  // nz = na - (nv - m): directions of tau left free by B^ tau = rhs
   MatrixX Z_;   // tau = tau_p + Z z (na x nz)
-  MatrixX BZ_, dlambda_;  // L^-T B Z (nv x nz) and the reactions' response to z (m x nz)
+  RowMatrixX BZ_;         // L^-T B Z (nv x nz), row-major for the tree solve
+  RowMatrixX dlambda_;    // the reactions' response to z (m x nz), row-major for the Cholesky solve
   VectorX tau_p_, z_;
   VectorX x_, x_relaxed_;
   bool last_relaxed_ = false;

@@ -34,6 +34,11 @@ class MassFactorization {
       x[i] = xi / L_(i, i);
     }
   }
+  // X <- L^-T X on all k columns of a row-major X (nv x k) at once. Column by column, each update of the chain
+  // waits on the last; here each ancestor pair is one k-wide row update. Rows that are zero are skipped.
+  void solve_lt_rows(Eigen::Ref<RowMatrixX> X) const noexcept;
+  // X <- L^-1 X, likewise.
+  void solve_l_rows(Eigen::Ref<RowMatrixX> X) const noexcept;
   // X <- M^-1 X, column by column.
   template <typename Derived>
   void solve_in_place(Eigen::MatrixBase<Derived>& X) const noexcept {
@@ -45,12 +50,12 @@ class MassFactorization {
 
   const std::vector<int>& parents() const { return parent_; }  // parent dof of each dof, -1 at a root
   // L, row-major so that a dof's ancestors sit in one row.
-  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& factor() const { return L_; }
+  const RowMatrixX& factor() const { return L_; }
 
  private:
   int n_;
   std::vector<int> parent_;
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> L_;
+  RowMatrixX L_;
 };
 
 }  // namespace legstiff

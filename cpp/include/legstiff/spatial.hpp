@@ -15,6 +15,7 @@ using Matrix3 = Eigen::Matrix3d;
 using Matrix6 = Eigen::Matrix<double, 6, 6>;
 using VectorX = Eigen::VectorXd;
 using MatrixX = Eigen::MatrixXd;
+using RowMatrixX = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;  // rows contiguous
 using Matrix3X = Eigen::Matrix<double, 3, Eigen::Dynamic>;
 using Matrix6X = Eigen::Matrix<double, 6, Eigen::Dynamic>;
 

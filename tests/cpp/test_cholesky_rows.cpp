@@ -1,0 +1,39 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include <Eigen/Cholesky>
+
+#include "alloc_counter.hpp"
+#include "legstiff/cholesky_rows.hpp"
+
+using namespace legstiff;
+using namespace legstiff_test;
+
+TEST(CholeskyRows, SolvesLikeEigensLltOnWholeMatricesAndColumnBlocksWithoutAllocating) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> normal;
+  for (int n : {1, 4, 12, 25}) {
+    for (int k : {1, 6, 19}) {
+      MatrixX A(n, n + 3);
+      for (Eigen::Index i = 0; i < A.size(); ++i) A.data()[i] = normal(rng);
+      const MatrixX S = A * A.transpose() + 1e-3 * MatrixX::Identity(n, n);
+      const Eigen::LLT<MatrixX> llt(S);
+      RowMatrixX X(n, k + 2);  // a column block of it has an outer stride wider than its k columns
+      for (Eigen::Index i = 0; i < X.size(); ++i) X.data()[i] = normal(rng);
+      const MatrixX ref = llt.solve(MatrixX(X.leftCols(k)));
+      const RowMatrixX untouched = X.rightCols(2);
+      RowMatrixX whole = X.leftCols(k);
+      {
+        AllocationGuard guard;
+        cholesky_solve_rows(llt.matrixLLT(), X.leftCols(k));
+        cholesky_solve_rows(llt.matrixLLT(), whole);
+        EXPECT_EQ(guard.count(), 0u);
+      }
+      const double tol = 1e-10 * (1.0 + ref.norm()) * (1.0 + S.norm() * llt.solve(MatrixX::Identity(n, n)).norm());
+      EXPECT_LT((MatrixX(X.leftCols(k)) - ref).norm(), tol) << n << " x " << k;
+      EXPECT_LT((MatrixX(whole) - ref).norm(), tol) << n << " x " << k;
+      EXPECT_EQ(X.rightCols(2), untouched) << "the columns outside the block";
+    }
+  }
+}
