@@ -134,6 +134,7 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
   for (int j = 0; j < na; ++j) {
     if (std::isfinite(tau_min_[j])) torque_row_index_.push_back(j), torque_row_sign_.push_back(1.0);
     if (std::isfinite(tau_max_[j])) torque_row_index_.push_back(j), torque_row_sign_.push_back(-1.0);
+    if (!std::isfinite(tau_min_[j]) || !std::isfinite(tau_max_[j])) unbounded_joints_.push_back(j);
   }
   n_torque_ = static_cast<int>(torque_row_index_.size());
   const int n_in = n_normal_ + n_friction_ + n_torque_;

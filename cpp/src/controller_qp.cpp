@@ -184,14 +184,16 @@ void Controller::ranges_over_torque_box(const Eigen::Ref<const MatrixX>& A) noex
   lo.setZero();
   hi.setZero();
   scale.setOnes();
+  std::size_t next_unbounded = 0;
   for (int j = 0; j < model_->na(); ++j) {
     const auto c = A.col(j);
-    if (std::isfinite(tau_min_[j]) && std::isfinite(tau_max_[j])) {
+    if (next_unbounded == unbounded_joints_.size() || unbounded_joints_[next_unbounded] != j) {
       lo += (c * tau_min_[j]).cwiseMin(c * tau_max_[j]);
       hi += (c * tau_min_[j]).cwiseMax(c * tau_max_[j]);
       scale += c.cwiseAbs() * std::max(std::abs(tau_min_[j]), std::abs(tau_max_[j]));
       continue;
     }
+    ++next_unbounded;
     for (Eigen::Index i = 0; i < rows; ++i) {
       if (c[i] == 0.0) continue;  // an unbounded joint that does not enter the row
       lo[i] += std::min(c[i] * tau_min_[j], c[i] * tau_max_[j]);  // -inf

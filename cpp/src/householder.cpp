@@ -56,14 +56,14 @@ void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<c
 }
 
 void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
-                         VectorX& x) noexcept {
+                         Eigen::Ref<VectorX> x) noexcept {
   const Eigen::Index rows = qr.rows();
   for (Eigen::Index k = coeffs.size() - 1; k >= 0; --k)
     if (coeffs[k] != 0.0) reflect(qr.col(k).data() + k, rows - k, coeffs[k], x.data() + k);
 }
 
 void apply_householder_qt(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
-                          VectorX& x) noexcept {
+                          Eigen::Ref<VectorX> x) noexcept {
   // Each reflector is its own inverse and transpose: Q^T = H_{k-1} ... H_0.
   const Eigen::Index rows = qr.rows();
   for (Eigen::Index k = 0; k < coeffs.size(); ++k)

@@ -32,7 +32,7 @@ void WarmStartQPSolver::reserve(int n, int n_eq, int n_in) {
   ineq_terms_.setZero(n_in);
   bound_.clear(), bound_col_.clear(), general_.clear(), free_.clear();
   bound_.reserve(n_in), bound_col_.reserve(n_in), general_.reserve(n_in), free_.reserve(n);
-  bound_of_col_.assign(n, -1);
+  fixed_.assign(n, 0);
   mu_reduced_.setZero(capacity);
   xr_.setZero(n);
   have_guess_ = false;
@@ -123,44 +123,52 @@ bool WarmStartQPSolver::try_guess(const DenseQP& qp, VectorX& x) noexcept {
   return true;
 }
 
+bool WarmStartQPSolver::range_space_core(Eigen::Ref<MatrixX> W, Eigen::Ref<VectorX> t, Eigen::Ref<VectorX> gt,
+                                         Eigen::Ref<VectorX> mu, Eigen::Ref<VectorX> x) noexcept {
+  // W = L^-1 A^T = Q [R; 0] for the rows A x + b = 0 (t holds b), gt = L^-1 g and y = Q^T gt:
+  // R^T t = b, R mu = y_head - t, and L^T x = -Q [t; y_tail]. x is returned as L^T x; W and t are overwritten.
+  const Eigen::Index n = W.rows(), m = W.cols();
+  if (m == 0) {
+    x = -gt;
+    return true;
+  }
+  householder_qr_in_place(W, coeffs_.head(m));
+  // Nearly dependent rows (relative to the largest pivot, whatever the rows' scale): the multipliers would be
+  // noise, so the cold solver decides.
+  const auto pivots = W.topRows(m).diagonal().cwiseAbs();
+  if (!(pivots.minCoeff() > 1e-10 * pivots.maxCoeff())) return false;
+  const auto R = W.topRows(m).triangularView<Eigen::Upper>();
+  auto y = y_.head(n);
+  y = gt;
+  apply_householder_qt(W, coeffs_.head(m), y);
+  R.transpose().solveInPlace(t);
+  mu = y.head(m) - t;
+  R.solveInPlace(mu);
+  x.head(m) = -t;
+  x.tail(n - m) = -y.tail(n - m);
+  apply_householder_q(W, coeffs_.head(m), x);
+  return true;
+}
+
 bool WarmStartQPSolver::solve_range_space(const DenseQP& qp, VectorX& x, Eigen::Ref<VectorX> mu) noexcept {
-  const int n = qp.n(), ne = qp.n_eq(), na = static_cast<int>(active_.size()), m = ne + na;
-  // With H = L L^T, W = L^-1 A^T = Q [R; 0] for the guessed rows A x + b = 0, and y = Q^T L^-1 g:
-  // R^T t = b, R mu = y_head - t, and L^T x = -Q [t; y_tail].
+  const int ne = qp.n_eq(), na = static_cast<int>(active_.size()), m = ne + na;
   auto W = W_.leftCols(m);
   for (int j = 0; j < ne; ++j) W.col(j) = qp.CE.row(j).transpose();
   for (int k = 0; k < na; ++k) W.col(ne + k) = qp.CI.row(active_[k]).transpose();
   solve_l(W);
   gt_ = qp.g;
   solve_l(gt_);
-  if (m > 0) {
-    householder_qr_in_place(W, coeffs_.head(m));
-    // Nearly dependent rows (relative to the largest pivot, whatever the rows' scale): the multipliers would be
-    // noise, so the cold solver decides.
-    const auto pivots = W.topRows(m).diagonal().cwiseAbs();
-    if (!(pivots.minCoeff() > 1e-10 * pivots.maxCoeff())) return false;
-    const auto R = W.topRows(m).triangularView<Eigen::Upper>();
-    y_ = gt_;
-    apply_householder_qt(W, coeffs_.head(m), y_);
-    auto t = t_.head(m);
-    for (int j = 0; j < ne; ++j) t[j] = qp.ce0[j];
-    for (int k = 0; k < na; ++k) t[ne + k] = qp.ci0[active_[k]];
-    R.transpose().solveInPlace(t);
-    mu = y_.head(m) - t;
-    R.solveInPlace(mu);
-    x.head(m) = -t;
-    x.tail(n - m) = -y_.tail(n - m);
-    apply_householder_q(W, coeffs_.head(m), x);
-  } else {
-    x = -gt_;
-  }
+  auto t = t_.head(m);
+  for (int j = 0; j < ne; ++j) t[j] = qp.ce0[j];
+  for (int k = 0; k < na; ++k) t[ne + k] = qp.ci0[active_[k]];
+  if (!range_space_core(W, t, gt_, mu, x)) return false;
   solve_lt(x);
   return true;
 }
 
 int WarmStartQPSolver::split_bounds(const DenseQP& qp, VectorX& x) noexcept {
   const int n = qp.n();
-  std::fill(bound_of_col_.begin(), bound_of_col_.end(), -1);
+  std::fill(fixed_.begin(), fixed_.end(), 0);
   bound_.clear();
   bound_col_.clear();
   general_.clear();
@@ -170,8 +178,8 @@ int WarmStartQPSolver::split_bounds(const DenseQP& qp, VectorX& x) noexcept {
     int col = -1, nonzeros = 0;
     for (int j = 0; j < n && nonzeros < 2; ++j)
       if (qp.CI(row, j) != 0.0) col = j, ++nonzeros;
-    if (nonzeros == 1 && bound_of_col_[col] < 0) {
-      bound_of_col_[col] = k;
+    if (nonzeros == 1 && !fixed_[col]) {  // a second bound on the same variable stays a general row
+      fixed_[col] = 1;
       bound_.push_back(k);
       bound_col_.push_back(col);
       x[col] = -qp.ci0[row] / qp.CI(row, col);
@@ -180,7 +188,7 @@ int WarmStartQPSolver::split_bounds(const DenseQP& qp, VectorX& x) noexcept {
     }
   }
   for (int j = 0; j < n; ++j)
-    if (bound_of_col_[j] < 0) free_.push_back(j);
+    if (!fixed_[j]) free_.push_back(j);
   return static_cast<int>(bound_.size());
 }
 
@@ -207,22 +215,7 @@ bool WarmStartQPSolver::solve_with_bounds_fixed(const DenseQP& qp, VectorX& x, E
     for (int c = 0; c < ng; ++c) t[ne + c] += qp.CI(active_[general_[c]], j) * x[j];
   }
   auto mur = mu_reduced_.head(mr);
-  if (mr > 0) {
-    householder_qr_in_place(W, coeffs_.head(mr));
-    const auto pivots = W.topRows(mr).diagonal().cwiseAbs();
-    if (!(pivots.minCoeff() > 1e-10 * pivots.maxCoeff())) return false;
-    const auto R = W.topRows(mr).triangularView<Eigen::Upper>();
-    y_.head(nf) = gt_.head(nf);
-    apply_householder_qt(W, coeffs_.head(mr), y_);
-    R.transpose().solveInPlace(t);
-    mur = y_.head(mr) - t;
-    R.solveInPlace(mur);
-    xr_.head(mr) = -t;
-    xr_.segment(mr, nf - mr) = -y_.segment(mr, nf - mr);
-    apply_householder_q(W, coeffs_.head(mr), xr_);
-  } else {
-    xr_.head(nf) = -gt_.head(nf);
-  }
+  if (!range_space_core(W, t, gt_.head(nf), mur, xr_.head(nf))) return false;
   for (int i = 0; i < nf; ++i) x[free_[i]] = inv_sqrt_h_[free_[i]] * xr_[i];
   for (int e = 0; e < ne; ++e) mu[e] = mur[e];
   for (int c = 0; c < ng; ++c) mu[ne + general_[c]] = mur[ne + c];

@@ -292,3 +292,53 @@ TEST(ControllerQP, TrackingOutOfTheTorqueLimitsGoesStraightToTheRelaxedQP) {
     EXPECT_GE(relaxed_by_solver, 3) << c.model.name();
   }
 }
+
+// A joint without torque limits reaches every value on the rows it enters, so only rows it does not enter can be
+// certified out of reach. Along the same sweep, with the first actuator unbounded, the certificate agrees on
+// every tick with a row-by-row recomputation that skips the rows that actuator enters; both kinds of tick occur.
+TEST(ControllerQP, AnUnboundedJointKeepsTheRowsItEntersReachable) {
+  std::mt19937 rng(34);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (const Case& c : cases()) {
+    const int na = c.model.na();
+    ControllerSettings s;
+    s.friction_ratio = 0.5;
+    s.tau_max = c.model.effort_limit().tail(na);
+    s.tau_min = -s.tau_max;
+    s.tau_min[0] = -std::numeric_limits<double>::infinity();
+    s.tau_max[0] = std::numeric_limits<double>::infinity();
+    Controller ctrl(c.model, c.stance, c.plane, s);
+    ControllerInput in(c.model);
+    ControllerOutput out(c.model, c.stance);
+    in.q = c.q0;
+    in.q_des = c.q0;
+    int certified = 0, kept_reachable = 0;
+    for (int k = 0; k < 24; ++k) {
+      const double scale = std::pow(10.0, -1.0 + 5.0 * k / 23.0);
+      for (int j = 0; j < c.model.nv(); ++j) in.a_des[j] = scale * unit(rng), in.v[j] = 0.01 * unit(rng);
+      ctrl.update(in, out);
+      ASSERT_TRUE(out.tau.allFinite());
+      const MatrixX& B = ctrl.projected_actuation();
+      const VectorX& rhs = ctrl.projected_rhs();
+      bool out_of_reach = false, saved_by_the_free_joint = false;
+      for (Eigen::Index i = 0; i < B.rows(); ++i) {
+        double lo = 0.0, hi = 0.0, terms = 1.0 + std::abs(rhs[i]);
+        for (int j = 1; j < na; ++j) {
+          lo += std::min(B(i, j) * s.tau_min[j], B(i, j) * s.tau_max[j]);
+          hi += std::max(B(i, j) * s.tau_min[j], B(i, j) * s.tau_max[j]);
+          terms += std::abs(B(i, j)) * s.tau_max[j];
+        }
+        const bool missed = rhs[i] > hi + 1e-6 * terms || rhs[i] < lo - 1e-6 * terms;
+        if (missed && B(i, 0) != 0.0) saved_by_the_free_joint = true;
+        if (missed && B(i, 0) == 0.0) out_of_reach = true;
+      }
+      EXPECT_EQ(out.diagnostics.certified_infeasible, out_of_reach) << c.model.name() << " " << k;
+      certified += out_of_reach;
+      kept_reachable += saved_by_the_free_joint && !out_of_reach;
+    }
+    std::printf("%s: %d ticks certified, %d kept to the solvers by the unbounded joint\n", c.model.name().c_str(),
+                certified, kept_reachable);
+    EXPECT_GE(certified, 3) << c.model.name();
+    EXPECT_GE(kept_reachable, 1) << c.model.name();
+  }
+}

@@ -19,10 +19,10 @@ void householder_qr_in_place(Eigen::Ref<MatrixX> a, Eigen::Ref<VectorX> coeffs) 
 void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
                          MatrixX& x) noexcept;
 void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
-                         VectorX& x) noexcept;
+                         Eigen::Ref<VectorX> x) noexcept;
 // x <- Q^T x.
 void apply_householder_qt(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
-                          VectorX& x) noexcept;
+                          Eigen::Ref<VectorX> x) noexcept;
 
 // Whether every diagonal entry of R is above tol times the largest: full column rank.
 inline bool householder_full_rank(const Eigen::Ref<const MatrixX>& qr, Eigen::Index k, double tol) noexcept {

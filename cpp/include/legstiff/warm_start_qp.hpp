@@ -34,6 +34,10 @@ class WarmStartQPSolver final : public DenseQPSolver {
 
  private:
   bool try_guess(const DenseQP& qp, VectorX& x) noexcept;
+  // Goldfarb-Idnani's range-space KKT solve on W = L^-1 A^T (n x m), t = b of the rows A x + b = 0 and gt = L^-1 g:
+  // the multipliers mu (m) and L^T x (n). False when the rows are nearly dependent. Both solves below end here.
+  bool range_space_core(Eigen::Ref<MatrixX> W, Eigen::Ref<VectorX> t, Eigen::Ref<VectorX> gt, Eigen::Ref<VectorX> mu,
+                        Eigen::Ref<VectorX> x) noexcept;
   // The KKT solve of the guessed set: x, and the multipliers mu of [CE; CI_active] in that order.
   bool solve_range_space(const DenseQP& qp, VectorX& x, Eigen::Ref<VectorX> mu) noexcept;
   // Guessed rows with one nonzero coefficient, each on its own variable, are bounds: they fix that variable in x.
@@ -66,7 +70,7 @@ class WarmStartQPSolver final : public DenseQPSolver {
   std::vector<int> bound_, bound_col_;  // the guessed rows that are bounds (indices into active_), and their variable
   std::vector<int> general_;            // the other guessed rows (indices into active_)
   std::vector<int> free_;               // the variables no bound fixes
-  std::vector<int> bound_of_col_;       // per variable: the bound fixing it, or -1 (n)
+  std::vector<char> fixed_;             // per variable: whether a guessed bound fixes it (n)
   VectorX mu_reduced_;          // the multipliers of [CE; CI_general] in the solve with bounds fixed (capacity)
   VectorX xr_;                  // that solve's x over the free variables, before the scaling by L^-T (n)
   bool warm_ = false;
