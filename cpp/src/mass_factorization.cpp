@@ -17,22 +17,31 @@ MassFactorization::MassFactorization(const Model& model) : n_(model.nv()), paren
     }
     last_dof[b] = above;
   }
+  ancestor_begin_.assign(n_ + 1, 0);
+  for (int i = 0; i < n_; ++i) {
+    ancestor_begin_[i] = static_cast<int>(ancestor_list_.size());
+    for (int j = parent_[i]; j >= 0; j = parent_[j]) ancestor_list_.push_back(j);
+  }
+  ancestor_begin_[n_] = static_cast<int>(ancestor_list_.size());
 }
 
 bool MassFactorization::compute(const MatrixX& M) noexcept {
   for (int i = 0; i < n_; ++i) {
     L_(i, i) = M(i, i);
-    for (int j = parent_[i]; j >= 0; j = parent_[j]) L_(i, j) = M(i, j);
+    for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) L_(i, *a) = M(i, *a);
   }
   // From the leaves up: L_kk = sqrt(H_kk), L_ki = H_ki / L_kk, then remove row k from its ancestors.
   for (int k = n_ - 1; k >= 0; --k) {
     if (!(L_(k, k) > 0.0) || !std::isfinite(L_(k, k))) return false;
     const double a = std::sqrt(L_(k, k));
     L_(k, k) = a;
-    for (int i = parent_[k]; i >= 0; i = parent_[i]) L_(k, i) /= a;
-    for (int i = parent_[k]; i >= 0; i = parent_[i]) {
+    const int *first = ancestors(k), *last = ancestors(k + 1);
+    for (const int* p = first; p != last; ++p) L_(k, *p) /= a;
+    for (const int* p = first; p != last; ++p) {  // i = *p; its ancestors are the rest of k's
+      const int i = *p;
       const double lki = L_(k, i);
-      for (int j = i; j >= 0; j = parent_[j]) L_(i, j) -= lki * L_(k, j);
+      L_(i, i) -= lki * lki;
+      for (const int* q = p + 1; q != last; ++q) L_(i, *q) -= lki * L_(k, *q);
     }
   }
   return true;
@@ -47,9 +56,9 @@ void MassFactorization::solve_lt_rows(Eigen::Ref<RowMatrixX> X) const noexcept {
     if (zero) continue;
     const double lii = L_(i, i);
     for (Eigen::Index c = 0; c < k; ++c) xi[c] /= lii;
-    for (int j = parent_[i]; j >= 0; j = parent_[j]) {
-      double* xj = X.data() + j * stride;
-      const double l = L_(i, j);
+    for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) {
+      double* xj = X.data() + *a * stride;
+      const double l = L_(i, *a);
       for (Eigen::Index c = 0; c < k; ++c) xj[c] -= l * xi[c];
     }
   }
@@ -59,9 +68,9 @@ void MassFactorization::solve_l_rows(Eigen::Ref<RowMatrixX> X) const noexcept {
   const Eigen::Index k = X.cols(), stride = X.outerStride();
   for (int i = 0; i < n_; ++i) {
     double* xi = X.data() + i * stride;
-    for (int j = parent_[i]; j >= 0; j = parent_[j]) {
-      const double* xj = X.data() + j * stride;
-      const double l = L_(i, j);
+    for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) {
+      const double* xj = X.data() + *a * stride;
+      const double l = L_(i, *a);
       for (Eigen::Index c = 0; c < k; ++c) xi[c] -= l * xj[c];
     }
     const double lii = L_(i, i);

@@ -22,7 +22,7 @@ class MassFactorization {
       if (x[i] == 0.0) continue;
       x[i] /= L_(i, i);
       const double xi = x[i];
-      for (int j = parent_[i]; j >= 0; j = parent_[j]) x[j] -= L_(i, j) * xi;
+      for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) x[*a] -= L_(i, *a) * xi;
     }
   }
   // x <- L^-1 x.
@@ -30,7 +30,7 @@ class MassFactorization {
   void solve_l(Vec&& x) const noexcept {
     for (int i = 0; i < n_; ++i) {
       double xi = x[i];
-      for (int j = parent_[i]; j >= 0; j = parent_[j]) xi -= L_(i, j) * x[j];
+      for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) xi -= L_(i, *a) * x[*a];
       x[i] = xi / L_(i, i);
     }
   }
@@ -53,8 +53,13 @@ class MassFactorization {
   const RowMatrixX& factor() const { return L_; }
 
  private:
+  // The ancestors of dof i, nearest first, are ancestors(i) .. ancestors(i + 1): a flat list, so that the loops
+  // over them do not wait on each parent's load (those of an ancestor are the tail of its descendant's).
+  const int* ancestors(int i) const noexcept { return ancestor_list_.data() + ancestor_begin_[i]; }
+
   int n_;
   std::vector<int> parent_;
+  std::vector<int> ancestor_list_, ancestor_begin_;  // (sum of depths), (n + 1)
   RowMatrixX L_;
 };
 
