@@ -131,10 +131,11 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
     friction_cone_rows(stance_.feet()[i], d, zeta_[i], settings.friction_facets,
                        friction_G_exact_.middleRows(per * i, per));
   }
+  unbounded_.assign(na, 0);
   for (int j = 0; j < na; ++j) {
     if (std::isfinite(tau_min_[j])) torque_row_index_.push_back(j), torque_row_sign_.push_back(1.0);
     if (std::isfinite(tau_max_[j])) torque_row_index_.push_back(j), torque_row_sign_.push_back(-1.0);
-    if (!std::isfinite(tau_min_[j]) || !std::isfinite(tau_max_[j])) unbounded_joints_.push_back(j);
+    unbounded_[j] = !std::isfinite(tau_min_[j]) || !std::isfinite(tau_max_[j]);
   }
   n_torque_ = static_cast<int>(torque_row_index_.size());
   const int n_in = n_normal_ + n_friction_ + n_torque_;
@@ -177,7 +178,7 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
   if (settings.warm_start) solver_relaxed_ = make_warm_started(std::move(solver_relaxed_));
   solver_relaxed_->reserve(na + dk, dk, n_in);
   ineq_.setZero(n_in);
-  ineq_row_max_.setZero(n_in);
+  ineq_row_max_.setOnes(n_in);  // the torque rows' entries stay 1
   box_min_.setZero(std::max(dof_, n_normal_ + n_friction_));
   box_max_.setZero(box_min_.size());
   box_scale_.setZero(box_min_.size());

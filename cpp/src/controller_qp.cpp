@@ -128,8 +128,11 @@ bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noe
   // arithmetic loses the constraints, and a torque past its limit must not reach the robot.
   ineq_.noalias() = qp.CI * x;
   const double scale = 1.0 + x.head(model_->na()).lpNorm<Eigen::Infinity>();  // the rows act on tau alone
-  ineq_row_max_.setZero();
-  for (Eigen::Index j = 0; j < qp.CI.cols(); ++j) ineq_row_max_ = ineq_row_max_.cwiseMax(qp.CI.col(j).cwiseAbs());
+  // Each row's largest coefficient scales its tolerance. The torque rows are +-e_j, so theirs stay 1 (set once).
+  auto contact_row_max = ineq_row_max_.head(n_normal_ + n_friction_);
+  contact_row_max.setZero();
+  for (int j = 0; j < model_->na(); ++j)
+    contact_row_max = contact_row_max.cwiseMax(qp.CI.col(j).head(n_normal_ + n_friction_).cwiseAbs());
   for (int i = 0; i < ineq_.size(); ++i) {
     const double tol = 1e-7 * (1.0 + std::abs(qp.ci0[i]) + ineq_row_max_[i] * scale);
     if (!(ineq_[i] + qp.ci0[i] >= -tol)) return false;
@@ -184,16 +187,14 @@ void Controller::ranges_over_torque_box(const Eigen::Ref<const MatrixX>& A) noex
   lo.setZero();
   hi.setZero();
   scale.setOnes();
-  std::size_t next_unbounded = 0;
   for (int j = 0; j < model_->na(); ++j) {
     const auto c = A.col(j);
-    if (next_unbounded == unbounded_joints_.size() || unbounded_joints_[next_unbounded] != j) {
+    if (!unbounded_[j]) {
       lo += (c * tau_min_[j]).cwiseMin(c * tau_max_[j]);
       hi += (c * tau_min_[j]).cwiseMax(c * tau_max_[j]);
       scale += c.cwiseAbs() * std::max(std::abs(tau_min_[j]), std::abs(tau_max_[j]));
       continue;
     }
-    ++next_unbounded;
     for (Eigen::Index i = 0; i < rows; ++i) {
       if (c[i] == 0.0) continue;  // an unbounded joint that does not enter the row
       lo[i] += std::min(c[i] * tau_min_[j], c[i] * tau_max_[j]);  // -inf

@@ -47,29 +47,31 @@ bool MassFactorization::compute(const MatrixX& M) noexcept {
   return true;
 }
 
-void MassFactorization::solve_lt_rows(Eigen::Ref<RowMatrixX> X) const noexcept {
-  const Eigen::Index k = X.cols(), stride = X.outerStride();
+template <int Cols>
+void MassFactorization::lt_kernel(double* X, Eigen::Index k_run, Eigen::Index stride) const noexcept {
+  const Eigen::Index k = Cols == 1 ? 1 : k_run;
   for (int i = n_ - 1; i >= 0; --i) {
-    double* xi = X.data() + i * stride;
+    double* xi = X + i * stride;
     bool zero = true;
     for (Eigen::Index c = 0; c < k && zero; ++c) zero = xi[c] == 0.0;
     if (zero) continue;
     const double lii = L_(i, i);
     for (Eigen::Index c = 0; c < k; ++c) xi[c] /= lii;
     for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) {
-      double* xj = X.data() + *a * stride;
+      double* xj = X + *a * stride;
       const double l = L_(i, *a);
       for (Eigen::Index c = 0; c < k; ++c) xj[c] -= l * xi[c];
     }
   }
 }
 
-void MassFactorization::solve_l_rows(Eigen::Ref<RowMatrixX> X) const noexcept {
-  const Eigen::Index k = X.cols(), stride = X.outerStride();
+template <int Cols>
+void MassFactorization::l_kernel(double* X, Eigen::Index k_run, Eigen::Index stride) const noexcept {
+  const Eigen::Index k = Cols == 1 ? 1 : k_run;
   for (int i = 0; i < n_; ++i) {
-    double* xi = X.data() + i * stride;
+    double* xi = X + i * stride;
     for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) {
-      const double* xj = X.data() + *a * stride;
+      const double* xj = X + *a * stride;
       const double l = L_(i, *a);
       for (Eigen::Index c = 0; c < k; ++c) xi[c] -= l * xj[c];
     }
@@ -77,5 +79,10 @@ void MassFactorization::solve_l_rows(Eigen::Ref<RowMatrixX> X) const noexcept {
     for (Eigen::Index c = 0; c < k; ++c) xi[c] /= lii;
   }
 }
+
+template void MassFactorization::lt_kernel<0>(double*, Eigen::Index, Eigen::Index) const noexcept;
+template void MassFactorization::lt_kernel<1>(double*, Eigen::Index, Eigen::Index) const noexcept;
+template void MassFactorization::l_kernel<0>(double*, Eigen::Index, Eigen::Index) const noexcept;
+template void MassFactorization::l_kernel<1>(double*, Eigen::Index, Eigen::Index) const noexcept;
 
 }  // namespace legstiff

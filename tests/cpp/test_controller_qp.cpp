@@ -209,14 +209,39 @@ TEST(ControllerQP, ContactRowsNoTorqueWithinTheLimitsMeetsGiveFailedWithoutASolv
 
 namespace {
 
-// Whether a row of B^ tau = rhs misses rhs by more than `gap` (relative) for every tau within [lo, hi]: the
-// certificate, recomputed here by whole-matrix products.
-bool some_tracking_row_out_of_reach(const MatrixX& B, const VectorX& rhs, const VectorX& lo, const VectorX& hi,
-                                    double gap) {
-  const MatrixX pos = B.cwiseMax(0.0), neg = B.cwiseMin(0.0);
-  const VectorX row_min = pos * lo + neg * hi, row_max = pos * hi + neg * lo;
-  const VectorX scale = (B.cwiseAbs() * lo.cwiseAbs().cwiseMax(hi.cwiseAbs())).array() + 1.0 + rhs.array().abs();
-  return ((rhs - row_max).array() > gap * scale.array()).any() || ((row_min - rhs).array() > gap * scale.array()).any();
+// The certificate, recomputed row by row: for each row of B^ tau = rhs, whether it misses rhs by more than `gap`
+// (relative) for every tau within [lo, hi] on the bounded joints, and whether it enters a joint without limits
+// (which reaches every value, so such a row is never out of reach).
+struct TrackingReach {
+  std::vector<bool> missed, enters_unbounded;
+  bool certified() const {  // some row out of reach
+    for (size_t i = 0; i < missed.size(); ++i)
+      if (missed[i] && !enters_unbounded[i]) return true;
+    return false;
+  }
+  bool saved_by_an_unbounded_joint() const {  // some row missed on the bounded joints, entering an unbounded one
+    for (size_t i = 0; i < missed.size(); ++i)
+      if (missed[i] && enters_unbounded[i]) return true;
+    return false;
+  }
+};
+
+TrackingReach tracking_reach(const MatrixX& B, const VectorX& rhs, const VectorX& lo, const VectorX& hi, double gap) {
+  TrackingReach r{std::vector<bool>(B.rows()), std::vector<bool>(B.rows())};
+  for (Eigen::Index i = 0; i < B.rows(); ++i) {
+    double row_min = 0.0, row_max = 0.0, scale = 1.0 + std::abs(rhs[i]);
+    for (Eigen::Index j = 0; j < B.cols(); ++j) {
+      if (!std::isfinite(lo[j]) || !std::isfinite(hi[j])) {
+        r.enters_unbounded[i] = r.enters_unbounded[i] || B(i, j) != 0.0;
+        continue;  // 0 x inf is not taken
+      }
+      row_min += std::min(B(i, j) * lo[j], B(i, j) * hi[j]);
+      row_max += std::max(B(i, j) * lo[j], B(i, j) * hi[j]);
+      scale += std::abs(B(i, j)) * std::max(std::abs(lo[j]), std::abs(hi[j]));
+    }
+    r.missed[i] = rhs[i] > row_max + gap * scale || rhs[i] < row_min - gap * scale;
+  }
+  return r;
 }
 
 // (26) as posed on the last update, with an effort-free objective: only its feasibility is asked.
@@ -262,8 +287,9 @@ TEST(ControllerQP, TrackingOutOfTheTorqueLimitsGoesStraightToTheRelaxedQP) {
         for (int j = 0; j < c.model.nv(); ++j) in.a_des[j] = scale * unit(rng), in.v[j] = 0.01 * unit(rng);
         const Status st = ctrl.update(in, out);
         ASSERT_TRUE(out.tau.allFinite());
-        const bool out_of_reach = some_tracking_row_out_of_reach(ctrl.projected_actuation(), ctrl.projected_rhs(),
-                                                                 ctrl.tau_min(), ctrl.tau_max(), 1e-6);
+        const bool out_of_reach =
+            tracking_reach(ctrl.projected_actuation(), ctrl.projected_rhs(), ctrl.tau_min(), ctrl.tau_max(), 1e-6)
+                .certified();
         if (!out.diagnostics.certified_infeasible || st != Status::Relaxed) {
           EXPECT_FALSE(out_of_reach && st == Status::Optimal) << c.model.name() << " " << k;
           relaxed_by_solver += st == Status::Relaxed;
@@ -318,20 +344,9 @@ TEST(ControllerQP, AnUnboundedJointKeepsTheRowsItEntersReachable) {
       for (int j = 0; j < c.model.nv(); ++j) in.a_des[j] = scale * unit(rng), in.v[j] = 0.01 * unit(rng);
       ctrl.update(in, out);
       ASSERT_TRUE(out.tau.allFinite());
-      const MatrixX& B = ctrl.projected_actuation();
-      const VectorX& rhs = ctrl.projected_rhs();
-      bool out_of_reach = false, saved_by_the_free_joint = false;
-      for (Eigen::Index i = 0; i < B.rows(); ++i) {
-        double lo = 0.0, hi = 0.0, terms = 1.0 + std::abs(rhs[i]);
-        for (int j = 1; j < na; ++j) {
-          lo += std::min(B(i, j) * s.tau_min[j], B(i, j) * s.tau_max[j]);
-          hi += std::max(B(i, j) * s.tau_min[j], B(i, j) * s.tau_max[j]);
-          terms += std::abs(B(i, j)) * s.tau_max[j];
-        }
-        const bool missed = rhs[i] > hi + 1e-6 * terms || rhs[i] < lo - 1e-6 * terms;
-        if (missed && B(i, 0) != 0.0) saved_by_the_free_joint = true;
-        if (missed && B(i, 0) == 0.0) out_of_reach = true;
-      }
+      const TrackingReach reach =
+          tracking_reach(ctrl.projected_actuation(), ctrl.projected_rhs(), s.tau_min, s.tau_max, 1e-6);
+      const bool out_of_reach = reach.certified(), saved_by_the_free_joint = reach.saved_by_an_unbounded_joint();
       EXPECT_EQ(out.diagnostics.certified_infeasible, out_of_reach) << c.model.name() << " " << k;
       certified += out_of_reach;
       kept_reachable += saved_by_the_free_joint && !out_of_reach;

@@ -236,7 +236,7 @@ class Controller : public TorqueController {
   MatrixX friction_G_;        // friction rows acting on each foot's reaction, stacked per foot (zeta with margin)
   MatrixX friction_G_exact_;  // the same rows at zeta itself
   std::vector<int> torque_row_index_;  // actuator of each torque row
-  std::vector<int> unbounded_joints_;  // actuators with an infinite torque limit
+  std::vector<char> unbounded_;        // per actuator: whether a torque limit is infinite
   std::vector<double> torque_row_sign_;
 
   // Stage workspaces.

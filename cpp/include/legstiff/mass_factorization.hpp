@@ -15,30 +15,16 @@ class MassFactorization {
   // Factorises M (symmetric; only ancestor pairs are read). False when M is not positive definite.
   bool compute(const MatrixX& M) noexcept;
 
-  // x <- L^-T x. A column that is zero outside the ancestors of some dofs stays so: leaves are skipped cheaply.
-  template <typename Vec>
-  void solve_lt(Vec&& x) const noexcept {
-    for (int i = n_ - 1; i >= 0; --i) {
-      if (x[i] == 0.0) continue;
-      x[i] /= L_(i, i);
-      const double xi = x[i];
-      for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) x[*a] -= L_(i, *a) * xi;
-    }
-  }
+  // x <- L^-T x. Entries that are zero are skipped, so a column that is zero outside the ancestors of some dofs
+  // costs little: leaves are skipped cheaply.
+  void solve_lt(Eigen::Ref<VectorX> x) const noexcept { lt_kernel<1>(x.data(), 1, 1); }
   // x <- L^-1 x.
-  template <typename Vec>
-  void solve_l(Vec&& x) const noexcept {
-    for (int i = 0; i < n_; ++i) {
-      double xi = x[i];
-      for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) xi -= L_(i, *a) * x[*a];
-      x[i] = xi / L_(i, i);
-    }
-  }
+  void solve_l(Eigen::Ref<VectorX> x) const noexcept { l_kernel<1>(x.data(), 1, 1); }
   // X <- L^-T X on all k columns of a row-major X (nv x k) at once. Column by column, each update of the chain
   // waits on the last; here each ancestor pair is one k-wide row update. Rows that are zero are skipped.
-  void solve_lt_rows(Eigen::Ref<RowMatrixX> X) const noexcept;
+  void solve_lt_rows(Eigen::Ref<RowMatrixX> X) const noexcept { lt_kernel<0>(X.data(), X.cols(), X.outerStride()); }
   // X <- L^-1 X, likewise.
-  void solve_l_rows(Eigen::Ref<RowMatrixX> X) const noexcept;
+  void solve_l_rows(Eigen::Ref<RowMatrixX> X) const noexcept { l_kernel<0>(X.data(), X.cols(), X.outerStride()); }
   // X <- M^-1 X, column by column.
   template <typename Derived>
   void solve_in_place(Eigen::MatrixBase<Derived>& X) const noexcept {
@@ -56,6 +42,12 @@ class MassFactorization {
   // The ancestors of dof i, nearest first, are ancestors(i) .. ancestors(i + 1): a flat list, so that the loops
   // over them do not wait on each parent's load (those of an ancestor are the tail of its descendant's).
   const int* ancestors(int i) const noexcept { return ancestor_list_.data() + ancestor_begin_[i]; }
+  // The one recurrence behind each pair of solves, on rows of k entries `stride` apart. Cols = 1 fixes k = 1 at
+  // compile time, so the vector solves have no inner loop; Cols = 0 takes k at run time.
+  template <int Cols>
+  void lt_kernel(double* X, Eigen::Index k, Eigen::Index stride) const noexcept;
+  template <int Cols>
+  void l_kernel(double* X, Eigen::Index k, Eigen::Index stride) const noexcept;
 
   int n_;
   std::vector<int> parent_;
