@@ -45,14 +45,17 @@ Robot b1() {
 }
 
 // Relaxed asks more acceleration than the torque limits give, which the torque-box certificate catches before any
-// solver runs; RelaxedContacts asks every foot for 1.2x its share of the weight, which only the solvers can find
-// out of reach (the least-effort candidate, then the reduced QP, fail before the relaxed QP answers).
-enum class Path { Optimal, Relaxed, RelaxedContacts, Failed, Baseline };
+// solver runs; RelaxedContacts asks every foot for 1.2x its share of the weight, which only the last tick's
+// multipliers certify (the input repeats, so every tick after the first). RelaxedBySolvers is the same without
+// that certificate: what the first such tick costs (the least-effort candidate, then the reduced QP, fail
+// before the relaxed QP answers).
+enum class Path { Optimal, Relaxed, RelaxedContacts, RelaxedBySolvers, Failed, Baseline };
 const char* path_name(Path p) {
   switch (p) {
     case Path::Optimal: return "OPTIMAL";
     case Path::Relaxed: return "RELAXED";
     case Path::RelaxedContacts: return "RELAXED-feet";
+    case Path::RelaxedBySolvers: return "RELAXED-feet-solve";
     case Path::Failed: return "FAILED";
     case Path::Baseline: return "BASELINE";
   }
@@ -84,7 +87,9 @@ Case make_case(const std::string& name, const Robot& r, Path path, bool warm = t
   s.friction_ratio = r.model.name() == "paper_quadruped" ? 0.2 : 0.5;
   if (path == Path::Baseline) s.mode = ControllerMode::Baseline;
   s.warm_start = warm;
-  if (path == Path::RelaxedContacts) s.min_normal_force = 1.2 * r.model.total_mass() * 9.81 / c.stance->size();
+  if (path == Path::RelaxedContacts || path == Path::RelaxedBySolvers)
+    s.min_normal_force = 1.2 * r.model.total_mass() * 9.81 / c.stance->size();
+  s.reuse_certificate = path != Path::RelaxedBySolvers;
   if (path == Path::Failed) {
     // No torque within +-1e-3 gives every foot 1 kN: the relaxed QP is infeasible too.
     s.min_normal_force = 1000.0;
@@ -130,10 +135,11 @@ int main(int argc, char** argv) {
   std::vector<Case> cases;
   for (const auto& [name, robot] : {std::pair<std::string, const Robot*>{"paper", &rp}, {"b1_z1", &rb}})
   {
-    for (Path p : {Path::Optimal, Path::Relaxed, Path::RelaxedContacts, Path::Failed, Path::Baseline})
+    for (Path p : {Path::Optimal, Path::Relaxed, Path::RelaxedContacts, Path::RelaxedBySolvers, Path::Failed,
+                   Path::Baseline})
       cases.push_back(make_case(name, *robot, p));
     // The same paths cold: what a tick costs when the last tick's active set is not this one's.
-    for (Path p : {Path::Optimal, Path::Relaxed, Path::RelaxedContacts, Path::Failed})
+    for (Path p : {Path::Optimal, Path::Relaxed, Path::RelaxedContacts, Path::RelaxedBySolvers, Path::Failed})
       cases.push_back(make_case(name, *robot, p, false));
   }
 
@@ -167,7 +173,7 @@ int main(int argc, char** argv) {
   const double pin_median = quantile(pin_us, 0.5);
   std::printf("Pinocchio per-loop set (B1+Z1): median %.2f us, p99 %.2f us, p99.9 %.2f us over %zu calls\n\n",
               pin_median, quantile(pin_us, 0.99), quantile(pin_us, 0.999), pin_us.size());
-  std::printf("%-7s %-17s %-14s %9s %9s %9s %10s %24s %17s\n", "robot", "path", "status", "median_us", "p99_us",
+  std::printf("%-7s %-24s %-14s %9s %9s %9s %10s %24s %17s\n", "robot", "path", "status", "median_us", "p99_us",
               "p999_us", "p999/med", "ratio_to_pinocchio_set", "ratio_to_optimal");
   const Case* optimal = nullptr;
   for (const Case& c : cases) {
@@ -177,22 +183,27 @@ int main(int argc, char** argv) {
     for (std::size_t k = 0; k < c.batch_medians.size(); ++k)
       to_optimal.push_back(c.batch_medians[k] / optimal->batch_medians[k]);
     const std::string path = std::string(path_name(c.path)) + (c.warm ? "" : "-cold");
-    std::printf("%-7s %-17s %-14s %9.2f %9.2f %9.2f %10.2f %24.3f %17.2f\n", c.robot.c_str(), path.c_str(),
+    std::printf("%-7s %-24s %-14s %9.2f %9.2f %9.2f %10.2f %24.3f %17.2f\n", c.robot.c_str(), path.c_str(),
                 to_string(c.status), med, quantile(c.us, 0.99), p999, p999 / med,
                 c.pin_ratios.empty() ? NAN : quantile(c.pin_ratios, 0.5), quantile(to_optimal, 0.5));
   }
   bool ok = true;
   for (const Case& c : cases) {
     const Status want = c.path == Path::Optimal ? Status::Optimal
-                        : c.path == Path::Relaxed || c.path == Path::RelaxedContacts ? Status::Relaxed
+                        : c.path == Path::Relaxed || c.path == Path::RelaxedContacts ||
+                                  c.path == Path::RelaxedBySolvers
+                            ? Status::Relaxed
                         : c.path == Path::Failed ? Status::Failed : Status::Unconstrained;
     if (c.status != want) {
       std::fprintf(stderr, "bench_controller: %s %s reached %s\n", c.robot.c_str(), path_name(c.path), to_string(c.status));
       ok = false;
     }
-    if (c.path == Path::RelaxedContacts && c.out->diagnostics.certified_infeasible) {
-      std::fprintf(stderr, "bench_controller: %s %s was certified, not found by the solvers\n", c.robot.c_str(),
-                   path_name(c.path));
+    // Each RELAXED-feet case on the route it names, on its last tick (the torque box must not answer).
+    const ControllerDiagnostics& dg = c.out->diagnostics;
+    const bool feet = c.path == Path::RelaxedContacts || c.path == Path::RelaxedBySolvers;
+    if (feet && (dg.certified_infeasible || dg.certified_by_last_multipliers != (c.path == Path::RelaxedContacts))) {
+      std::fprintf(stderr, "bench_controller: %s %s took the wrong route (torque box %d, last multipliers %d)\n",
+                   c.robot.c_str(), path_name(c.path), dg.certified_infeasible, dg.certified_by_last_multipliers);
       ok = false;
     }
   }

@@ -142,7 +142,10 @@ void bind_controller(py::module_& m) {
       .def_readwrite("mode", &ControllerSettings::mode)
       .def_readwrite("fallback", &ControllerSettings::fallback)
       .def_readwrite("warm_start", &ControllerSettings::warm_start,
-                     "try the last tick's active set first (the same answer, found faster)");
+                     "try the last tick's active set first (the same answer, found faster)")
+      .def_readwrite("reuse_certificate", &ControllerSettings::reuse_certificate,
+                     "after a RELAXED tick, check its multipliers on the next tick's rows first: a Farkas "
+                     "certificate that (26) is still infeasible skips the solves that would find it so");
 
   py::class_<PlaneEstimatorSettings>(m, "PlaneEstimatorSettings", "See plane_estimator.hpp.")
       .def(py::init<>())
@@ -185,6 +188,9 @@ void bind_controller(py::module_& m) {
       .def_readonly("certified_infeasible", &ControllerDiagnostics::certified_infeasible,
                     "bound propagation over the torque box showed, with no solver, (26) infeasible (a row of "
                     "B^ tau = rhs out of reach) or the relaxed QP (a contact row)")
+      .def_readonly("certified_by_last_multipliers", &ControllerDiagnostics::certified_by_last_multipliers,
+                    "the last tick's relaxed-QP multipliers, checked on this tick's rows, showed (26) infeasible "
+                    "(a Farkas certificate), with no solver")
       .def_readonly("ee_offset", &ControllerDiagnostics::ee_offset, "(3,) m: the integral loops' target offset")
       .def_readonly("plane_stiffness", &ControllerDiagnostics::plane_stiffness, "N/m: k of the plane model in use")
       .def_readonly("plane_normal", &ControllerDiagnostics::plane_normal, "(3,) its normal")

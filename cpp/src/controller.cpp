@@ -184,6 +184,7 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
   box_scale_.setZero(box_min_.size());
   x_.setZero(na);
   x_relaxed_.setZero(na + dk);
+  certificate_.resize(dof_, n_normal_ + n_friction_, na);
 
   const int np = model_->root_nv();
   passive_jacobian_.setZero(m_, np);

@@ -171,6 +171,11 @@ Status Controller::solve_relaxed(ControllerOutput& out) noexcept {
   last_failed_ = !solved;
   if (!solved) return Status::Failed;
   out.tau = x_relaxed_.head(model_->na());
+  // Kept for the next tick: y = rhs - B^ tau, the slack, and the contact rows' multipliers (the relaxed QP's
+  // equalities are its dk rows on the feet).
+  certificate_from_last_tick_ =
+      settings_.reuse_certificate && certificate_.set_from_relaxed(projection_.actuation(), projection_.rhs(), out.tau, *solver_relaxed_,
+                                    projection_.equations_on_feet(), settings_.slack_weight);
   dg.slack_norm = relaxed_.slack_norm;
   dg.active_families = relaxed_.active_families;
   dg.binding_family = relaxed_.binding_family;
@@ -226,6 +231,13 @@ bool Controller::tracking_unreachable() noexcept {
   return false;
 }
 
+bool Controller::last_tick_certificate_proves_empty() noexcept {
+  pose_qp();  // the relaxed QP needs (26)'s rows whatever the answer
+  const int rows = n_normal_ + n_friction_;
+  return qp_posed_ && certificate_.proves_empty(projection_.actuation(), projection_.rhs(), qp_.CI.topRows(rows),
+                                                qp_.ci0.head(rows), tau_min_, tau_max_, 1e-6);
+}
+
 bool Controller::solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexcept {
   // Relaxed: B^ tau - sigma = rhs, with the contact and torque rows unchanged and sigma penalised. On the feet's
   // dofs the equality stays in the problem: substituting sigma there puts w = 1e6 beside the effort in one dense
@@ -259,6 +271,8 @@ bool Controller::solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexc
 Status Controller::stage_qp(ControllerOutput& out) noexcept {
   ControllerDiagnostics& dg = out.diagnostics;
   last_relaxed_ = false;
+  const bool from_last_tick = certificate_from_last_tick_;
+  certificate_from_last_tick_ = false;  // set again by a RELAXED answer
   if (settings_.mode == ControllerMode::Baseline) {
     last_failed_ = false;
     if (!projection_.min_norm(ones_na_, out.tau)) return Status::Failed;
@@ -272,6 +286,11 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     // (26) is infeasible whatever the contacts, so the relaxed QP answers with no candidate and no reduced QP.
     dg.certified_infeasible = true;
     pose_qp();
+    return solve_relaxed(out);
+  }
+  if (from_last_tick && last_tick_certificate_proves_empty()) {
+    // The last tick's multipliers show (26) infeasible on this tick's rows too: likewise straight to the relaxed QP.
+    dg.certified_by_last_multipliers = true;
     return solve_relaxed(out);
   }
   // The least-effort solution of the tracking equality alone, tau_p: (26)'s answer when no row binds there

@@ -21,6 +21,7 @@
 
 #include "legstiff/constrained_dynamics.hpp"
 #include "legstiff/end_effector_correction.hpp"
+#include "legstiff/infeasibility_certificate.hpp"
 #include "legstiff/null_space_projection.hpp"
 #include "legstiff/plane_estimator.hpp"
 #include "legstiff/qp_solver.hpp"
@@ -77,6 +78,7 @@ struct ControllerSettings {
   ControllerMode mode = ControllerMode::Qp;  // QP (26) or the unconstrained baseline (24)
   Fallback fallback = Fallback::StaticHold;  // safe output on FAILED or INVALID_INPUT
   bool warm_start = true;            // try the last tick's active set first, verified by its KKT conditions
+  bool reuse_certificate = true;     // after a RELAXED tick, check its multipliers on the next tick's rows first
                                      // (warm_start_qp.hpp); the answer is the same, found faster
 };
 
@@ -103,6 +105,8 @@ struct ControllerDiagnostics {
   bool certified_infeasible = false;  // bound propagation over the torque box showed, with no solver, (26)
                                       // infeasible (a row of B^ tau = rhs out of reach) or the relaxed QP
                                       // (a contact row)
+  bool certified_by_last_multipliers = false;  // the last tick's relaxed-QP multipliers, checked on this tick's
+                                               // rows, showed (26) infeasible (a Farkas certificate), no solver
   Vector3 ee_offset = Vector3::Zero();  // the end-effector offset of the integral loops (m, world)
   double plane_stiffness = 0.0;     // k of the plane model in use (the estimate when estimating), N/m
   Vector3 plane_normal = Vector3::Zero();  // its normal
@@ -212,6 +216,8 @@ class Controller : public TorqueController {
   bool tracking_unreachable() noexcept;
   // Each row of A tau over the torque box, [box_min_, box_max_], and the row's scale, box_scale_ (A: na columns).
   void ranges_over_torque_box(const Eigen::Ref<const MatrixX>& A) noexcept;
+  // Whether the certificate kept from the last RELAXED tick shows this tick's (26) infeasible; poses (26).
+  bool last_tick_certificate_proves_empty() noexcept;
   // After a FAILED tick: whether the relaxed rows without margins still cannot be met (then FAILED is the answer).
   bool still_failed(ControllerDiagnostics& dg) noexcept;
 
@@ -259,6 +265,9 @@ class Controller : public TorqueController {
   bool last_relaxed_ = false;
   bool last_failed_ = false;  // the last tick was FAILED even without the margins: try those rows first
   bool exact_relaxed_solved_ = false;  // this update's relaxed QP without margins is already solved, in x_relaxed_
+  // From the last RELAXED tick's relaxed QP, for (26) on the next tick: B^ tau = rhs, the contact rows, the box.
+  InfeasibilityCertificate certificate_;
+  bool certificate_from_last_tick_ = false;  // the last tick was RELAXED and left a finite certificate
   struct RelaxedAnswer {  // the figures of the last relaxed QP solved, read from its solver right after the solve
     double slack_norm = 0.0;
     int active_families = kNoFamily, binding_family = kNoFamily, active_set_size = 0;

@@ -1,0 +1,45 @@
+// A Farkas certificate that the rows of (26) admit no torque: kept from one tick's relaxed QP and checked on the
+// next tick's rows, so that a run of infeasible ticks skips the solves that would only find it so again.
+#pragma once
+
+#include "legstiff/qp_solver.hpp"
+#include "legstiff/spatial.hpp"
+
+namespace legstiff {
+
+// The set {tau : B tau = r, C tau + c >= 0, lo <= tau <= hi} is empty if some y (one per row of B) and u >= 0 (one
+// per row of C) make
+//   V = max over the box of g^T tau + u^T c - y^T r < 0,  g = B^T y + C^T u,
+// because every tau in the set gives g^T tau + u^T c - y^T r = u^T (C tau + c) >= 0. The box enters whole, so g
+// need not vanish, and the certificate is sound on whatever rows it is checked against, wherever y and u came from.
+class InfeasibilityCertificate {
+ public:
+  // Sizes for B (equations x variables) and C (inequalities x variables); allocates nothing afterwards.
+  void resize(int equations, int inequalities, int variables);
+
+  // From the optimum tau of the relaxed problem min effort + w/2 |B tau - r|^2 over the rows of C and the box, as
+  // `solver` left it (n_eq equalities first in its active set): y = r - B tau and u = multiplier / w on its active
+  // rows of C give g = (W tau) / w, so V is about -|B tau - r|^2 once the slack outweighs the effort. Active rows
+  // past C's (the box's) are skipped: the box enters V whole. False on a size mismatch or a value not finite.
+  bool set_from_relaxed(const MatrixX& B, const VectorX& r, Eigen::Ref<const VectorX> tau,
+                        const DenseQPSolver& solver, int n_eq, double w) noexcept;
+
+  // Whether V < -rel_tol times the magnitude of its terms (so a point within about rel_tol of every row still
+  // gives V above the threshold). A bound of the box that is infinite where g is not zero gives no certificate.
+  bool proves_empty(const MatrixX& B, const VectorX& r, Eigen::Ref<const MatrixX> C, Eigen::Ref<const VectorX> c,
+                    const VectorX& lo, const VectorX& hi, double rel_tol) noexcept;
+
+  bool valid() const noexcept { return valid_; }
+  void invalidate() noexcept { valid_ = false; }
+  const VectorX& equation_weights() const { return y_; }    // y (equations)
+  const VectorX& inequality_weights() const { return u_; }  // u >= 0 (inequalities)
+  double last_value() const { return value_; }               // V of the last check
+  double last_threshold() const { return threshold_; }       // the margin V had to clear, > 0
+
+ private:
+  VectorX y_, u_, g_;  // g = B^T y + C^T u of the last check
+  double value_ = 0.0, threshold_ = 0.0;
+  bool valid_ = false;
+};
+
+}  // namespace legstiff
