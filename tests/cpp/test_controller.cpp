@@ -170,6 +170,8 @@ TEST(Controller, NoHeapAllocationOnALargeRobot) {
   Controller ctrl(r.model, r.stance, std::nullopt);
   ControllerSettings heavy_feet;  // N_L past the weight's share: RELAXED through the reduced QP and its QR
   heavy_feet.min_normal_force = 1.2 * r.model.total_mass() * 9.81 / r.stance.size();
+  Controller heavy_reused(r.model, r.stance, std::nullopt, heavy_feet);  // its second tick: the last multipliers
+  heavy_feet.reuse_certificate = false;  // every tick through the solvers
   Controller heavy(r.model, r.stance, std::nullopt, heavy_feet);
   const int dof = r.model.nv() - r.stance.rows();
   ASSERT_GT(std::min(r.model.na(), dof), 48) << "the case must reach Eigen's blocked Householder path";
@@ -178,7 +180,7 @@ TEST(Controller, NoHeapAllocationOnALargeRobot) {
   in.q = r.q0;
   VectorX far = r.q0;
   far.tail(r.model.na() - 12).array() += 1.0;
-  bool certified = false, by_solvers = false;
+  bool certified = false, by_solvers = false, by_multipliers = false;
   auto run_all = [&](std::vector<Status>& got) {
     got.clear();
     in.q_des = r.q0;
@@ -191,13 +193,15 @@ TEST(Controller, NoHeapAllocationOnALargeRobot) {
     in.a_des.setZero();
     in.q_des = r.q0;
     got.push_back(heavy.update(in, out));
-    by_solvers = !out.diagnostics.certified_infeasible;
+    by_solvers = !out.diagnostics.certified_infeasible && !out.diagnostics.certified_by_last_multipliers;
+    got.push_back(heavy_reused.update(in, out));
+    by_multipliers = out.diagnostics.certified_by_last_multipliers;
     in.q[0] = std::nan("");
     got.push_back(ctrl.update(in, out));
     in.q = r.q0;
   };
   std::vector<Status> warm, got;
-  warm.reserve(4), got.reserve(4);
+  warm.reserve(5), got.reserve(5);
   run_all(warm);
   AllocationGuard guard;
   run_all(got);
@@ -207,7 +211,9 @@ TEST(Controller, NoHeapAllocationOnALargeRobot) {
   EXPECT_TRUE(certified) << "that RELAXED is certified by the torque box";
   EXPECT_EQ(got[2], Status::Relaxed) << "contact rows that bind";
   EXPECT_TRUE(by_solvers) << "that RELAXED is found by the reduced QP's solve, then the relaxed one";
-  EXPECT_EQ(got[3], Status::InvalidInput);
+  EXPECT_EQ(got[3], Status::Relaxed);
+  EXPECT_TRUE(by_multipliers) << "on its second tick, certified by the first tick's multipliers";
+  EXPECT_EQ(got[4], Status::InvalidInput);
 
   // Two frames at one point as two feet: A M^-1 A^T is singular, reported as FAILED with zero torques.
   const Stance doubled = Stance::at_configuration(r.model, r.q0, {"fr_foot", "fr_foot_alias", "rr_foot", "rl_foot"});

@@ -67,8 +67,8 @@ void every_path(const Model& model, const VectorX& q0, const Stance& stance, con
   VectorX tau(model.na());
   const VectorX v = VectorX::Zero(model.nv());
   std::vector<Status> seen;
-  seen.reserve(9);
-  bool warm_relaxed = false, certified_relaxed = false, solver_relaxed = false;
+  seen.reserve(10);
+  bool warm_relaxed = false, certified_relaxed = false, solver_relaxed = false, multiplier_relaxed = false;
   {
     Forbid forbid;
     seen.push_back(qp.update(in, out));
@@ -79,7 +79,9 @@ void every_path(const Model& model, const VectorX& q0, const Stance& stance, con
     certified_relaxed = out.diagnostics.certified_infeasible;
     in.a_des.setZero();
     seen.push_back(heavy.update(in, out));  // the least-effort candidate, the reduced QP, then the relaxed one
-    solver_relaxed = !out.diagnostics.certified_infeasible;
+    solver_relaxed = !out.diagnostics.certified_infeasible && !out.diagnostics.certified_by_last_multipliers;
+    seen.push_back(heavy.update(in, out));  // again: the last tick's multipliers certify, then the relaxed QP
+    multiplier_relaxed = out.diagnostics.certified_by_last_multipliers;
     seen.push_back(failed.update(in, out));
     seen.push_back(failed.update(in, out));  // again: the exact rows first, and FAILED after one solve
     seen.push_back(base.update(in, out));
@@ -88,13 +90,14 @@ void every_path(const Model& model, const VectorX& q0, const Stance& stance, con
     in.q = q0;
     seen.push_back(qp.compute(0.1, q0, v, tau));
   }
-  const std::vector<Status> expected{Status::Optimal,      Status::Relaxed, Status::Relaxed,
-                                     Status::Relaxed,      Status::Failed,  Status::Failed,
+  const std::vector<Status> expected{Status::Optimal,       Status::Relaxed,      Status::Relaxed, Status::Relaxed,
+                                     Status::Relaxed,       Status::Failed,       Status::Failed,
                                      Status::Unconstrained, Status::InvalidInput, Status::Optimal};
   EXPECT_EQ(seen, expected) << model.name();
   EXPECT_TRUE(warm_relaxed) << model.name();
   EXPECT_TRUE(certified_relaxed) << model.name() << ": the tracking rows out of the limits, certified";
   EXPECT_TRUE(solver_relaxed) << model.name() << ": RELAXED found by the solvers";
+  EXPECT_TRUE(multiplier_relaxed) << model.name() << ": RELAXED certified by the last tick's multipliers";
   if (plane) corrections_and_estimate(model, q0, stance, *plane);
 }
 

@@ -244,23 +244,6 @@ TrackingReach tracking_reach(const MatrixX& B, const VectorX& rhs, const VectorX
   return r;
 }
 
-// (26) as posed on the last update, with an effort-free objective: only its feasibility is asked.
-bool exact_qp_feasible(const Controller& ctrl) {
-  const int na = ctrl.model().na();
-  const DenseQP& relaxed = ctrl.last_qp();  // its rows on tau are (26)'s contact and torque rows
-  DenseQP qp;
-  qp.resize(na, static_cast<int>(ctrl.projected_actuation().rows()), relaxed.n_in());
-  qp.H.setIdentity();
-  qp.CE = ctrl.projected_actuation();
-  qp.ce0 = -ctrl.projected_rhs();
-  qp.CI = relaxed.CI.leftCols(na);
-  qp.ci0 = relaxed.ci0;
-  auto cold = make_eiquadprog_solver();
-  cold->reserve(qp.n(), qp.n_eq(), qp.n_in());
-  VectorX x = VectorX::Zero(na);
-  return cold->solve(qp, x) == QPStatus::Optimal;
-}
-
 }  // namespace
 
 // A tracking equality B^ tau = rhs that no tau within the limits meets makes (26) infeasible whatever the

@@ -165,3 +165,24 @@ VectorX continuous_q(const Model& revolute, const Model& continuous, const Vecto
 }
 
 }  // namespace legstiff_test
+
+namespace legstiff_test {
+
+bool exact_qp_feasible(const legstiff::Controller& ctrl) {
+  using namespace legstiff;
+  const int na = ctrl.model().na();
+  const DenseQP& posed = ctrl.last_qp();  // its rows on tau are (26)'s contact and torque rows
+  DenseQP qp;
+  qp.resize(na, static_cast<int>(ctrl.projected_actuation().rows()), posed.n_in());
+  qp.H.setIdentity();
+  qp.CE = ctrl.projected_actuation();
+  qp.ce0 = -ctrl.projected_rhs();
+  qp.CI = posed.CI.leftCols(na);
+  qp.ci0 = posed.ci0;
+  auto cold = make_eiquadprog_solver();
+  cold->reserve(qp.n(), qp.n_eq(), qp.n_in());
+  VectorX x = VectorX::Zero(na);
+  return cold->solve(qp, x) == QPStatus::Optimal;
+}
+
+}  // namespace legstiff_test

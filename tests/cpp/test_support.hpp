@@ -8,6 +8,7 @@
 
 #include "legstiff/compliant_plane.hpp"
 #include "legstiff/configuration.hpp"
+#include "legstiff/controller.hpp"
 #include "legstiff/sample_models.hpp"
 #include "legstiff/stance.hpp"
 #include "legstiff/model.hpp"
@@ -80,4 +81,8 @@ Model rebuilt_with(const Model& model, const std::vector<std::string>& joints, l
 std::vector<std::string> b1_arm_joints();
 // The q of `continuous`, a twin of `revolute`, at the revolute angles q: each continuous angle as (cos, sin).
 VectorX continuous_q(const Model& revolute, const Model& continuous, const VectorX& q);
+// Whether (26) as posed on the controller's last update (its tracking equality, contact and torque rows) has a
+// point, asked of a cold eiquadprog with an effort-free objective.
+bool exact_qp_feasible(const legstiff::Controller& ctrl);
+
 }  // namespace legstiff_test
