@@ -195,6 +195,50 @@ def test_relaxed_is_certified_only_when_no_torque_within_the_limits_tracks(setti
     assert lp.status == (2 if certified else 0)  # 2: infeasible, 0: a point was found
 
 
+def _qp26_has_a_point(c):
+    """HiGHS (scipy's linprog) on (26) as posed on c's last update: B^ tau = rhs, the contact and torque rows."""
+    qp, na = c.last_qp(), len(c.tau_min)
+    lp = linprog(np.zeros(na), A_eq=c.projected_actuation, b_eq=c.projected_rhs, A_ub=-qp.CI[:, :na], b_ub=qp.ci0,
+                 bounds=list(zip(c.tau_min, c.tau_max)), method="highs")
+    assert lp.status in (0, 2), lp.message  # a point, or a proof that there is none
+    return lp.status == 0
+
+
+def test_the_last_ticks_multipliers_certify_only_what_highs_finds_infeasible():
+    """After a RELAXED tick, its multipliers are checked on the next tick's rows as a Farkas certificate, and
+    (26) is then not given to a solver. Along a sweep of desired accelerations across the contact rows' limit:
+    each certified tick HiGHS finds infeasible, a tick that has a point again right after a RELAXED one is not
+    certified, and a controller without the certificate gives the same status and torques."""
+    scene = paper_scene(0.01)
+    weight_share = 0.7 * scene.model.total_mass * 9.81 / scene.stance.size
+    settings = dict(friction_ratio=0.5, bound_margin=0.0, min_normal_force=weight_share)
+    sc, c = paper_controller(0.01, **settings)
+    _, ref = paper_controller(0.01, reuse_certificate=False, **settings)
+    rng = np.random.default_rng(62)
+    direction = rng.uniform(-1.0, 1.0, 9)
+    certified = feasible_after_relaxed = 0
+    last = legstiff.Status.OPTIMAL
+    for k in range(80):
+        a_des = 8.0 * np.sin(2.0 * np.pi * k / 40.0) * direction
+        v = 0.01 * rng.uniform(-1.0, 1.0, 9)
+        out = c.solve(sc.q0, v, sc.q0, np.zeros(9), a_des)
+        out_ref = ref.solve(sc.q0, v, sc.q0, np.zeros(9), a_des)
+        assert out.status == out_ref.status, k
+        np.testing.assert_allclose(out.tau, out_ref.tau, rtol=0, atol=1e-6 * (1 + np.linalg.norm(out_ref.tau)))
+        by_multipliers = out.diagnostics.certified_by_last_multipliers
+        has_point = _qp26_has_a_point(c)
+        if by_multipliers:
+            certified += 1
+            assert last == legstiff.Status.RELAXED
+            assert not has_point, k
+        if last == legstiff.Status.RELAXED and has_point:
+            feasible_after_relaxed += 1
+            assert not by_multipliers, k
+        last = out.status
+    assert certified >= 5
+    assert feasible_after_relaxed >= 2
+
+
 def test_impossible_gives_failed_with_static_hold():
     sc, c = paper_controller(min_normal_force=60.0, tau_min=np.full(6, -0.01), tau_max=np.full(6, 0.01))
     out = c.solve(sc.q0, np.zeros(9), sc.q0, np.zeros(9), np.zeros(9))
