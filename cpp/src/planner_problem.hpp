@@ -61,7 +61,7 @@ class Problem {
     for (int i = 0; i < ns_; ++i) friction_cone_rows(stance.feet()[i], d_, zeta_[i], s.friction_facets, G_.middleRows(per_ * i, per_));
     if (s.static_stability) support_ = support_polygon(model, stance, s.stability_margin);
 
-    const int ee_rows = d_ == 2 ? 2 : 3;
+    const int ee_rows = end_effector_rows();
     int row = 0;
     auto add = [&](const std::string& name, int size, double lo, double hi) {
       families_.push_back({name, row, size});
@@ -145,7 +145,7 @@ class Problem {
       c.segment(row + d_ * i, d_) = (data_.oMf[foot.frame].p - foot.anchor).head(d_);
     }
     row += m_;
-    const int ee_rows = d_ == 2 ? 2 : 3;
+    const int ee_rows = end_effector_rows();
     c.segment(row, ee_rows) = (get_frame_placement(model_, data_, ee_).p - target_.position).head(ee_rows);
     row += ee_rows;
     if (target_.orientation) {
@@ -192,7 +192,7 @@ class Problem {
     int row = nv_;
     J.block(row, 0, m_, nq_) = A * T_;
     row += m_;
-    const int ee_rows = d_ == 2 ? 2 : 3;
+    const int ee_rows = end_effector_rows();
     J.block(row, 0, ee_rows, nq_) = get_frame_jacobian(model_, data_, ee_).topRows(ee_rows) * T_;
     row += ee_rows;
     if (target_.orientation) {
@@ -248,6 +248,8 @@ class Problem {
   }
 
  private:
+  // The end-effector target's position rows: the stance's dimension (2 in the plane).
+  int end_effector_rows() const { return d_; }
   // dv/dq at qn_: identity but for the free-flyer's quaternion (with its normalisation) and local linear velocity,
   // and a continuous joint's angle, d atan2(s, c) = (-s dc + c ds) / (c^2 + s^2) of its raw (cos, sin).
   void tangent_map() {
