@@ -86,14 +86,21 @@ bool Controller::meets_rows(const VectorX& tau, double rel_tol) const noexcept {
     const double bound = qp_.ci0[n_normal_ + n_friction_ + r];  // -tau_min or tau_max, constant
     if (!(torque_row_sign_[r] * tau[j] + bound >= -rel_tol * (1.0 + std::abs(bound) + std::abs(tau[j])))) return false;
   }
+  // On raw entries: with d = 2 or 3, Eigen's dynamic-size blocks and dots cost more than the arithmetic.
   const int d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
+  const Eigen::Index ld = friction_G_.rows();  // friction_G_ is column-major: row r's entries are ld apart
   for (int i = 0; i < stance_.size(); ++i) {
-    const auto lambda = cd_.lambda.segment(d * i, d);
-    const double tol = rel_tol * (1.0 + n_min_qp_[i] + lambda.norm());
+    const double* lambda = cd_.lambda.data() + d * i;
+    double norm2 = 0.0;
+    for (int c = 0; c < d; ++c) norm2 += lambda[c] * lambda[c];
+    const double tol = rel_tol * (1.0 + n_min_qp_[i] + std::sqrt(norm2));
     if (!(cd_.normal_force[i] - n_min_qp_[i] >= -tol)) return false;
-    const auto G = friction_G_.middleRows(per * i, per);
-    for (int k = 0; k < per; ++k)
-      if (!(G.row(k).dot(lambda) >= -tol)) return false;
+    for (int k = 0; k < per; ++k) {
+      const double* g = friction_G_.data() + per * i + k;
+      double row = 0.0;
+      for (int c = 0; c < d; ++c) row += g[c * ld] * lambda[c];
+      if (!(row >= -tol)) return false;
+    }
   }
   return true;
 }
