@@ -180,9 +180,10 @@ Status Controller::solve_relaxed(ControllerOutput& out) noexcept {
   out.tau = x_relaxed_.head(model_->na());
   // Kept for the next tick: y = rhs - B^ tau, the slack, and the contact rows' multipliers (the relaxed QP's
   // equalities are its dk rows on the feet).
-  certificate_from_last_tick_ =
-      settings_.reuse_certificate && certificate_.set_from_relaxed(projection_.actuation(), projection_.rhs(), out.tau, *solver_relaxed_,
-                                    projection_.equations_on_feet(), settings_.slack_weight);
+  certificate_from_last_tick_ = settings_.reuse_certificate &&
+                                certificate_.set_from_relaxed(projection_.actuation(), projection_.rhs(), out.tau,
+                                                              *solver_relaxed_, projection_.equations_on_feet(),
+                                                              settings_.slack_weight);
   dg.slack_norm = relaxed_.slack_norm;
   dg.active_families = relaxed_.active_families;
   dg.binding_family = relaxed_.binding_family;

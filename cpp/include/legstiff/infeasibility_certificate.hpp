@@ -30,11 +30,10 @@ class InfeasibilityCertificate {
                     const VectorX& lo, const VectorX& hi, double rel_tol) noexcept;
 
   bool valid() const noexcept { return valid_; }
-  void invalidate() noexcept { valid_ = false; }
   const VectorX& equation_weights() const { return y_; }    // y (equations)
   const VectorX& inequality_weights() const { return u_; }  // u >= 0 (inequalities)
   double last_value() const { return value_; }               // V of the last check
-  double last_threshold() const { return threshold_; }       // the margin V had to clear, > 0
+  double last_threshold() const { return threshold_; }       // the margin V had to clear, >= 0
 
  private:
   VectorX y_, u_, g_;  // g = B^T y + C^T u of the last check
