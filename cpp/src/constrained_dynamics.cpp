@@ -49,14 +49,13 @@ void compute_constraint_terms(const Model& model, Data& data, const Stance& stan
   const int d = stance.dim();
   for (int i = 0; i < stance.size(); ++i) {
     const StanceFoot& foot = stance.feet()[i];
-    const Matrix6X& J = get_frame_jacobian(model, data, foot.frame);
-    cd.A.middleRows(d * i, d) = J.topRows(d);
+    detail::frame_translation_rows(model, data, foot.frame, cd.A.middleRows(d * i, d));
     cd.contact_bias_acceleration.segment(d * i, d) = get_frame_bias_acceleration(model, data, foot.frame).head(d);
     cd.closure_residual.segment(d * i, d) = (data.oMf[foot.frame].p - foot.anchor).head(d);
   }
   cd.bias_with_plane = data.nle;
   if (plane) {
-    cd.J_D = get_frame_jacobian(model, data, plane->frame()).topRows<3>();
+    detail::frame_translation_rows(model, data, plane->frame(), cd.J_D);
     cd.r_D = data.oMf[plane->frame()].p;
     cd.penetration = plane->penetration(cd.r_D);
     cd.plane_force = plane->force(cd.r_D);

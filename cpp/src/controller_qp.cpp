@@ -79,6 +79,12 @@ void Controller::safe_output(ControllerOutput& out, bool state_valid) noexcept {
   }
 }
 
+bool Controller::within_torque_box(const VectorX& tau) const noexcept {
+  for (int j = 0; j < model_->na(); ++j)
+    if (!(tau[j] >= tau_min_[j] && tau[j] <= tau_max_[j])) return false;
+  return true;
+}
+
 bool Controller::meets_rows(const VectorX& tau, double rel_tol) const noexcept {
   // The rows of (26) on tau and on the reactions cd_.lambda it gives, each to rel_tol of its own magnitude.
   for (int r = 0; r < n_torque_; ++r) {
@@ -290,7 +296,13 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
   exact_relaxed_solved_ = false;
   if (last_failed_ && still_failed(dg)) return Status::Failed;
   last_failed_ = false;
-  if (tracking_unreachable()) {
+  // The least-effort solution of the tracking equality alone, tau_p: (26)'s answer when no row binds there
+  // (strictly convex, every multiplier zero). After a RELAXED tick the next is likely infeasible too, and the
+  // certificates below answer without it; otherwise it comes first, because within the torque box it is itself a
+  // point of the tracking rows there, and the box check over them (a pass over B^) cannot answer.
+  bool have_tau_p = false;
+  if (!from_last_tick) have_tau_p = dof_ <= model_->na() && projection_.min_norm(weight_inv_, x_);
+  if (!(have_tau_p && within_torque_box(x_)) && tracking_unreachable()) {
     // (26) is infeasible whatever the contacts, so the relaxed QP answers with no candidate and no reduced QP.
     dg.certified_infeasible = true;
     pose_qp();
@@ -301,9 +313,8 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     dg.certified_by_last_multipliers = true;
     return solve_relaxed(out);
   }
-  // The least-effort solution of the tracking equality alone, tau_p: (26)'s answer when no row binds there
-  // (strictly convex, every multiplier zero). Its rows are checked on its reactions alone, without the maps.
-  const bool have_tau_p = dof_ <= model_->na() && projection_.min_norm(weight_inv_, x_);
+  if (from_last_tick) have_tau_p = dof_ <= model_->na() && projection_.min_norm(weight_inv_, x_);
+  // tau_p's rows are checked on its reactions alone, without the maps.
   if (have_tau_p) {
     contact_reactions(*model_, stance_, cd_, x_);
     if (meets_rows(x_, 0.0)) {

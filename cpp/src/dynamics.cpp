@@ -42,16 +42,15 @@ void composite_inertia_pass(const Model& model, Data& data) {
 void crba_pass(const Model& model, Data& data) {
   composite_inertia_pass(model, data);
   const auto& bodies = model.bodies();
-  Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6> F;
+  // Column k of M, one dof at a time: fixed-size 6-vectors, where a block of a joint's nv columns would be
+  // dynamic-size (most joints have one dof, and Eigen's set-up of a dynamic product outweighs its arithmetic).
   for (int i = 0; i < model.nbodies(); ++i) {
     const Body& b = bodies[i];
-    if (b.nv == 0) continue;
-    F.resize(6, b.nv);
-    F.noalias() = data.oYcrb[i] * data.J.middleCols(b.idx_v, b.nv);
-    for (int j = i; j >= 0; j = bodies[j].parent) {
-      const Body& bj = bodies[j];
-      if (bj.nv == 0) continue;
-      data.M.block(bj.idx_v, b.idx_v, bj.nv, b.nv).noalias() = data.J.middleCols(bj.idx_v, bj.nv).transpose() * F;
+    for (int k = b.idx_v; k < b.idx_v + b.nv; ++k) {
+      const Vector6 F = data.oYcrb[i] * data.J.col(k);
+      for (int r = b.idx_v; r <= k; ++r) data.M(r, k) = data.J.col(r).dot(F);
+      for (int j = b.parent; j >= 0; j = bodies[j].parent)
+        for (int r = bodies[j].idx_v; r < bodies[j].idx_v + bodies[j].nv; ++r) data.M(r, k) = data.J.col(r).dot(F);
     }
   }
   const int nv = model.nv();

@@ -8,10 +8,12 @@ namespace legstiff {
 
 namespace {
 
-// Rotation about a unit axis by the angle of cosine c and sine s (Rodrigues).
+// Rotation about a unit axis by the angle of cosine c and sine s (Rodrigues, with K^2 = a a^T - I for a unit a).
 Matrix3 axis_rotation(const Vector3& axis, double c, double s) {
-  const Matrix3 K = skew(axis);
-  return Matrix3::Identity() + s * K + (1.0 - c) * (K * K);
+  Matrix3 R = ((1.0 - c) * axis) * axis.transpose();
+  R.diagonal().array() += c;
+  R += s * skew(axis);
+  return R;
 }
 
 Matrix3 rot_z(double angle) {
@@ -148,6 +150,22 @@ void joint_jacobians_pass(const Model& model, Data& data) {
   for (int i = 0; i < model.nbodies(); ++i) {
     const Body& b = bodies[i];
     for (int k = b.idx_v; k < b.idx_v + b.nv; ++k) data.J.col(k) = data.oMi[i].act_motion(data.S.col(k));
+  }
+}
+
+void frame_translation_rows(const Model& model, Data& data, int frame, Eigen::Ref<MatrixX> out) noexcept {
+  const Frame& f = model.frames()[frame];
+  data.oMf[frame] = data.oMi[f.body] * f.placement;
+  const Vector3& p = data.oMf[frame].p;
+  const Eigen::Index rows = out.rows();
+  out.setZero();
+  for (int j = f.body; j >= 0; j = model.bodies()[j].parent) {
+    const Body& b = model.bodies()[j];
+    for (int k = b.idx_v; k < b.idx_v + b.nv; ++k) {
+      const auto Jk = data.J.col(k);
+      const Vector3 lin = Jk.head<3>() + Jk.tail<3>().cross(p);
+      for (Eigen::Index r = 0; r < rows; ++r) out(r, k) = lin[r];
+    }
   }
 }
 

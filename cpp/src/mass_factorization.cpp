@@ -1,6 +1,7 @@
 #include "legstiff/mass_factorization.hpp"
 
 #include <cmath>
+#include <type_traits>
 
 namespace legstiff {
 
@@ -49,7 +50,7 @@ bool MassFactorization::compute(const MatrixX& M) noexcept {
 
 template <int Cols>
 void MassFactorization::lt_kernel(double* X, Eigen::Index k_run, Eigen::Index stride) const noexcept {
-  const Eigen::Index k = Cols == 1 ? 1 : k_run;
+  const Eigen::Index k = Cols > 0 ? Cols : k_run;
   for (int i = n_ - 1; i >= 0; --i) {
     double* xi = X + i * stride;
     bool zero = true;
@@ -67,7 +68,7 @@ void MassFactorization::lt_kernel(double* X, Eigen::Index k_run, Eigen::Index st
 
 template <int Cols>
 void MassFactorization::l_kernel(double* X, Eigen::Index k_run, Eigen::Index stride) const noexcept {
-  const Eigen::Index k = Cols == 1 ? 1 : k_run;
+  const Eigen::Index k = Cols > 0 ? Cols : k_run;
   for (int i = 0; i < n_; ++i) {
     double* xi = X + i * stride;
     for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) {
@@ -80,9 +81,33 @@ void MassFactorization::l_kernel(double* X, Eigen::Index k_run, Eigen::Index str
   }
 }
 
-template void MassFactorization::lt_kernel<0>(double*, Eigen::Index, Eigen::Index) const noexcept;
-template void MassFactorization::lt_kernel<1>(double*, Eigen::Index, Eigen::Index) const noexcept;
-template void MassFactorization::l_kernel<0>(double*, Eigen::Index, Eigen::Index) const noexcept;
+namespace {
+
+// The kernel for X's width: fixed where a stance's row count (or the reduced QP's) commonly lands.
+template <typename Kernel>
+void by_width(Eigen::Index k, Kernel&& kernel) noexcept {
+  switch (k) {
+    case 1: kernel(std::integral_constant<int, 1>()); break;
+    case 2: kernel(std::integral_constant<int, 2>()); break;
+    case 3: kernel(std::integral_constant<int, 3>()); break;
+    case 4: kernel(std::integral_constant<int, 4>()); break;
+    case 6: kernel(std::integral_constant<int, 6>()); break;
+    case 12: kernel(std::integral_constant<int, 12>()); break;
+    default: kernel(std::integral_constant<int, 0>()); break;
+  }
+}
+
+}  // namespace
+
+template void MassFactorization::lt_kernel<1>(double*, Eigen::Index, Eigen::Index) const noexcept;  // the vectors'
 template void MassFactorization::l_kernel<1>(double*, Eigen::Index, Eigen::Index) const noexcept;
+
+void MassFactorization::solve_lt_rows(Eigen::Ref<RowMatrixX> X) const noexcept {
+  by_width(X.cols(), [&](auto w) { lt_kernel<decltype(w)::value>(X.data(), X.cols(), X.outerStride()); });
+}
+
+void MassFactorization::solve_l_rows(Eigen::Ref<RowMatrixX> X) const noexcept {
+  by_width(X.cols(), [&](auto w) { l_kernel<decltype(w)::value>(X.data(), X.cols(), X.outerStride()); });
+}
 
 }  // namespace legstiff

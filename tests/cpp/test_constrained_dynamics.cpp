@@ -4,6 +4,7 @@
 #include "legstiff/constrained_dynamics.hpp"
 #include "legstiff/dynamics.hpp"
 #include "legstiff/error.hpp"
+#include "legstiff/kinematics.hpp"
 #include "legstiff/sample_models.hpp"
 #include "test_support.hpp"
 
@@ -37,6 +38,44 @@ TEST(ConstrainedDynamics, MultipliersSatisfyTheConstraintAndDynamics) {
     contact_reactions(s.model, s.stance, cd2, tau);
     EXPECT_LT((cd2.lambda - (cd.force_from_torque * tau + cd.force_bias)).norm(), 1e-9);
   }
+}
+
+TEST(ConstrainedDynamics, ContactRowsAndPlaneJacobianAreTheFramePositionsDerivatives) {
+  // A and J_D are written straight from the joint Jacobians; central differences of the frames' positions are the
+  // independent reference, and every column off a frame's branch must be exactly zero.
+  std::mt19937 rng(11);
+  int zero_columns = 0;
+  for (const ControllerCase& c : controller_cases()) {
+    const Model& m = c.model;
+    Data d(m), d_fd(m);
+    ContactData cd(m, c.stance);
+    VectorX q, v;
+    for (int trial = 0; trial < 3; ++trial) {
+      random_state(m, rng, c.q0, q, v, 0.1);
+      compute_all_terms(m, d, q, v);
+      compute_constraint_terms(m, d, c.stance, &c.plane, cd);
+      const auto position = [&](int frame) {
+        return [&, frame](const VectorX& x) {
+          forward_kinematics(m, d_fd, x);
+          return VectorX(get_frame_placement(m, d_fd, frame).p);
+        };
+      };
+      const int dim = c.stance.dim();
+      for (int i = 0; i < c.stance.size(); ++i) {
+        const int frame = c.stance.feet()[i].frame;
+        const MatrixX fd = finite_difference(m, position(frame), q);
+        EXPECT_LT((cd.A.middleRows(dim * i, dim) - fd.topRows(dim)).cwiseAbs().maxCoeff(), 1e-7) << m.name();
+        for (int k = 0; k < m.nv(); ++k)
+          if (fd.col(k).isZero(0.0)) {
+            EXPECT_TRUE(cd.A.middleRows(dim * i, dim).col(k).isZero(0.0)) << m.name() << " foot " << i << " dof " << k;
+            ++zero_columns;
+          }
+      }
+      const MatrixX fd = finite_difference(m, position(c.plane.frame()), q);
+      EXPECT_LT((cd.J_D - fd).cwiseAbs().maxCoeff(), 1e-7) << m.name();
+    }
+  }
+  EXPECT_GT(zero_columns, 0);  // the off-branch columns were reached
 }
 
 TEST(ConstrainedDynamics, ForwardDynamicsMakesNoHeapAllocation) {

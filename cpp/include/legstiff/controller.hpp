@@ -205,6 +205,8 @@ class Controller : public TorqueController {
   int families_of_active(const DenseQPSolver& s, int n_eq, int* binding) const noexcept;
   // Whether tau, with the reactions cd_.lambda it gives, satisfies every row of (26) to rel_tol.
   bool meets_rows(const VectorX& tau, double rel_tol) const noexcept;
+  // Whether tau_min <= tau <= tau_max, exactly.
+  bool within_torque_box(const VectorX& tau) const noexcept;
   // The reduced QP's rows in z, from tau_p_, Z_ and the reactions of tau_p in cd_.
   void reduce_rows() noexcept;
   // The relaxed QP with the margins, then without them when it is infeasible; writes the output when RELAXED and

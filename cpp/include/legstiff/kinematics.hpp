@@ -57,6 +57,10 @@ namespace detail {
 // Unchecked passes shared by the algorithms; the caller has validated sizes and values.
 void kinematics_pass(const Model& model, Data& data, const double* q, const double* v, const double* a);
 void joint_jacobians_pass(const Model& model, Data& data);
+// The first out.rows() (at most 3) rows of the frame's translational Jacobian, world-aligned, written straight into
+// out (rows x nv; columns off the frame's branch zeroed); updates data.oMf[frame]. get_frame_jacobian(...).topRows
+// without the 6 x nv detour, for the loop's contact rows.
+void frame_translation_rows(const Model& model, Data& data, int frame, Eigen::Ref<MatrixX> out) noexcept;
 }  // namespace detail
 
 }  // namespace legstiff

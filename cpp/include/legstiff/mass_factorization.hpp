@@ -22,9 +22,9 @@ class MassFactorization {
   void solve_l(Eigen::Ref<VectorX> x) const noexcept { l_kernel<1>(x.data(), 1, 1); }
   // X <- L^-T X on all k columns of a row-major X (nv x k) at once. Column by column, each update of the chain
   // waits on the last; here each ancestor pair is one k-wide row update. Rows that are zero are skipped.
-  void solve_lt_rows(Eigen::Ref<RowMatrixX> X) const noexcept { lt_kernel<0>(X.data(), X.cols(), X.outerStride()); }
+  void solve_lt_rows(Eigen::Ref<RowMatrixX> X) const noexcept;
   // X <- L^-1 X, likewise.
-  void solve_l_rows(Eigen::Ref<RowMatrixX> X) const noexcept { l_kernel<0>(X.data(), X.cols(), X.outerStride()); }
+  void solve_l_rows(Eigen::Ref<RowMatrixX> X) const noexcept;
   // X <- M^-1 X, column by column.
   template <typename Derived>
   void solve_in_place(Eigen::MatrixBase<Derived>& X) const noexcept {
@@ -42,8 +42,9 @@ class MassFactorization {
   // The ancestors of dof i, nearest first, are ancestors(i) .. ancestors(i + 1): a flat list, so that the loops
   // over them do not wait on each parent's load (those of an ancestor are the tail of its descendant's).
   const int* ancestors(int i) const noexcept { return ancestor_list_.data() + ancestor_begin_[i]; }
-  // The one recurrence behind each pair of solves, on rows of k entries `stride` apart. Cols = 1 fixes k = 1 at
-  // compile time, so the vector solves have no inner loop; Cols = 0 takes k at run time.
+  // The one recurrence behind each pair of solves, on rows of k entries `stride` apart. Cols > 0 fixes k = Cols at
+  // compile time, so the inner loop unrolls (the row solves dispatch the widths a stance gives: 2 or 3 per foot);
+  // Cols = 0 takes k at run time.
   template <int Cols>
   void lt_kernel(double* X, Eigen::Index k, Eigen::Index stride) const noexcept;
   template <int Cols>

@@ -134,7 +134,9 @@ struct Inertia {
     Y.topLeftCorner<3, 3>() = mass * Matrix3::Identity();
     Y.topRightCorner<3, 3>() = -mass * C;
     Y.bottomLeftCorner<3, 3>() = mass * C;
-    Y.bottomRightCorner<3, 3>() = rotational - mass * C * C;
+    // -C C = |c|^2 I - c c^T: no 3x3 product.
+    Y.bottomRightCorner<3, 3>() = rotational - (mass * com) * com.transpose();
+    Y.bottomRightCorner<3, 3>().diagonal().array() += mass * com.squaredNorm();
     return Y;
   }
 };
