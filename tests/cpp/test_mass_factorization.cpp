@@ -26,19 +26,23 @@ TEST(MassFactorization, SolvesLikeDenseCholeskyWithoutAllocating) {
     for (int i = 0; i < 10; ++i) {
       random_state(model, rng, q_ref, q, v);
       const MatrixX M = crba(model, d, q);
-      MatrixX X = MatrixX::Random(model.nv(), 5);
-      X.row(model.nv() - 1).setZero();  // a zero row, which solve_lt_rows skips
-      const MatrixX ref = M.llt().solve(X);
-      RowMatrixX Xr = X;
-      AllocationGuard guard;
-      ASSERT_TRUE(f.compute(M));
-      f.solve_in_place(X);
-      // The row-wise solves on a row-major block, the form the contact terms use: M^-1 = L^-1 L^-T.
-      f.solve_lt_rows(Xr);
-      f.solve_l_rows(Xr);
-      EXPECT_EQ(guard.count(), 0u);
-      EXPECT_LT((MatrixX(Xr) - ref).norm(), 1e-10 * std::max(1.0, ref.norm())) << model.name();
-      EXPECT_LT((X - ref).norm(), 1e-10 * std::max(1.0, ref.norm())) << model.name();
+      // Every width the row solves dispatch to a fixed-size kernel (1, 2, 3, 4, 6, 12), and two that run the
+      // dynamic one (5, 7).
+      for (const int width : {1, 2, 3, 4, 5, 6, 7, 12}) {
+        MatrixX X = MatrixX::Random(model.nv(), width);
+        X.row(model.nv() - 1).setZero();  // a zero row, which solve_lt_rows skips
+        const MatrixX ref = M.llt().solve(X);
+        RowMatrixX Xr = X;
+        AllocationGuard guard;
+        ASSERT_TRUE(f.compute(M));
+        f.solve_in_place(X);
+        // The row-wise solves on a row-major block, the form the contact terms use: M^-1 = L^-1 L^-T.
+        f.solve_lt_rows(Xr);
+        f.solve_l_rows(Xr);
+        EXPECT_EQ(guard.count(), 0u);
+        EXPECT_LT((MatrixX(Xr) - ref).norm(), 1e-10 * std::max(1.0, ref.norm())) << model.name() << " " << width;
+        EXPECT_LT((X - ref).norm(), 1e-10 * std::max(1.0, ref.norm())) << model.name() << " " << width;
+      }
       const MatrixX L = MatrixX(f.factor()).triangularView<Eigen::Lower>();
       EXPECT_LT((L.transpose() * L - M).norm(), 1e-10 * M.norm());
     }
