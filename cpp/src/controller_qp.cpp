@@ -79,6 +79,10 @@ void Controller::safe_output(ControllerOutput& out, bool state_valid) noexcept {
   }
 }
 
+bool Controller::least_effort_candidate() noexcept {
+  return dof_ <= model_->na() && projection_.min_norm(weight_inv_, x_);
+}
+
 bool Controller::within_torque_box(const VectorX& tau) const noexcept {
   for (int j = 0; j < model_->na(); ++j)
     if (!(tau[j] >= tau_min_[j] && tau[j] <= tau_max_[j])) return false;
@@ -300,8 +304,7 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
   // (strictly convex, every multiplier zero). After a RELAXED tick the next is likely infeasible too, and the
   // certificates below answer without it; otherwise it comes first, because within the torque box it is itself a
   // point of the tracking rows there, and the box check over them (a pass over B^) cannot answer.
-  bool have_tau_p = false;
-  if (!from_last_tick) have_tau_p = dof_ <= model_->na() && projection_.min_norm(weight_inv_, x_);
+  bool have_tau_p = !from_last_tick && least_effort_candidate();
   if (!(have_tau_p && within_torque_box(x_)) && tracking_unreachable()) {
     // (26) is infeasible whatever the contacts, so the relaxed QP answers with no candidate and no reduced QP.
     dg.certified_infeasible = true;
@@ -313,7 +316,7 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     dg.certified_by_last_multipliers = true;
     return solve_relaxed(out);
   }
-  if (from_last_tick) have_tau_p = dof_ <= model_->na() && projection_.min_norm(weight_inv_, x_);
+  if (from_last_tick) have_tau_p = least_effort_candidate();
   // tau_p's rows are checked on its reactions alone, without the maps.
   if (have_tau_p) {
     contact_reactions(*model_, stance_, cd_, x_);

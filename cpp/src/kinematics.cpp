@@ -145,6 +145,30 @@ void kinematics_pass(const Model& model, Data& data, const double* q, const doub
   }
 }
 
+namespace {
+
+// The frame's placement into data.oMf, unchecked.
+const SE3& place_frame(const Model& model, Data& data, int frame) {
+  return detail::place_frame(model, data, frame);
+}
+
+// Calls visit(k, linear, angular) for each dof k on the frame's branch: its world-aligned Jacobian column at the
+// frame's origin (the one walk that get_frame_jacobian and frame_translation_rows share). Updates data.oMf[frame].
+template <class Visit>
+const SE3& for_each_branch_column(const Model& model, Data& data, int frame, Visit&& visit) {
+  const SE3& oMf = place_frame(model, data, frame);
+  for (int j = model.frames()[frame].body; j >= 0; j = model.bodies()[j].parent) {
+    const Body& b = model.bodies()[j];
+    for (int k = b.idx_v; k < b.idx_v + b.nv; ++k) {
+      const auto Jk = data.J.col(k);
+      visit(k, Vector3(Jk.head<3>() + Jk.tail<3>().cross(oMf.p)), Jk.tail<3>());
+    }
+  }
+  return oMf;
+}
+
+}  // namespace
+
 void joint_jacobians_pass(const Model& model, Data& data) {
   const auto& bodies = model.bodies();
   for (int i = 0; i < model.nbodies(); ++i) {
@@ -154,19 +178,11 @@ void joint_jacobians_pass(const Model& model, Data& data) {
 }
 
 void frame_translation_rows(const Model& model, Data& data, int frame, Eigen::Ref<MatrixX> out) noexcept {
-  const Frame& f = model.frames()[frame];
-  data.oMf[frame] = data.oMi[f.body] * f.placement;
-  const Vector3& p = data.oMf[frame].p;
   const Eigen::Index rows = out.rows();
   out.setZero();
-  for (int j = f.body; j >= 0; j = model.bodies()[j].parent) {
-    const Body& b = model.bodies()[j];
-    for (int k = b.idx_v; k < b.idx_v + b.nv; ++k) {
-      const auto Jk = data.J.col(k);
-      const Vector3 lin = Jk.head<3>() + Jk.tail<3>().cross(p);
-      for (Eigen::Index r = 0; r < rows; ++r) out(r, k) = lin[r];
-    }
-  }
+  for_each_branch_column(model, data, frame, [&](int k, const Vector3& lin, const auto&) {
+    for (Eigen::Index r = 0; r < rows; ++r) out(r, k) = lin[r];
+  });
 }
 
 }  // namespace detail
@@ -213,17 +229,13 @@ const Matrix6X& compute_joint_jacobians(const Model& model, Data& data, ConstVec
 }
 
 const Matrix6X& get_frame_jacobian(const Model& model, Data& data, int frame, ReferenceFrame ref) {
-  const SE3& oMf = get_frame_placement(model, data, frame);
+  check_data(model, data);
+  check_frame(model, frame);
   Matrix6X& out = data.frame_J;
   out.setZero();
-  for (int j = model.frames()[frame].body; j >= 0; j = model.bodies()[j].parent) {
-    const Body& b = model.bodies()[j];
-    for (int k = b.idx_v; k < b.idx_v + b.nv; ++k) {
-      const auto Jk = data.J.col(k);
-      out.col(k).head<3>() = Jk.head<3>() + Jk.tail<3>().cross(oMf.p);
-      out.col(k).tail<3>() = Jk.tail<3>();
-    }
-  }
+  const SE3& oMf = detail::for_each_branch_column(model, data, frame, [&](int k, const Vector3& lin, const auto& ang) {
+    out.col(k) << lin, ang;
+  });
   if (ref == ReferenceFrame::Local) {
     for (Eigen::Index k = 0; k < out.cols(); ++k) {
       const Vector3 lin = oMf.R.transpose() * out.col(k).head<3>();

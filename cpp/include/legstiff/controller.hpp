@@ -205,6 +205,8 @@ class Controller : public TorqueController {
   int families_of_active(const DenseQPSolver& s, int n_eq, int* binding) const noexcept;
   // Whether tau, with the reactions cd_.lambda it gives, satisfies every row of (26) to rel_tol.
   bool meets_rows(const VectorX& tau, double rel_tol) const noexcept;
+  // tau_p into x_: the least-effort torque of the tracking equality alone; false when there is none.
+  bool least_effort_candidate() noexcept;
   // Whether tau_min <= tau <= tau_max, exactly.
   bool within_torque_box(const VectorX& tau) const noexcept;
   // The reduced QP's rows in z, from tau_p_, Z_ and the reactions of tau_p in cd_.
