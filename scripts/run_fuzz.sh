@@ -11,8 +11,11 @@ if ! command -v clang++-14 >/dev/null; then
 fi
 py="$PWD/.venv/bin/python"
 eiquadprog_dir=$("$py" -c "import importlib.metadata as m; print(m.distribution('eiquadprog').locate_file('cmeel.prefix/lib/cmake/eiquadprog'))")
+# Assertions stay on (no NDEBUG), so an index Eigen checks is a finding; line tables are enough for the reports and
+# cost a fraction of full debug information to build.
 flags="-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
-cmake -S . -B build/fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 \
+cmake -S . -B build/fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only" \
+  -DCMAKE_CXX_COMPILER=clang++-14 \
   -DLEGSTIFF_BUILD_FUZZERS=ON -Deiquadprog_DIR="$eiquadprog_dir" -DCMAKE_CXX_FLAGS="$flags" >/dev/null 2>&1
 cmake --build build/fuzz -j"$(nproc)" --target fuzz_urdf fuzz_controller >/dev/null
 mkdir -p build/fuzz/findings

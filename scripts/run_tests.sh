@@ -9,4 +9,5 @@ eiquadprog_dir=$("$py" -c "import importlib.metadata as m; print(m.distribution(
 cmake -S . -B build/tests -G Ninja -DLEGSTIFF_BUILD_TESTS=ON -DPython_EXECUTABLE="$py" \
   -Deiquadprog_DIR="$eiquadprog_dir" >/dev/null
 cmake --build build/tests -j"$(nproc)"
-ctest --test-dir build/tests --output-on-failure
+# In parallel: pytest and the standalone install are the long entries, and each leaves a core idle at times.
+ctest --test-dir build/tests --output-on-failure -j"$(nproc)"

@@ -18,8 +18,10 @@ target_compile_definitions(legstiff_tests PRIVATE LEGSTIFF_B1_Z1_URDF="${LEGSTIF
 include(GoogleTest)
 gtest_discover_tests(legstiff_tests DISCOVERY_TIMEOUT 60)
 
-# The Python tests run against the installed package, from outside the source tree.
-add_test(NAME pytest COMMAND "${Python_EXECUTABLE}" -m pytest -q -p no:cacheprovider "${CMAKE_CURRENT_SOURCE_DIR}/python"
+# The Python tests run against the installed package, from outside the source tree, on every core (pytest-xdist;
+# worksteal, because one closed-loop run can take a tenth of the whole).
+add_test(NAME pytest COMMAND "${Python_EXECUTABLE}" -m pytest -q -p no:cacheprovider -n auto --dist worksteal
+                             "${CMAKE_CURRENT_SOURCE_DIR}/python"
          WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
 
 # The C++ library installed and consumed on its own through find_package, as an embedding user would.
