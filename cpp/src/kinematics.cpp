@@ -149,7 +149,9 @@ namespace {
 
 // The frame's placement into data.oMf, unchecked.
 const SE3& place_frame(const Model& model, Data& data, int frame) {
-  return detail::place_frame(model, data, frame);
+  const Frame& f = model.frames()[frame];
+  data.oMf[frame] = data.oMi[f.body] * f.placement;
+  return data.oMf[frame];
 }
 
 // Calls visit(k, linear, angular) for each dof k on the frame's branch: its world-aligned Jacobian column at the
@@ -211,9 +213,7 @@ void forward_kinematics(const Model& model, Data& data, ConstVectorRef q, ConstV
 const SE3& get_frame_placement(const Model& model, Data& data, int frame) {
   check_data(model, data);
   check_frame(model, frame);
-  const Frame& f = model.frames()[frame];
-  data.oMf[frame] = data.oMi[f.body] * f.placement;
-  return data.oMf[frame];
+  return detail::place_frame(model, data, frame);
 }
 
 const SE3& frame_placement(const Model& model, Data& data, ConstVectorRef q, int frame) {
