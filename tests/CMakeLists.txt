@@ -10,6 +10,10 @@ file(GLOB LEGSTIFF_CPP_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/t
 list(FILTER LEGSTIFF_CPP_TESTS EXCLUDE REGEX "(test_support|test_controller_no_malloc)\\.cpp$")
 add_executable(legstiff_tests ${LEGSTIFF_CPP_TESTS} cpp/test_support.cpp cpp/alloc_counter.cpp)
 target_link_libraries(legstiff_tests PRIVATE legstiff_planning GTest::gtest_main)
+# Built as a few unity files: the test files instantiate the same Eigen and GoogleTest templates, and compiling them
+# once per batch rather than once per file is most of CI's test build (each file's helpers have names of their own).
+set_target_properties(legstiff_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 10)
+set_source_files_properties(cpp/test_support.cpp cpp/alloc_counter.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 # The B1+Z1 tests are part of the suite: without example-robot-data the test build does not configure.
 if(NOT EXISTS "${LEGSTIFF_B1_Z1_URDF}")
   message(FATAL_ERROR "example-robot-data not found in ${Python_EXECUTABLE}: pip install example-robot-data")

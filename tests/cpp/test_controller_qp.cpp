@@ -16,7 +16,7 @@ namespace {
 
 using Case = ControllerCase;
 
-std::vector<Case> cases() { return controller_cases(); }
+std::vector<Case> qp_cases() { return controller_cases(); }
 
 }  // namespace
 
@@ -24,7 +24,7 @@ std::vector<Case> cases() { return controller_cases(); }
 // form of (26) that last_qp() reports, solved by a fresh eiquadprog: the same torques.
 TEST(ControllerQP, ReducedQPGivesTheExplicitFormsSolution) {
   std::mt19937 rng(21);
-  for (const Case& c : cases()) {
+  for (const Case& c : qp_cases()) {
     int reduced = 0;
     for (double load_share : {0.75, 0.8, 0.85, 0.9}) {  // N_L as a share of the weight per foot: binds on a foot
       ControllerSettings s;
@@ -68,7 +68,7 @@ TEST(ControllerQP, ReducedQPGivesTheExplicitFormsSolution) {
 // same torques when OPTIMAL. A RELAXED QP's tau is fixed only to about sqrt(2 eps objective) by its 1e6 slack
 // weight, so there the warm answer must be feasible and its objective no worse than eiquadprog's.
 TEST(ControllerQP, WarmStartGivesTheColdControllersAnswersAlongAMovingState) {
-  for (const Case& c : cases()) {
+  for (const Case& c : qp_cases()) {
     ControllerSettings cold_settings;
     cold_settings.friction_ratio = 0.5;
     // N_L at 80% of each foot's share of the weight: rows bind and the OPTIMAL ticks solve a QP.
@@ -120,7 +120,7 @@ TEST(ControllerQP, WarmStartGivesTheColdControllersAnswersAlongAMovingState) {
 // three, while it stays FAILED). Along speeds that go in and out of what the torque limits can hold, each tick must give
 // what a fresh controller gives on that input alone: the same status, torques and margins_dropped.
 TEST(ControllerQP, AfterAFailedTickTheAnswersAreAFreshControllers) {
-  for (const Case& c : cases()) for (const double margin : {0.02, 0.0}) {
+  for (const Case& c : qp_cases()) for (const double margin : {0.02, 0.0}) {
     ControllerInput in(c.model);
     ControllerOutput out(c.model, c.stance), fresh_out(c.model, c.stance);
     in.q = c.q0;
@@ -180,7 +180,7 @@ TEST(ControllerQP, AfterAFailedTickTheAnswersAreAFreshControllers) {
 // the bound propagation over the torque box answers FAILED with no QP solved. Its certificate is checked against
 // eiquadprog, which must find that very QP infeasible, and the output is the safe one, as a fresh controller's.
 TEST(ControllerQP, ContactRowsNoTorqueWithinTheLimitsMeetsGiveFailedWithoutASolve) {
-  for (const Case& c : cases()) {
+  for (const Case& c : qp_cases()) {
     ControllerSettings s;
     s.min_normal_force = 1000.0;
     s.tau_min = VectorX::Constant(c.model.na(), -1e-3);
@@ -254,7 +254,7 @@ TrackingReach tracking_reach(const MatrixX& B, const VectorX& rhs, const VectorX
 TEST(ControllerQP, TrackingOutOfTheTorqueLimitsGoesStraightToTheRelaxedQP) {
   std::mt19937 rng(33);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  for (const Case& c : cases()) {
+  for (const Case& c : qp_cases()) {
     int certified = 0, relaxed_by_solver = 0;
     for (double share : {0.0, 1.2}) {  // N_L per foot as a share of the weight per foot: 1.2 binds on the sum
       ControllerSettings s;
@@ -308,7 +308,7 @@ TEST(ControllerQP, TrackingOutOfTheTorqueLimitsGoesStraightToTheRelaxedQP) {
 TEST(ControllerQP, AnUnboundedJointKeepsTheRowsItEntersReachable) {
   std::mt19937 rng(34);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  for (const Case& c : cases()) {
+  for (const Case& c : qp_cases()) {
     const int na = c.model.na();
     ControllerSettings s;
     s.friction_ratio = 0.5;

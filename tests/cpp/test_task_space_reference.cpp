@@ -16,7 +16,7 @@ using namespace legstiff_test;
 
 namespace {
 
-struct Problem {
+struct ReferenceProblem {
   Model model;
   VectorX q0;
   Stance stance;
@@ -26,7 +26,7 @@ struct Problem {
   VectorX q_f;
 };
 
-Problem paper_problem() {
+ReferenceProblem paper_problem() {
   const PaperScene sc;
   const Vector3 target =
       sc.plane.point() + 0.05 * Vector3(-0.5, std::sqrt(3.0) / 2, 0.0) - 0.01 * sc.plane.normal();
@@ -39,7 +39,7 @@ Problem paper_problem() {
   return {sc.model, sc.q0, sc.stance, sc.plane, "D", target, r.q};
 }
 
-Problem b1_problem() {
+ReferenceProblem b1_problem() {
   const Model m = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);
   const VectorX q0 = b1_stand_q(m);
   const Stance st = Stance::at_configuration(m, q0, {"FR_foot", "FL_foot", "RR_foot", "RL_foot"});
@@ -61,7 +61,7 @@ Problem b1_problem() {
 }
 
 // The stance terms at (q, v, a), computed independently of the reference by the constrained-dynamics code.
-void expect_on_stance(const Problem& p, const VectorX& q, const VectorX& v, const VectorX& a, double t) {
+void expect_on_stance(const ReferenceProblem& p, const VectorX& q, const VectorX& v, const VectorX& a, double t) {
   Data d(p.model);
   ContactData cd(p.model, p.stance);
   compute_all_terms(p.model, d, q, v);
@@ -74,7 +74,7 @@ void expect_on_stance(const Problem& p, const VectorX& q, const VectorX& v, cons
 }  // namespace
 
 TEST(TaskSpaceReference, StaysOnTheStanceAndNeverPressesPastTheTarget) {
-  for (const Problem& p : {paper_problem(), b1_problem()}) {
+  for (const ReferenceProblem& p : {paper_problem(), b1_problem()}) {
     TaskSpaceReferenceSettings s;
     const TaskSpaceReference ref(p.model, p.stance, p.ee, p.q0, p.q_f, p.target, p.plane.normal(), s);
     EXPECT_LE(ref.max_foot_drift(), 1e-9);
@@ -106,7 +106,7 @@ TEST(TaskSpaceReference, StaysOnTheStanceAndNeverPressesPastTheTarget) {
 }
 
 TEST(TaskSpaceReference, SamplingMakesNoHeapAllocation) {
-  const Problem p = paper_problem();
+  const ReferenceProblem p = paper_problem();
   const TaskSpaceReference ref(p.model, p.stance, p.ee, p.q0, p.q_f, p.target, p.plane.normal());
   VectorX q(p.model.nq()), v(p.model.nv()), a(p.model.nv());
   ref.sample(0.1234, q, v, a);
@@ -116,7 +116,7 @@ TEST(TaskSpaceReference, SamplingMakesNoHeapAllocation) {
 }
 
 TEST(TaskSpaceReference, RejectsBadInput) {
-  const Problem p = paper_problem();
+  const ReferenceProblem p = paper_problem();
   TaskSpaceReferenceSettings s;
   s.press_end = 0.0;
   EXPECT_THROW(TaskSpaceReference(p.model, p.stance, p.ee, p.q0, p.q_f, p.target, p.plane.normal(), s), Error);
@@ -127,7 +127,7 @@ TEST(TaskSpaceReference, RejectsBadInput) {
 // Closed loop on the paper's example: the plane force follows the reference's monotone press, never above 5% over
 // the target, and every sample is OPTIMAL.
 TEST(TaskSpaceReference, ClosedLoopForceNeverOvershoots) {
-  const Problem p = paper_problem();
+  const ReferenceProblem p = paper_problem();
   auto ref = std::make_shared<TaskSpaceReference>(p.model, p.stance, p.ee, p.q0, p.q_f, p.target, p.plane.normal());
   Controller ctrl(p.model, p.stance, p.plane);
   ctrl.set_reference(ref);
