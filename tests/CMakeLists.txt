@@ -43,6 +43,9 @@ target_include_directories(legstiff_no_malloc_tests PRIVATE ${PROJECT_SOURCE_DIR
 target_compile_definitions(legstiff_no_malloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC
                            LEGSTIFF_B1_Z1_URDF="${LEGSTIFF_B1_Z1_URDF}")
 target_compile_options(legstiff_no_malloc_tests PRIVATE -UNDEBUG)
+# The library's sources as unity files too (they share no file-local names; the test file stays on its own).
+set_target_properties(legstiff_no_malloc_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 9)
+set_source_files_properties(cpp/test_controller_no_malloc.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 target_link_libraries(legstiff_no_malloc_tests PRIVATE Eigen3::Eigen eiquadprog::eiquadprog tinyxml2::tinyxml2
                       Threads::Threads GTest::gtest_main)
 gtest_discover_tests(legstiff_no_malloc_tests DISCOVERY_TIMEOUT 60)

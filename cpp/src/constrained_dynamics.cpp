@@ -3,6 +3,7 @@
 #include "legstiff/cholesky_rows.hpp"
 #include "legstiff/dynamics.hpp"
 #include "legstiff/error.hpp"
+#include "legstiff/foot_rows.hpp"
 
 namespace legstiff {
 
@@ -88,13 +89,12 @@ void contact_maps_from_factors(const Model& model, const Stance& stance, Contact
   for (int i = 0; i < stance.size(); ++i) {
     const StanceFoot& foot = stance.feet()[i];
     const auto n = foot.normal.head(d);
-    cd.normal_map.row(i).noalias() = n.transpose() * cd.force_from_torque.middleRows(d * i, d);
+    const auto tangents = foot.tangents.topLeftCorner(d, d - 1);
+    const auto b1_foot = cd.force_from_torque.middleRows(d * i, d);
+    foot_rows_product(n.transpose(), b1_foot, cd.normal_map.row(i));
+    foot_rows_product(tangents.transpose(), b1_foot, cd.tangent_map.middleRows((d - 1) * i, d - 1));
     cd.normal_offset[i] = n.dot(cd.force_bias.segment(d * i, d));
-    for (int t = 0; t < d - 1; ++t) {
-      const auto tv = foot.tangents.col(t).head(d);
-      cd.tangent_map.row((d - 1) * i + t).noalias() = tv.transpose() * cd.force_from_torque.middleRows(d * i, d);
-      cd.tangent_offset[(d - 1) * i + t] = tv.dot(cd.force_bias.segment(d * i, d));
-    }
+    cd.tangent_offset.segment((d - 1) * i, d - 1).noalias() = tangents.transpose() * cd.force_bias.segment(d * i, d);
   }
 }
 

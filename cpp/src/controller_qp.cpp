@@ -6,6 +6,7 @@
 
 #include "legstiff/cholesky_rows.hpp"
 #include "legstiff/controller.hpp"
+#include "legstiff/foot_rows.hpp"
 #include "legstiff/friction_cone.hpp"
 
 namespace legstiff {
@@ -21,7 +22,7 @@ void Controller::fill_inequalities(DenseQP& qp, bool with_margins) const noexcep
   const int per = friction_rows_per_foot(d, settings_.friction_facets);
   for (int i = 0; i < stance_.size(); ++i) {
     const auto G = (with_margins ? friction_G_ : friction_G_exact_).middleRows(row - n_normal_, per);
-    qp.CI.block(row, 0, per, na).noalias() = G * cd_.force_from_torque.middleRows(d * i, d);
+    foot_rows_product(G, cd_.force_from_torque.middleRows(d * i, d), qp.CI.block(row, 0, per, na));
     qp.ci0.segment(row, per).noalias() = G * cd_.force_bias.segment(d * i, d);
     row += per;
   }
@@ -57,7 +58,14 @@ int Controller::families_of_active(const DenseQPSolver& s, int n_eq, int* bindin
 }
 
 void Controller::predict_forces(const VectorX& tau, ControllerOutput& out) noexcept {
-  contact_reactions(*model_, stance_, cd_, tau);
+  if (qp_posed_) {
+    // The maps of (15) are formed: lambda = B1 tau + B2, one product in place of a solve with M.
+    cd_.lambda = cd_.force_bias;
+    cd_.lambda.noalias() += cd_.force_from_torque * tau;
+    split_contact_forces(stance_, cd_.lambda, cd_.normal_force, cd_.tangential_force);
+  } else {
+    contact_reactions(*model_, stance_, cd_, tau);
+  }
   out.normal_force = cd_.normal_force;
   out.tangential_force = cd_.tangential_force;
 }
@@ -127,10 +135,11 @@ void Controller::reduce_rows() noexcept {
   DenseQP& qp = qp_reduced_;
   for (int i = 0; i < stance_.size(); ++i) {
     const auto n = stance_.feet()[i].normal.head(d);
-    qp.CI.row(i).noalias() = n.transpose() * dlambda_.middleRows(d * i, d);
+    const auto dlambda_foot = dlambda_.middleRows(d * i, d);
+    foot_rows_product(n.transpose(), dlambda_foot, qp.CI.row(i));
     qp.ci0[i] = cd_.normal_force[i] - n_min_qp_[i];
     const auto G = friction_G_.middleRows(per * i, per);
-    qp.CI.middleRows(n_normal_ + per * i, per).noalias() = G * dlambda_.middleRows(d * i, d);
+    foot_rows_product(G, dlambda_foot, qp.CI.middleRows(n_normal_ + per * i, per));
     qp.ci0.segment(n_normal_ + per * i, per).noalias() = G * cd_.lambda.segment(d * i, d);
   }
   for (int r = 0; r < n_torque_; ++r) {
@@ -157,7 +166,7 @@ bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noe
   return true;
 }
 
-bool Controller::still_failed(ControllerDiagnostics& dg) noexcept {
+bool Controller::still_failed(ControllerDiagnostics& dg, bool& exact_solved) noexcept {
   // The last tick failed even without the margins. The relaxed rows without them first: every problem the update
   // tries (the least-effort candidate, the reduced QP, the relaxed QP with margins) asks at least those rows, so if
   // they still cannot be met FAILED costs one infeasible solve instead of three. The answer is the same.
@@ -167,17 +176,17 @@ bool Controller::still_failed(ControllerDiagnostics& dg) noexcept {
   if (last_failed_) return true;
   // Feasible: the rest of the update answers. Without margins this solve is the relaxed QP that update would pose
   // last, so it is kept for it (the solver's active set is still this solve's).
-  exact_relaxed_solved_ = settings_.bound_margin == 0.0;
+  exact_solved = settings_.bound_margin == 0.0;
   last_relaxed_ = false;
   fill_inequalities(qp_, true);
   return false;
 }
 
-Status Controller::solve_relaxed(ControllerOutput& out) noexcept {
+Status Controller::solve_relaxed(ControllerOutput& out, bool exact_solved) noexcept {
   ControllerDiagnostics& dg = out.diagnostics;
   const bool margins = settings_.bound_margin > 0.0;
   // With margins the certificate would rarely answer; it is kept for the rows FAILED is judged on.
-  bool solved = exact_relaxed_solved_ || solve_relaxed_qp(dg, !margins);
+  bool solved = exact_solved || solve_relaxed_qp(dg, !margins);
   if (!solved && margins) {
     // FAILED is kept for when no torque within the limits can hold the stance: retry without the margin, which
     // only guards the time between samples.
@@ -297,8 +306,8 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     predict_forces(out.tau, out);
     return Status::Unconstrained;
   }
-  exact_relaxed_solved_ = false;
-  if (last_failed_ && still_failed(dg)) return Status::Failed;
+  bool exact_relaxed_solved = false;
+  if (last_failed_ && still_failed(dg, exact_relaxed_solved)) return Status::Failed;
   last_failed_ = false;
   // The least-effort solution of the tracking equality alone, tau_p: (26)'s answer when no row binds there
   // (strictly convex, every multiplier zero). After a RELAXED tick the next is likely infeasible too, and the
@@ -309,12 +318,12 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     // (26) is infeasible whatever the contacts, so the relaxed QP answers with no candidate and no reduced QP.
     dg.certified_infeasible = true;
     pose_qp();
-    return solve_relaxed(out);
+    return solve_relaxed(out, exact_relaxed_solved);
   }
   if (from_last_tick && last_tick_certificate_proves_empty()) {
     // The last tick's multipliers show (26) infeasible on this tick's rows too: likewise straight to the relaxed QP.
     dg.certified_by_last_multipliers = true;
-    return solve_relaxed(out);
+    return solve_relaxed(out, exact_relaxed_solved);
   }
   if (from_last_tick) have_tau_p = least_effort_candidate();
   // tau_p's rows are checked on its reactions alone, without the maps.
@@ -362,7 +371,7 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     return Status::Optimal;
   }
   pose_qp();
-  return solve_relaxed(out);
+  return solve_relaxed(out, exact_relaxed_solved);
 }
 
 }  // namespace legstiff

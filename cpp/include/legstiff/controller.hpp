@@ -200,7 +200,7 @@ class Controller : public TorqueController {
   // The maps of (15) and the rows of (26) with the tracking equality, once per update and only when needed.
   void pose_qp() const noexcept;
   void safe_output(ControllerOutput& out, bool state_valid) noexcept;
-  // The reactions and the per-foot forces that tau gives (one solve with M).
+  // The reactions and the per-foot forces that tau gives: from the maps of (15) once posed, else one solve with M.
   void predict_forces(const VectorX& tau, ControllerOutput& out) noexcept;
   int families_of_active(const DenseQPSolver& s, int n_eq, int* binding) const noexcept;
   // Whether tau, with the reactions cd_.lambda it gives, satisfies every row of (26) to rel_tol.
@@ -212,8 +212,8 @@ class Controller : public TorqueController {
   // The reduced QP's rows in z, from tau_p_, Z_ and the reactions of tau_p in cd_.
   void reduce_rows() noexcept;
   // The relaxed QP with the margins, then without them when it is infeasible; writes the output when RELAXED and
-  // sets last_failed_.
-  Status solve_relaxed(ControllerOutput& out) noexcept;
+  // sets last_failed_. exact_solved: still_failed() has solved it already (no margins), into x_relaxed_.
+  Status solve_relaxed(ControllerOutput& out, bool exact_solved) noexcept;
   // Whether a contact row of qp (on tau, its first na columns) is below zero for every tau within the limits.
   bool contact_rows_unreachable(const DenseQP& qp) noexcept;
   // Whether a row of B^ tau = rhs misses rhs for every tau within the limits: then (26) is infeasible.
@@ -223,7 +223,8 @@ class Controller : public TorqueController {
   // Whether the certificate kept from the last RELAXED tick shows this tick's (26) infeasible; poses (26).
   bool last_tick_certificate_proves_empty() noexcept;
   // After a FAILED tick: whether the relaxed rows without margins still cannot be met (then FAILED is the answer).
-  bool still_failed(ControllerDiagnostics& dg) noexcept;
+  // exact_solved: that solve is the relaxed QP the update would pose last (bound_margin is 0), kept in x_relaxed_.
+  bool still_failed(ControllerDiagnostics& dg, bool& exact_solved) noexcept;
 
   ModelPtr model_;
   Stance stance_;
@@ -268,7 +269,6 @@ class Controller : public TorqueController {
   VectorX x_, x_relaxed_;
   bool last_relaxed_ = false;
   bool last_failed_ = false;  // the last tick was FAILED even without the margins: try those rows first
-  bool exact_relaxed_solved_ = false;  // this update's relaxed QP without margins is already solved, in x_relaxed_
   // From the last RELAXED tick's relaxed QP, for (26) on the next tick: B^ tau = rhs, the contact rows, the box.
   InfeasibilityCertificate certificate_;
   bool certificate_from_last_tick_ = false;  // the last tick was RELAXED and left a finite certificate
