@@ -9,8 +9,8 @@ eiquadprog_dir=$("$py" -c "import importlib.metadata as m; print(m.distribution(
 # pybind11 for the instrumented module, kept beside the build rather than in .venv.
 "$py" -m pip install -q --target build/asan-tools "pybind11>=2.12"
 # Assertions on (no NDEBUG): Eigen's index and size checks run beside the sanitizers over every test. -g1 gives the
-# reports their lines at about 60% of the build time of -g (240 s to 148 s on the bindings). The allocation-forbidding binary is the main job's: its
-# paths are legstiff_tests' malloc-guard cases, which run here.
+# reports their lines at about 60% of the build time of -g (240 s to 148 s on the bindings). The allocation-forbidding
+# binary is the main job's: its paths are legstiff_tests' malloc-guard cases, which run here.
 flags="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
 cmake -S . -B build/asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1" \
   -DLEGSTIFF_BUILD_TESTS=ON -DLEGSTIFF_BUILD_PYTHON=ON \
