@@ -14,6 +14,7 @@ option(LEGSTIFF_BUILD_PYTHON "Build the pybind11 extension" OFF)
 option(LEGSTIFF_BUILD_TESTS "Build the C++ tests and register the Python tests with ctest" OFF)
 option(LEGSTIFF_BUILD_BENCHMARKS "Build the C++ benchmarks (Pinocchio's C++ library is used when found)" OFF)
 option(LEGSTIFF_BUILD_FUZZERS "Build the libFuzzer targets (Clang only; scripts/run_fuzz.sh)" OFF)
+option(LEGSTIFF_NATIVE "Compile for this machine's CPU (-march=native), for a benchmark beside the portable build" OFF)
 if(SKBUILD)
   set(LEGSTIFF_BUILD_PYTHON ON)
 endif()
@@ -64,6 +65,20 @@ legstiff_common(legstiff_control control)
 target_link_libraries(legstiff_control PUBLIC Eigen3::Eigen eiquadprog::eiquadprog)
 find_package(Threads REQUIRED)
 target_link_libraries(legstiff_control PUBLIC Threads::Threads)
+if(LEGSTIFF_NATIVE)
+  # PUBLIC, so every object that shares legstiff's Eigen types is built alike. Alignment stays at 16 bytes: the
+  # prebuilt wheels (eiquadprog, Pinocchio) were built for SSE2, and wider AVX alignment would change the layout
+  # of the fixed-size Eigen members they share with us.
+  target_compile_options(legstiff_control PUBLIC -march=native)
+  target_compile_definitions(legstiff_control PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
+  # Without AVX-512: Eigen's 8-wide packets are slower on these small matrices (measured on B1+Z1 OPTIMAL: 1.68x
+  # Pinocchio's set with them, 1.41x with AVX2, 1.59x portable).
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-mno-avx512f LEGSTIFF_HAS_NO_AVX512)
+  if(LEGSTIFF_HAS_NO_AVX512)
+    target_compile_options(legstiff_control PUBLIC -mno-avx512f)
+  endif()
+endif()
 set(LEGSTIFF_EXPORTED legstiff_control)
 
 # --- legstiff::planning: offline planner (27), URDF reader, path check. ---
