@@ -13,6 +13,9 @@ namespace legstiff {
 // or 3.
 template <typename G, typename B, typename Out>
 void foot_rows_product(const G& g, const B& b_i, Out&& out) {
+  // A Stance has only 2-D and 3-D feet; checked in the builds with assertions (the sanitizer job's).
+  eigen_assert((b_i.rows() == 2 || b_i.rows() == 3) && g.cols() == b_i.rows() && out.rows() == g.rows() &&
+               out.cols() == b_i.cols());
   for (Eigen::Index k = 0; k < g.rows(); ++k) {
     if (b_i.rows() == 3)
       out.row(k) = g(k, 0) * b_i.row(0) + g(k, 1) * b_i.row(1) + g(k, 2) * b_i.row(2);
