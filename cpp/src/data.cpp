@@ -9,7 +9,7 @@ Data::Data(const Model& model)
       v(model.nbodies(), Vector6::Zero()),
       a(model.nbodies(), Vector6::Zero()),
       f(model.nbodies(), Vector6::Zero()),
-      oYcrb(model.nbodies(), Matrix6::Zero()),
+      oYcrb(model.nbodies()),
       S(Matrix6X::Zero(6, model.nv())),
       J(Matrix6X::Zero(6, model.nv())),
       M(MatrixX::Zero(model.nv(), model.nv())),

@@ -35,7 +35,7 @@ void rnea_pass(const Model& model, Data& data, bool with_motion, VectorX& out) {
 
 void composite_inertia_pass(const Model& model, Data& data) {
   const int nb = model.nbodies();
-  for (int i = 0; i < nb; ++i) data.oYcrb[i] = model.bodies()[i].inertia.transformed(data.oMi[i]).matrix();
+  for (int i = 0; i < nb; ++i) data.oYcrb[i] = CompositeInertia::of_body(model.bodies()[i].inertia, data.oMi[i]);
   for (int i = nb - 1; i > 0; --i) data.oYcrb[model.bodies()[i].parent] += data.oYcrb[i];
 }
 
@@ -47,7 +47,7 @@ void crba_pass(const Model& model, Data& data) {
   for (int i = 0; i < model.nbodies(); ++i) {
     const Body& b = bodies[i];
     for (int k = b.idx_v; k < b.idx_v + b.nv; ++k) {
-      const Vector6 F = data.oYcrb[i] * data.J.col(k);
+      const Vector6 F = data.oYcrb[i].apply(data.J.col(k));
       for (int r = b.idx_v; r <= k; ++r) data.M(r, k) = data.J.col(r).dot(F);
       for (int j = b.parent; j >= 0; j = bodies[j].parent)
         for (int r = bodies[j].idx_v; r < bodies[j].idx_v + bodies[j].nv; ++r) data.M(r, k) = data.J.col(r).dot(F);
@@ -66,13 +66,12 @@ void com_pass(const Model& model, Data& data) {
     data.Jcom.setZero();
     return;
   }
-  // The root composite inertia holds m * com in its lower-left skew block.
-  const Matrix6& Y = data.oYcrb[0];
-  data.com = Vector3(Y(5, 1), Y(3, 2), Y(4, 0)) / mass;
+  // The root composite inertia's first moment is m * com.
+  data.com = data.oYcrb[0].first_moment / mass;
   for (int i = 0; i < model.nbodies(); ++i) {
     const Body& b = bodies[i];
     for (int k = b.idx_v; k < b.idx_v + b.nv; ++k)
-      data.Jcom.col(k).noalias() = data.oYcrb[i].topRows<3>() * data.J.col(k) / mass;
+      data.Jcom.col(k) = data.oYcrb[i].linear_momentum(data.J.col(k)) / mass;
   }
 }
 

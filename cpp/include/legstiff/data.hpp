@@ -17,7 +17,7 @@ struct Data {
   std::vector<Vector6> v;    // body spatial velocity, body frame
   std::vector<Vector6> a;    // body spatial acceleration (no gravity), body frame
   std::vector<Vector6> f;    // RNEA body force, body frame
-  std::vector<Matrix6> oYcrb;  // composite rigid-body inertia of the subtree, world frame
+  std::vector<CompositeInertia> oYcrb;  // composite rigid-body inertia of the subtree, world frame
 
   Matrix6X S;  // joint motion subspaces in their body frames, column per dof (6 x nv)
   Matrix6X J;  // joint motion subspaces in the world frame at the world origin (6 x nv)

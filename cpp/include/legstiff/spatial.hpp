@@ -126,18 +126,49 @@ struct Inertia {
                       o.mass * (d2.squaredNorm() * Matrix3::Identity() - d2 * d2.transpose());
     return Inertia(m, c, I);
   }
+};
 
-  // 6x6 matrix form, acting on [linear; angular] motion vectors.
-  Matrix6 matrix() const {
-    Matrix6 Y;
-    const Matrix3 C = skew(com);
-    Y.topLeftCorner<3, 3>() = mass * Matrix3::Identity();
-    Y.topRightCorner<3, 3>() = -mass * C;
-    Y.bottomLeftCorner<3, 3>() = mass * C;
-    // -C C = |c|^2 I - c c^T: no 3x3 product.
-    Y.bottomRightCorner<3, 3>() = rotational - (mass * com) * com.transpose();
-    Y.bottomRightCorner<3, 3>().diagonal().array() += mass * com.squaredNorm();
+// A subtree's composite inertia in the world frame, in its 10 parameters: mass m, first moment h = m c and the
+// rotational inertia I_o about the world origin. Summing (13 adds) and applying them take
+// fewer operations than the 6x6 form (36 adds, 36 multiply-adds).
+struct CompositeInertia {
+  double mass = 0.0;
+  Vector3 first_moment = Vector3::Zero();  // h = m c
+  Matrix3 rotational = Matrix3::Zero();    // I_o = I_c + m (|c|^2 1 - c c^T)
+
+  // The body inertia I (in its body frame) expressed in the world, with the body at placement oMi.
+  static CompositeInertia of_body(const Inertia& I, const SE3& oMi) {
+    CompositeInertia Y;
+    const Vector3 c = oMi.R * I.com + oMi.p;
+    Y.mass = I.mass;
+    Y.first_moment = I.mass * c;
+    Y.rotational.noalias() = oMi.R * I.rotational * oMi.R.transpose();
+    Y.rotational.noalias() -= Y.first_moment * c.transpose();
+    Y.rotational.diagonal().array() += Y.first_moment.dot(c);
     return Y;
+  }
+  CompositeInertia& operator+=(const CompositeInertia& o) {
+    mass += o.mass;
+    first_moment += o.first_moment;
+    rotational += o.rotational;
+    return *this;
+  }
+  // Momentum [linear; angular] of the subtree moving rigidly with world motion [v; w]: the 6x6 form's product.
+  // A template, so a column of a 6 x nv Jacobian is read in place.
+  template <typename Motion>
+  Vector6 apply(const Eigen::MatrixBase<Motion>& motion) const {
+    const auto v = motion.template head<3>();
+    const auto w = motion.template tail<3>();
+    Vector6 h;
+    h.head<3>() = mass * v - first_moment.cross(w);
+    h.tail<3>().noalias() = rotational * w;
+    h.tail<3>() += first_moment.cross(v);
+    return h;
+  }
+  // Its linear rows alone: m v - h x w.
+  template <typename Motion>
+  Vector3 linear_momentum(const Eigen::MatrixBase<Motion>& motion) const {
+    return mass * motion.template head<3>() - first_moment.cross(motion.template tail<3>());
   }
 };
 
