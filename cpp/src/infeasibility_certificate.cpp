@@ -45,9 +45,11 @@ bool InfeasibilityCertificate::proves_empty(const MatrixX& B, const VectorX& r, 
   for (Eigen::Index j = 0; j < n; ++j) {
     g_[j] = B.col(j).dot(y_) + C.col(j).dot(u_);
     if (g_[j] == 0.0) continue;  // also where a bound is infinite: 0 x inf is not taken
-    value += g_[j] > 0.0 ? g_[j] * hi[j] : g_[j] * lo[j];
+    // Only the bound g_j pushes toward enters, so the other may be infinite.
+    const double bound = g_[j] > 0.0 ? hi[j] : lo[j];
+    value += g_[j] * bound;
     const double terms = B.col(j).cwiseAbs().dot(y_.cwiseAbs()) + C.col(j).cwiseAbs().dot(u_);
-    scale += terms * std::max(std::abs(lo[j]), std::abs(hi[j]));
+    scale += terms * std::abs(bound);
   }
   value_ = value;
   threshold_ = rel_tol * scale;

@@ -111,7 +111,8 @@ TEST(InfeasibilityCertificate, ProvesEmptyOnlySetsWithNoPoint) {
 }
 
 // Hand-made: tau in [-1, 1] with tau = 2 is empty, with y = 1 (V = 1 - 2 = -1); tau = 0.5 is not. An infinite
-// bound that g enters gives no certificate; sizes that do not match give none, and nothing is read out of range.
+// bound that g enters gives no certificate, one it does not enter changes nothing; sizes that do not match give
+// none, and nothing is read out of range.
 TEST(InfeasibilityCertificate, ClosedFormCasesAndBadSizes) {
   const MatrixX B = MatrixX::Ones(1, 1), C(0, 1);
   const VectorX c(0), lo = VectorX::Constant(1, -1.0), hi = VectorX::Constant(1, 1.0);
@@ -132,8 +133,12 @@ TEST(InfeasibilityCertificate, ClosedFormCasesAndBadSizes) {
   EXPECT_TRUE(cert.proves_empty(B, VectorX::Constant(1, 2.0), C, c, lo, hi, 1e-6));
   EXPECT_DOUBLE_EQ(cert.last_value(), -1.0);  // max over [-1, 1] of tau, minus y r = 2
   EXPECT_FALSE(cert.proves_empty(B, VectorX::Constant(1, 0.5), C, c, lo, hi, 1e-6));
-  EXPECT_FALSE(cert.proves_empty(B, VectorX::Constant(1, 2.0), C, c, lo,
-                                 VectorX::Constant(1, std::numeric_limits<double>::infinity()), 1e-6));
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(cert.proves_empty(B, VectorX::Constant(1, 2.0), C, c, lo, VectorX::Constant(1, inf), 1e-6));
+  // A bound that g does not enter may be infinite: tau <= 1 alone still excludes tau = 2.
+  EXPECT_TRUE(cert.proves_empty(B, VectorX::Constant(1, 2.0), C, c, VectorX::Constant(1, -inf), hi, 1e-6));
+  EXPECT_DOUBLE_EQ(cert.last_value(), -1.0);
+  EXPECT_LT(cert.last_threshold(), 1e-4);
   EXPECT_FALSE(cert.proves_empty(MatrixX::Ones(2, 1), VectorX::Constant(2, 2.0), C, c, lo, hi, 1e-6));
   EXPECT_FALSE(cert.set_from_relaxed(MatrixX::Ones(1, 2), VectorX::Constant(1, 2.0), VectorX::Ones(2), box_only, 0,
                                      1e6));

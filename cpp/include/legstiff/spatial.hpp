@@ -138,13 +138,13 @@ struct CompositeInertia {
 
   // The body inertia I (in its body frame) expressed in the world, with the body at placement oMi.
   static CompositeInertia of_body(const Inertia& I, const SE3& oMi) {
+    const Inertia world = I.transformed(oMi);  // centre of mass and I_c in world axes
     CompositeInertia Y;
-    const Vector3 c = oMi.R * I.com + oMi.p;
-    Y.mass = I.mass;
-    Y.first_moment = I.mass * c;
-    Y.rotational.noalias() = oMi.R * I.rotational * oMi.R.transpose();
-    Y.rotational.noalias() -= Y.first_moment * c.transpose();
-    Y.rotational.diagonal().array() += Y.first_moment.dot(c);
+    Y.mass = world.mass;
+    Y.first_moment = world.mass * world.com;
+    Y.rotational = world.rotational;
+    Y.rotational.noalias() -= Y.first_moment * world.com.transpose();  // parallel axes, to the origin
+    Y.rotational.diagonal().array() += Y.first_moment.dot(world.com);
     return Y;
   }
   CompositeInertia& operator+=(const CompositeInertia& o) {
@@ -157,12 +157,10 @@ struct CompositeInertia {
   // A template, so a column of a 6 x nv Jacobian is read in place.
   template <typename Motion>
   Vector6 apply(const Eigen::MatrixBase<Motion>& motion) const {
-    const auto v = motion.template head<3>();
-    const auto w = motion.template tail<3>();
     Vector6 h;
-    h.head<3>() = mass * v - first_moment.cross(w);
-    h.tail<3>().noalias() = rotational * w;
-    h.tail<3>() += first_moment.cross(v);
+    h.head<3>() = linear_momentum(motion);
+    h.tail<3>().noalias() = rotational * motion.template tail<3>();
+    h.tail<3>() += first_moment.cross(motion.template head<3>());
     return h;
   }
   // Its linear rows alone: m v - h x w.
