@@ -2,6 +2,9 @@
 // translational Jacobian, and dJ/dt v as the second difference of the frame position along a path.
 #include <gtest/gtest.h>
 
+#include <random>
+#include <vector>
+
 #include "legstiff/configuration.hpp"
 #include "legstiff/data.hpp"
 #include "legstiff/dynamics.hpp"
@@ -53,4 +56,35 @@ TEST(Kinematics, JacobianAndBiasAccelerationMatchFiniteDifferencesOnThePaperRobo
 TEST(Kinematics, JacobianAndBiasAccelerationMatchFiniteDifferencesOnB1Z1) {
   const Model b1 = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);
   check_model(b1, b1_stand_q(b1), {"FR_foot", "RL_foot", "gripperMover"});
+}
+
+// A revolute and a continuous joint about each of +-x, +-y, +-z (the fast path) and about an oblique axis (the
+// general one), under a rotated placement: the child's orientation is placement R times Eigen's AngleAxis.
+TEST(Kinematics, JointRotationsMatchAngleAxisAboutEveryAxis) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> angle(-3.0, 3.0);
+  const Inertia link(1.0, Vector3(0.1, 0.0, 0.0), Matrix3::Identity() * 0.01);
+  std::vector<Vector3> axes;
+  for (int k = 0; k < 3; ++k) axes.insert(axes.end(), {Vector3::Unit(k), -Vector3::Unit(k)});
+  axes.push_back(Vector3(0.3, -0.5, 0.8).normalized());
+  for (const Vector3& axis : axes) {
+    const SE3 placement(Eigen::AngleAxisd(angle(rng), Vector3(1.0, 2.0, -0.5).normalized()).toRotationMatrix(),
+                        Vector3(0.1, 0.2, 0.3));
+    ModelBuilder b("one_joint", FloatingBase::Fixed, "base", link);
+    const int rev = b.add_joint("rev", JointType::Revolute, "base", placement, axis, "a", link);
+    const int cont = b.add_joint("cont", JointType::Continuous, "base", placement, axis, "b", link);
+    const Model m = b.build();
+    Data d(m);
+    for (int trial = 0; trial < 5; ++trial) {
+      const double qr = angle(rng), qc = angle(rng);
+      VectorX q(3);
+      q << qr, std::cos(qc), std::sin(qc);
+      forward_kinematics(m, d, q);
+      const Matrix3 want_rev = placement.R * Eigen::AngleAxisd(qr, axis).toRotationMatrix();
+      const Matrix3 want_cont = placement.R * Eigen::AngleAxisd(qc, axis).toRotationMatrix();
+      EXPECT_LT((d.oMi[rev].R - want_rev).cwiseAbs().maxCoeff(), 1e-14) << axis.transpose();
+      EXPECT_LT((d.oMi[cont].R - want_cont).cwiseAbs().maxCoeff(), 1e-14) << axis.transpose();
+      EXPECT_LT((d.oMi[rev].p - placement.p).norm(), 1e-15);
+    }
+  }
 }
