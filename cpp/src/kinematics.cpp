@@ -245,13 +245,15 @@ const Matrix6X& get_frame_jacobian(const Model& model, Data& data, int frame, Re
   Matrix6X& out = data.frame_J;
   out.setZero();
   const SE3& oMf = detail::for_each_branch_column(model, data, frame, [&](int k, const Vector3& lin, const auto& ang) {
-    out.col(k) << lin, ang;
+    out.col(k).head<3>() = lin;  // fixed-size halves: a comma initializer's dynamic block draws GCC 12's
+    out.col(k).tail<3>() = ang;  // -Warray-bounds under -mavx
   });
   if (ref == ReferenceFrame::Local) {
     for (Eigen::Index k = 0; k < out.cols(); ++k) {
       const Vector3 lin = oMf.R.transpose() * out.col(k).head<3>();
       const Vector3 ang = oMf.R.transpose() * out.col(k).tail<3>();
-      out.col(k) << lin, ang;
+      out.col(k).head<3>() = lin;
+      out.col(k).tail<3>() = ang;
     }
   }
   return out;
