@@ -97,6 +97,7 @@ void bind_all(py::module_& m) {
       .def_readonly("parent", &Body::parent)
       .def_readonly("joint_type", &Body::joint_type)
       .def_readonly("axis", &Body::axis)
+      .def_readonly("axis_coordinate", &Body::axis_coordinate, "k where axis is +-e_k (0, 1, 2), else -1")
       .def_readonly("placement", &Body::placement)
       .def_readonly("inertia", &Body::inertia)
       .def_readonly("idx_q", &Body::idx_q)

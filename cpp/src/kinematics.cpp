@@ -8,12 +8,13 @@ namespace legstiff {
 
 namespace {
 
-// P times the rotation about a unit axis by the angle of cosine c and sine s. About +-x, +-y or +-z, the axes
-// URDF joints mostly have, it mixes two columns of P (12 products, where the general form takes 27 and Rodrigues).
-void rotate_about_axis(const Matrix3& P, const Vector3& axis, double c, double s, Matrix3& out) {
-  for (int k = 0; k < 3; ++k) {
+// P times the rotation about the body's unit axis by the angle of cosine c and sine s. About +-x, +-y or +-z (the
+// model marks which), the axes URDF joints mostly have, it mixes two columns of P (12 products, where the general
+// form takes 27 and Rodrigues).
+void rotate_about_axis(const Matrix3& P, const Body& b, double c, double s, Matrix3& out) {
+  const Vector3& axis = b.axis;
+  if (const int k = b.axis_coordinate; k >= 0) {
     const int i = (k + 1) % 3, j = (k + 2) % 3;
-    if (axis[i] != 0.0 || axis[j] != 0.0 || std::abs(axis[k]) != 1.0) continue;
     const double sk = axis[k] * s;  // about -e_k: the opposite angle
     out.col(k) = P.col(k);
     out.col(i) = c * P.col(i) + sk * P.col(j);
@@ -94,14 +95,14 @@ void kinematics_pass(const Model& model, Data& data, const double* q, const doub
         M = b.placement;
         break;
       case JointType::Revolute:
-        rotate_about_axis(b.placement.R, b.axis, std::cos(qi[0]), std::sin(qi[0]), M.R);
+        rotate_about_axis(b.placement.R, b, std::cos(qi[0]), std::sin(qi[0]), M.R);
         M.p = b.placement.p;
         if (v) vJ.tail<3>() = b.axis * v[b.idx_v];
         break;
       case JointType::Continuous: {
         // Normalised as the base quaternion is, so a raw (cos, sin) off the circle still gives a rotation.
         const double n = std::hypot(qi[0], qi[1]);
-        rotate_about_axis(b.placement.R, b.axis, qi[0] / n, qi[1] / n, M.R);
+        rotate_about_axis(b.placement.R, b, qi[0] / n, qi[1] / n, M.R);
         M.p = b.placement.p;
         if (v) vJ.tail<3>() = b.axis * v[b.idx_v];
         break;

@@ -151,6 +151,9 @@ int ModelBuilder::add_joint(const std::string& joint_name, JointType type, const
   b.parent = pf.body;
   b.joint_type = type;
   b.axis = axis / n;
+  b.axis_coordinate = -1;
+  for (int k = 0; k < 3; ++k)
+    if (std::abs(b.axis[k]) == 1.0 && b.axis[(k + 1) % 3] == 0.0 && b.axis[(k + 2) % 3] == 0.0) b.axis_coordinate = k;
   b.placement = pf.placement * placement;
   b.inertia = inertia;
   b.idx_q = model_.nq_;

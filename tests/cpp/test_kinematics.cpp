@@ -66,14 +66,25 @@ TEST(Kinematics, JointRotationsMatchAngleAxisAboutEveryAxis) {
   const Inertia link(1.0, Vector3(0.1, 0.0, 0.0), Matrix3::Identity() * 0.01);
   std::vector<Vector3> axes;
   for (int k = 0; k < 3; ++k) axes.insert(axes.end(), {Vector3::Unit(k), -Vector3::Unit(k)});
+  axes.push_back(Vector3(0.0, -2.5, 0.0));  // not unit: the model normalises it to -e_y
   axes.push_back(Vector3(0.3, -0.5, 0.8).normalized());
-  for (const Vector3& axis : axes) {
+  int fast = 0, general = 0;  // joints on each path: both must be reached
+  for (const Vector3& given : axes) {
+    const Vector3 axis = given.normalized();
     const SE3 placement(Eigen::AngleAxisd(angle(rng), Vector3(1.0, 2.0, -0.5).normalized()).toRotationMatrix(),
                         Vector3(0.1, 0.2, 0.3));
     ModelBuilder b("one_joint", FloatingBase::Fixed, "base", link);
     const int rev = b.add_joint("rev", JointType::Revolute, "base", placement, axis, "a", link);
     const int cont = b.add_joint("cont", JointType::Continuous, "base", placement, axis, "b", link);
     const Model m = b.build();
+    // The model marks a coordinate axis once, for the fast turn; an oblique one takes Rodrigues.
+    const bool coordinate = (axis.array().abs() == 1.0).any();
+    for (int body : {rev, cont}) {
+      const int k = m.bodies()[body].axis_coordinate;
+      EXPECT_EQ(k >= 0, coordinate) << axis.transpose();
+      if (k >= 0) EXPECT_EQ(std::abs(axis[k]), 1.0) << axis.transpose();
+      (k >= 0 ? fast : general) += 1;
+    }
     Data d(m);
     for (int trial = 0; trial < 5; ++trial) {
       const double qr = angle(rng), qc = angle(rng);
@@ -87,4 +98,6 @@ TEST(Kinematics, JointRotationsMatchAngleAxisAboutEveryAxis) {
       EXPECT_LT((d.oMi[rev].p - placement.p).norm(), 1e-15);
     }
   }
+  EXPECT_EQ(fast, 14);
+  EXPECT_EQ(general, 2);
 }

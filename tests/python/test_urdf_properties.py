@@ -15,7 +15,8 @@ from helpers import derandomized, examples  # noqa: E402
 
 SETTINGS = settings(max_examples=examples(150), deadline=None, derandomize=derandomized(),
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-reached = {"revolute": 0, "continuous": 0, "prismatic": 0, "fixed": 0, "spatial": 0, "fixed_base": 0, "rotated_inertia": 0}
+reached = {"revolute": 0, "continuous": 0, "prismatic": 0, "fixed": 0, "spatial": 0, "fixed_base": 0, "rotated_inertia": 0,
+           "coordinate_axis": 0, "oblique_axis": 0}  # the last two: turning joints on each kinematics path
 
 unit = st.floats(-1.0, 1.0, allow_nan=False)
 angle = st.floats(-np.pi, np.pi, allow_nan=False)
@@ -41,7 +42,11 @@ def robots(draw):
         links.append((f"l{i}", mass, draw(vec3), rpy, I))
     for i in range(1, n + 1):
         kind = draw(st.sampled_from(["revolute", "continuous", "prismatic", "fixed"]))
-        axis = np.array(draw(vec3))
+        # Half about a signed coordinate axis, as most URDFs have (the kinematics' fast turn), half oblique.
+        if draw(st.booleans()):
+            axis = np.eye(3)[draw(st.integers(0, 2))] * draw(st.sampled_from([-1.0, 1.0]))
+        else:
+            axis = np.array(draw(vec3))
         if np.linalg.norm(axis) < 0.1:
             axis = np.array([0.0, 0.0, 1.0])
         axis /= np.linalg.norm(axis)
@@ -84,6 +89,11 @@ def test_random_robots_load_as_pinocchio_reads_them(robot, seed):
         reached[kind] += sum(j[1] == kind for j in joints)
     reached["spatial" if base == "spatial" else "fixed_base"] += 1
     reached["rotated_inertia"] += sum(any(r != 0.0 for r in link[3]) for link in links)
+    for b in ours.bodies:
+        if b.joint_type in (legstiff.JointType.Revolute, legstiff.JointType.Continuous):
+            coordinate = np.count_nonzero(np.asarray(b.axis)) == 1  # a 1e-41 entry makes an axis oblique
+            assert (b.axis_coordinate >= 0) == coordinate, (b.joint_name, b.axis, b.axis_coordinate)
+            reached["coordinate_axis" if coordinate else "oblique_axis"] += 1
     assert (ours.nq, ours.nv) == (pm.nq, pm.nv)
     names = [n for n in pm.names[1:] if n != "root_joint"]
     assert [n for n in ours.joint_names() if n != "root_joint"] == names

@@ -58,6 +58,7 @@ struct Body {
   int parent = -1;                     // parent body index; -1 is the world
   JointType joint_type = JointType::Fixed;
   Vector3 axis = Vector3::UnitZ();     // revolute, continuous or prismatic axis, in the joint frame
+  int axis_coordinate = 2;             // k where the axis is +-e_k (0, 1, 2), else -1: the kinematics' fast turn
   SE3 placement;                       // joint frame in the parent body's frame at zero joint position
   Inertia inertia;                     // in the body's frame, fixed children merged in
   int idx_q = 0, idx_v = 0, nq = 0, nv = 0;
