@@ -178,7 +178,6 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
   if (settings.warm_start) solver_relaxed_ = make_warm_started(std::move(solver_relaxed_));
   solver_relaxed_->reserve(na + dk, dk, n_in);
   ineq_.setZero(n_in);
-  ineq_row_max_.setOnes(n_in);  // the torque rows' entries stay 1
   box_min_.setZero(std::max(dof_, n_normal_ + n_friction_));
   box_max_.setZero(box_min_.size());
   box_scale_.setZero(box_min_.size());

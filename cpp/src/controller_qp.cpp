@@ -153,15 +153,18 @@ bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noe
   // The solver's answer is checked, not trusted: with extreme inputs (a joint 1e9 rad off its reference) its
   // arithmetic loses the constraints, and a torque past its limit must not reach the robot.
   ineq_.noalias() = qp.CI * x;
-  const double scale = 1.0 + x.head(model_->na()).lpNorm<Eigen::Infinity>();  // the rows act on tau alone
-  // Each row's largest coefficient scales its tolerance. The torque rows are +-e_j, so theirs stay 1 (set once).
-  auto contact_row_max = ineq_row_max_.head(n_normal_ + n_friction_);
-  contact_row_max.setZero();
-  for (int j = 0; j < model_->na(); ++j)
-    contact_row_max = contact_row_max.cwiseMax(qp.CI.col(j).head(n_normal_ + n_friction_).cwiseAbs());
+  const int na = model_->na(), contact_rows = n_normal_ + n_friction_;
+  const double scale = 1.0 + x.head(na).lpNorm<Eigen::Infinity>();  // the rows act on tau alone
+  // Each row's largest coefficient scales its tolerance; the torque rows are +-e_j, so theirs is 1. A contact
+  // row's is found only when the row fails the tolerance without it (it only widens the tolerance).
   for (int i = 0; i < ineq_.size(); ++i) {
-    const double tol = 1e-7 * (1.0 + std::abs(qp.ci0[i]) + ineq_row_max_[i] * scale);
-    if (!(ineq_[i] + qp.ci0[i] >= -tol)) return false;
+    const double value = ineq_[i] + qp.ci0[i], tol = 1e-7 * (1.0 + std::abs(qp.ci0[i]));
+    if (i >= contact_rows) {
+      if (!(value >= -tol - 1e-7 * scale)) return false;
+    } else if (!(value >= -tol) &&
+               !(value >= -tol - 1e-7 * qp.CI.row(i).head(na).lpNorm<Eigen::Infinity>() * scale)) {
+      return false;
+    }
   }
   return true;
 }

@@ -29,7 +29,6 @@ void WarmStartQPSolver::reserve(int n, int n_eq, int n_in) {
   t_.setZero(capacity);
   mu_.setZero(capacity);
   ineq_.setZero(n_in);
-  ineq_terms_.setZero(n_in);
   bound_.clear(), bound_col_.clear(), general_.clear(), free_.clear();
   bound_.reserve(n_in), bound_col_.reserve(n_in), general_.reserve(n_in), free_.reserve(n);
   fixed_.assign(n, 0);
@@ -91,34 +90,36 @@ bool WarmStartQPSolver::try_guess(const DenseQP& qp, VectorX& x) noexcept {
   if (!x.allFinite()) return false;
   // Verify every KKT condition, each row to 1e-9 of the terms it sums (so that a large entry of x elsewhere, such
   // as a relaxed QP's slack, loosens no row it does not enter): dual signs, rows, then stationarity, which the
-  // construction gives only as exactly as R is conditioned.
+  // construction gives only as exactly as R is conditioned. Each check first takes the tolerance without the
+  // terms, which is tighter: passing it passes the full one, and the terms are summed only for a row it fails.
   const double mu_tol = 1e-9 * (1.0 + (na > 0 ? mu.tail(na).lpNorm<Eigen::Infinity>() : 0.0));
   for (int k = 0; k < na; ++k)
     if (!(mu[ne + k] >= -mu_tol)) return false;
   for (int j = 0; j < ne; ++j) {
-    const double tol = 1e-9 * (1.0 + std::abs(qp.ce0[j]) + qp.CE.row(j).cwiseAbs().dot(x.cwiseAbs()));
-    if (!(std::abs(qp.CE.row(j).dot(x) + qp.ce0[j]) <= tol)) return false;
+    const double residual = std::abs(qp.CE.row(j).dot(x) + qp.ce0[j]), tol = 1e-9 * (1.0 + std::abs(qp.ce0[j]));
+    if (!(residual <= tol) && !(residual <= tol + 1e-9 * qp.CE.row(j).cwiseAbs().dot(x.cwiseAbs()))) return false;
   }
   ineq_.noalias() = qp.CI * x;
-  ineq_terms_.setZero();
-  for (int j = 0; j < n; ++j) ineq_terms_ += std::abs(x[j]) * qp.CI.col(j).cwiseAbs();  // by columns: CI is
-                                                                                         // column-major
   for (int i = 0; i < qp.n_in(); ++i) {
-    const double tol = 1e-9 * (1.0 + std::abs(qp.ci0[i]) + ineq_terms_[i]);
-    if (!(ineq_[i] + qp.ci0[i] >= -tol)) return false;
+    const double value = ineq_[i] + qp.ci0[i], tol = 1e-9 * (1.0 + std::abs(qp.ci0[i]));
+    if (!(value >= -tol) && !(value >= -tol - 1e-9 * qp.CI.row(i).cwiseAbs().dot(x.cwiseAbs()))) return false;
   }
-  gt_.noalias() = qp.H * x;  // H x + g - A^T mu = 0
-  double scale = gt_.lpNorm<Eigen::Infinity>() + qp.g.lpNorm<Eigen::Infinity>();
+  // H x + g - A^T mu = 0. The controller's H is diagonal, and then H x is a scaling.
+  if (H_diagonal_)
+    gt_ = qp.H.diagonal().cwiseProduct(x);
+  else
+    gt_.noalias() = qp.H * x;
+  const double scale = gt_.lpNorm<Eigen::Infinity>() + qp.g.lpNorm<Eigen::Infinity>();
   gt_ += qp.g;
-  for (int j = 0; j < ne; ++j) {
-    gt_.noalias() -= mu[j] * qp.CE.row(j).transpose();
-    scale += std::abs(mu[j]) * qp.CE.row(j).lpNorm<Eigen::Infinity>();
+  gt_.noalias() -= qp.CE.transpose() * mu.head(ne);
+  for (int k = 0; k < na; ++k) gt_.noalias() -= mu[ne + k] * qp.CI.row(active_[k]).transpose();
+  const double residual = gt_.lpNorm<Eigen::Infinity>();
+  if (!(residual <= 1e-9 * (1.0 + scale))) {
+    double rows_scale = 0.0;
+    for (int j = 0; j < ne; ++j) rows_scale += std::abs(mu[j]) * qp.CE.row(j).lpNorm<Eigen::Infinity>();
+    for (int k = 0; k < na; ++k) rows_scale += std::abs(mu[ne + k]) * qp.CI.row(active_[k]).lpNorm<Eigen::Infinity>();
+    if (!(residual <= 1e-9 * (1.0 + scale + rows_scale))) return false;
   }
-  for (int k = 0; k < na; ++k) {
-    gt_.noalias() -= mu[ne + k] * qp.CI.row(active_[k]).transpose();
-    scale += std::abs(mu[ne + k]) * qp.CI.row(active_[k]).lpNorm<Eigen::Infinity>();
-  }
-  if (!(gt_.lpNorm<Eigen::Infinity>() <= 1e-9 * (1.0 + scale))) return false;
   multiplier_.head(na) = mu.tail(na);
   return true;
 }

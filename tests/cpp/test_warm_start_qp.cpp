@@ -175,6 +175,38 @@ TEST(WarmStartQP, ADependentGuessOrAWrongSignIsRefusedForTheColdAnswer) {
   EXPECT_LT((x - Eigen::Vector2d(0.0, 2.0)).norm(), 1e-12);
 }
 
+// A row of large coefficients that cancel, met with a small margin: rounding leaves its value below
+// -1e-9 (1 + |ci0|), the tolerance without the row's terms, yet within 1e-9 of the terms it sums. The guess is
+// judged on those terms and kept. Asserted reached: some answers land past the term-free tolerance.
+TEST(WarmStartQP, ARowRoundedPastItsOffsetIsJudgedOnItsTerms) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> target(5.0, 50.0);
+  DenseQP qp;
+  qp.resize(2, 0, 1);
+  qp.H.setIdentity();
+  WarmStartQPSolver solver(make_eiquadprog_solver());
+  solver.reserve(2, 0, 1);
+  auto cold = make_eiquadprog_solver();
+  cold->reserve(2, 0, 1);
+  int past_offset = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    // min |x - p|^2 / 2 with 1e9 (x0 - x1) + 0.3 >= 0, and p1 - p0 = 0.5: the row is active.
+    const double p0 = target(rng);
+    qp.g << -p0, -(p0 + 0.5);
+    qp.CI << 1e9, -1e9;
+    qp.ci0 << 0.3;
+    VectorX x(2), x_cold(2);
+    ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal);  // the guess: the last trial's active set
+    ASSERT_EQ(cold->solve(qp, x_cold), QPStatus::Optimal);
+    ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal);  // the same problem: its own set, which must be kept
+    EXPECT_TRUE(solver.warm_started()) << trial;
+    EXPECT_LT((x - x_cold).lpNorm<Eigen::Infinity>(), 1e-9 * (1.0 + x_cold.lpNorm<Eigen::Infinity>())) << trial;
+    past_offset += qp.CI.row(0).dot(x) + qp.ci0[0] < -1e-9 * (1.0 + std::abs(qp.ci0[0]));
+  }
+  std::printf("%d of 200 answers past the row's term-free tolerance\n", past_offset);
+  EXPECT_GT(past_offset, 0);
+}
+
 TEST(WarmStartQP, BothBranchesAllocateNothing) {
   std::mt19937 rng(5);
   for (bool diagonal : {false, true}) {

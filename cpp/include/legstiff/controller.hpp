@@ -259,7 +259,6 @@ class Controller : public TorqueController {
   mutable DenseQP qp_;  // (26) as posed, filled by pose_qp
   DenseQP qp_relaxed_, qp_reduced_;
   VectorX ineq_;   // CI x of a solution being checked
-  VectorX ineq_row_max_;  // max_j |CI_ij| per row, the scale of its tolerance
   VectorX box_min_, box_max_, box_scale_;  // ranges_over_torque_box's answer, for B^ or the contact rows
   int n_free_torque_ = 0;  // nz = na - (nv - m): directions of tau left free by B^ tau = rhs
   MatrixX Z_;   // tau = tau_p + Z z (na x nz)
