@@ -24,6 +24,7 @@ endif()
 
 function(legstiff_benchmark name)
   add_executable(${name} ${name}.cpp)
+  set_property(GLOBAL APPEND PROPERTY LEGSTIFF_BENCHMARK_NAMES ${name})
   target_link_libraries(${name} PRIVATE legstiff_planning benchmark::benchmark)
   target_compile_definitions(${name} PRIVATE LEGSTIFF_B1_Z1_URDF="${LEGSTIFF_B1_Z1_URDF}")
   if(pinocchio_FOUND)
@@ -50,3 +51,9 @@ if(LEGSTIFF_TSID_PREFIX AND pinocchio_FOUND)
   target_link_options(bench_tsid PRIVATE -Wl,--disable-new-dtags)
   set_target_properties(bench_tsid PROPERTIES BUILD_RPATH "${LEGSTIFF_PIN_PREFIX}/lib;${LEGSTIFF_TSID_PREFIX}/lib")
 endif()
+
+# The benchmarks this configure builds, one per line, for scripts/run_benchmarks.sh: a binary left in the build
+# tree by an earlier configure (bench_tsid from a --with-tsid run) is not run against a stale library.
+get_property(LEGSTIFF_BENCHMARK_NAMES GLOBAL PROPERTY LEGSTIFF_BENCHMARK_NAMES)
+list(JOIN LEGSTIFF_BENCHMARK_NAMES "\n" LEGSTIFF_BENCHMARK_LINES)
+file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/benchmarks.txt" "${LEGSTIFF_BENCHMARK_LINES}\n")

@@ -34,10 +34,10 @@ cmake -S . -B build/bench -G Ninja -DLEGSTIFF_BUILD_BENCHMARKS=ON -DPython_EXECU
 cmake --build build/bench -j"$(nproc)"
 # libtsid's own dependencies (octomap, coal, ...) live in the venv's cmeel prefix.
 cmeel_lib=$("$py" -c "import importlib.metadata as m; print(m.distribution('libpinocchio').locate_file('cmeel.prefix/lib'))")
-for b in build/bench/bench/bench_*; do
-  echo "== $b"
-  LD_LIBRARY_PATH="$cmeel_lib" "$b" --benchmark_counters_tabular=true
-done
+while read -r name; do
+  echo "== build/bench/bench/$name"
+  LD_LIBRARY_PATH="$cmeel_lib" "build/bench/bench/$name" --benchmark_counters_tabular=true
+done < build/bench/bench/benchmarks.txt
 if [ "$native" = 1 ]; then
   cmake -S . -B build/bench-native -G Ninja -DLEGSTIFF_BUILD_BENCHMARKS=ON -DLEGSTIFF_NATIVE=ON \
     -DPython_EXECUTABLE="$py" -Deiquadprog_DIR="$eiquadprog_dir" >/dev/null

@@ -29,6 +29,13 @@ Problem random_problem(std::mt19937& rng, int n, int m, int p, double reach) {
   return pr;
 }
 
+// The rows of C and the box, as the solvers take them (ci0 + CI x >= 0), into qp's inequalities.
+void set_inequalities(const Problem& pr, DenseQP& qp) {
+  const int n = static_cast<int>(pr.B.cols());
+  qp.CI << pr.C, MatrixX::Identity(n, n), -MatrixX::Identity(n, n);
+  qp.ci0 << pr.c, -pr.lo, pr.hi;
+}
+
 // Whether the set has a point: a cold eiquadprog, min |tau|^2 over its rows (the box as rows).
 bool feasible(const Problem& pr) {
   const int n = static_cast<int>(pr.B.cols()), p = static_cast<int>(pr.C.rows());
@@ -37,8 +44,7 @@ bool feasible(const Problem& pr) {
   qp.H.setIdentity();
   qp.CE = pr.B;
   qp.ce0 = -pr.r;
-  qp.CI << pr.C, MatrixX::Identity(n, n), -MatrixX::Identity(n, n);
-  qp.ci0 << pr.c, -pr.lo, pr.hi;
+  set_inequalities(pr, qp);
   auto s = make_eiquadprog_solver();
   s->reserve(qp.n(), qp.n_eq(), qp.n_in());
   VectorX x = VectorX::Zero(n);
@@ -53,8 +59,7 @@ bool certificate_from_relaxed(const Problem& pr, double w, InfeasibilityCertific
   qp.resize(n, 0, p + 2 * n);
   qp.H = MatrixX::Identity(n, n) + w * pr.B.transpose() * pr.B;
   qp.g = -w * pr.B.transpose() * pr.r;
-  qp.CI << pr.C, MatrixX::Identity(n, n), -MatrixX::Identity(n, n);
-  qp.ci0 << pr.c, -pr.lo, pr.hi;
+  set_inequalities(pr, qp);
   auto s = make_eiquadprog_solver();
   s->reserve(qp.n(), qp.n_eq(), qp.n_in());
   VectorX tau = VectorX::Zero(n);
