@@ -48,8 +48,10 @@ Robot b1() {
 // solver runs; RelaxedContacts asks every foot for 1.2x its share of the weight, which only the last tick's
 // multipliers certify (the input repeats, so every tick after the first). RelaxedBySolvers is the same without
 // that certificate: what the first such tick costs (the least-effort candidate, then the reduced QP, fail
-// before the relaxed QP answers).
-enum class Path { Optimal, Relaxed, RelaxedContacts, RelaxedBySolvers, Failed, Baseline };
+// before the relaxed QP answers). Sweep moves the arm's desired acceleration in and out of the torque limits, one
+// step per call over a cycle of kSweepTicks, so that the active sets change along the run as a real loop's do.
+enum class Path { Optimal, Relaxed, RelaxedContacts, RelaxedBySolvers, Failed, Baseline, Sweep };
+constexpr int kSweepTicks = 2000;
 const char* path_name(Path p) {
   switch (p) {
     case Path::Optimal: return "OPTIMAL";
@@ -58,6 +60,7 @@ const char* path_name(Path p) {
     case Path::RelaxedBySolvers: return "RELAXED-feet-solve";
     case Path::Failed: return "FAILED";
     case Path::Baseline: return "BASELINE";
+    case Path::Sweep: return "SWEEP";
   }
   return "?";
 }
@@ -74,10 +77,12 @@ struct Case {
   std::vector<double> us;
   std::vector<double> batch_medians, pin_ratios;  // per round: this case's median, and its ratio to Pinocchio's
   Status status = Status::Failed;
+  MatrixX sweep_v, sweep_a;  // Sweep: per call k, v and a_des (nv x kSweepTicks), copied in before the update
+  long calls = 0, cold_solves = 0;  // Sweep: updates, and those that ran the cold solver (qp_iterations > 0)
 };
 
 Case make_case(const std::string& name, const Robot& r, Path path, bool warm = true) {
-  Case c{name, path, warm, nullptr, nullptr, nullptr, nullptr, {}, {}, {}, Status::Failed};
+  Case c{name, path, warm, nullptr, nullptr, nullptr, nullptr, {}, {}, {}, Status::Failed, {}, {}, 0, 0};
   c.stance = std::make_unique<Stance>(Stance::at_configuration(r.model, r.q0, r.feet));
   Data d(r.model);
   forward_kinematics(r.model, d, r.q0);
@@ -104,6 +109,17 @@ Case make_case(const std::string& name, const Robot& r, Path path, bool warm = t
   c.in->q_des.tail(2).array() += 0.01;
   for (int k = 0; k < r.model.nv(); ++k) c.in->v[k] = 0.01 * std::cos(k);
   if (path == Path::Relaxed) c.in->a_des.tail(r.model.na()).setConstant(1e3);  // beyond what the limits allow
+  if (path == Path::Sweep) {
+    const int nv = r.model.nv(), np = r.model.root_nv();
+    c.sweep_v.setZero(nv, kSweepTicks);
+    c.sweep_a.setZero(nv, kSweepTicks);
+    for (int k = 0; k < kSweepTicks; ++k) {
+      const double phase = 2.0 * M_PI * k / kSweepTicks;
+      for (int j = 0; j < nv; ++j) c.sweep_v(j, k) = 0.02 * std::cos(j + 3.0 * phase);
+      for (int j = 0; j < r.model.na(); ++j)  // 0 to 200 rad/s^2: OPTIMAL, then past the limits, and back
+        c.sweep_a(np + j, k) = 200.0 * (0.5 - 0.5 * std::cos(phase)) * std::cos(1.7 * j + 0.5 * phase);
+    }
+  }
   c.status = c.ctrl->update(*c.in, *c.out);
   c.us.reserve(1 << 21);
   return c;
@@ -138,8 +154,10 @@ int main(int argc, char** argv) {
     for (Path p : {Path::Optimal, Path::Relaxed, Path::RelaxedContacts, Path::RelaxedBySolvers, Path::Failed,
                    Path::Baseline})
       cases.push_back(make_case(name, *robot, p));
+    cases.push_back(make_case(name, *robot, Path::Sweep));
     // The same paths cold: what a tick costs when the last tick's active set is not this one's.
-    for (Path p : {Path::Optimal, Path::Relaxed, Path::RelaxedContacts, Path::RelaxedBySolvers, Path::Failed})
+    for (Path p : {Path::Optimal, Path::Relaxed, Path::RelaxedContacts, Path::RelaxedBySolvers, Path::Failed,
+                   Path::Sweep})
       cases.push_back(make_case(name, *robot, p, false));
   }
 
@@ -164,7 +182,17 @@ int main(int argc, char** argv) {
   };
   while (Clock::now() < end) {
     for (Case& c : cases) {
-      time_batch(batch, c.us, [&] { c.ctrl->update(*c.in, *c.out); });
+      if (c.path == Path::Sweep) {
+        time_batch(batch, c.us, [&] {
+          const Eigen::Index k = c.calls++ % kSweepTicks;
+          c.in->v = c.sweep_v.col(k);  // about 50 doubles: noise against an update
+          c.in->a_des = c.sweep_a.col(k);
+          c.ctrl->update(*c.in, *c.out);
+          c.cold_solves += c.out->diagnostics.qp_iterations > 0;
+        });
+      } else {
+        time_batch(batch, c.us, [&] { c.ctrl->update(*c.in, *c.out); });
+      }
       c.batch_medians.push_back(tail_median(c.us));
       pin_batch(batch);
       if (!pin_us.empty()) c.pin_ratios.push_back(c.batch_medians.back() / tail_median(pin_us));
@@ -184,11 +212,17 @@ int main(int argc, char** argv) {
       to_optimal.push_back(c.batch_medians[k] / optimal->batch_medians[k]);
     const std::string path = std::string(path_name(c.path)) + (c.warm ? "" : "-cold");
     std::printf("%-7s %-24s %-14s %9.2f %9.2f %9.2f %10.2f %24.3f %17.2f\n", c.robot.c_str(), path.c_str(),
-                to_string(c.status), med, quantile(c.us, 0.99), p999, p999 / med,
+                c.path == Path::Sweep ? "moving" : to_string(c.status), med, quantile(c.us, 0.99), p999, p999 / med,
                 c.pin_ratios.empty() ? NAN : quantile(c.pin_ratios, 0.5), quantile(to_optimal, 0.5));
   }
+  std::printf("\nSWEEP: updates that ran the cold solver (eiquadprog), per robot:");
+  for (const Case& c : cases)
+    if (c.path == Path::Sweep)
+      std::printf(" %s%s %ld of %ld;", c.robot.c_str(), c.warm ? "" : "-cold", c.cold_solves, c.calls);
+  std::printf("\n");
   bool ok = true;
   for (const Case& c : cases) {
+    if (c.path == Path::Sweep) continue;  // its statuses move by design
     const Status want = c.path == Path::Optimal ? Status::Optimal
                         : c.path == Path::Relaxed || c.path == Path::RelaxedContacts ||
                                   c.path == Path::RelaxedBySolvers

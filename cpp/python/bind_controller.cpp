@@ -184,7 +184,8 @@ void bind_controller(py::module_& m) {
       .def_readonly("margins_dropped", &ControllerDiagnostics::margins_dropped,
                     "RELAXED only once bound_margin was dropped")
       .def_readonly("warm_started", &ControllerDiagnostics::warm_started,
-                    "the last QP was answered by the last tick's active set, verified by its KKT conditions")
+                    "the last QP was answered by the last tick's active set, or by up to three primal-dual corrections of it, "
+                    "verified by its KKT conditions")
       .def_readonly("certified_infeasible", &ControllerDiagnostics::certified_infeasible,
                     "bound propagation over the torque box showed, with no solver, (26) infeasible (a row of "
                     "B^ tau = rhs out of reach) or the relaxed QP (a contact row)")

@@ -32,6 +32,8 @@ void WarmStartQPSolver::reserve(int n, int n_eq, int n_in) {
   bound_.clear(), bound_col_.clear(), general_.clear(), free_.clear();
   bound_.reserve(n_in), bound_col_.reserve(n_in), general_.reserve(n_in), free_.reserve(n);
   fixed_.assign(n, 0);
+  row_in_guess_.assign(n_in, 0);
+  violated_.assign(n_in, 0);
   mu_reduced_.setZero(capacity);
   xr_.setZero(n);
   have_guess_ = false;
@@ -73,11 +75,14 @@ void WarmStartQPSolver::solve_lt(VectorX& x) const noexcept {
     H_factor_.matrixU().solveInPlace(x);
 }
 
-bool WarmStartQPSolver::try_guess(const DenseQP& qp, VectorX& x) noexcept {
-  const int n = qp.n(), ne = qp.n_eq(), na = static_cast<int>(active_.size()), m = ne + na;
-  // The guess is for the reserved shape only; the cold solver handles anything else.
-  if (n != H_.rows() || qp.H.cols() != n || ne != n_eq_ || qp.n_in() != ineq_.size() || x.size() != n || m > n)
-    return false;
+bool WarmStartQPSolver::shape_fits(const DenseQP& qp, const VectorX& x) const noexcept {
+  const int n = qp.n();
+  return n == H_.rows() && qp.H.cols() == n && qp.n_eq() == n_eq_ && qp.n_in() == ineq_.size() && x.size() == n;
+}
+
+bool WarmStartQPSolver::solve_guess(const DenseQP& qp, VectorX& x) noexcept {
+  const int ne = qp.n_eq(), m = ne + static_cast<int>(active_.size());
+  if (m > qp.n()) return false;
   // H rarely changes between solves; a bytewise compare says it did not, at memcpy speed.
   const bool same_h = H_valid_ && std::memcmp(H_.data(), qp.H.data(), sizeof(double) * H_.size()) == 0;
   if (!same_h && !factor_hessian(qp.H)) return false;
@@ -87,14 +92,45 @@ bool WarmStartQPSolver::try_guess(const DenseQP& qp, VectorX& x) noexcept {
   } else if (!solve_range_space(qp, x, mu)) {
     return false;
   }
-  if (!x.allFinite()) return false;
+  return x.allFinite();
+}
+
+bool WarmStartQPSolver::correct_guess(const DenseQP& qp) noexcept {
+  // One primal-dual active-set step: the guessed rows with a negative multiplier leave, and the rows the guessed
+  // x violates join (violated_ and mu_ hold the last check's values). False when nothing would change.
+  if (!correctable_) return false;
+  const int ne = qp.n_eq(), na = static_cast<int>(active_.size());
+  int kept = 0;
+  for (int k = 0; k < na; ++k) {
+    if (mu_[ne + k] < 0.0) continue;
+    active_[kept++] = active_[k];
+  }
+  const bool dropped = kept < na;
+  active_.resize(kept);
+  row_in_guess_.assign(row_in_guess_.size(), 0);
+  for (int row : active_) row_in_guess_[row] = 1;
+  bool added = false;
+  for (int i = 0; i < qp.n_in(); ++i) {
+    if (row_in_guess_[i] || !violated_[i]) continue;
+    active_.push_back(i);  // within capacity: at most n_in distinct rows
+    added = true;
+  }
+  return dropped || added;
+}
+
+bool WarmStartQPSolver::check_guess(const DenseQP& qp, const VectorX& x) noexcept {
+  const int ne = qp.n_eq(), na = static_cast<int>(active_.size());
+  const auto mu = mu_.head(ne + na);
   // Verify every KKT condition, each row to 1e-9 of the terms it sums (so that a large entry of x elsewhere, such
   // as a relaxed QP's slack, loosens no row it does not enter): dual signs, rows, then stationarity, which the
   // construction gives only as exactly as R is conditioned. Each check first takes the tolerance without the
   // terms, which is tighter: passing it passes the full one, and the terms are summed only for a row it fails.
+  // The dual signs and the rows are all checked, so that a failed guess leaves what correct_guess() needs.
+  bool holds = true;
+  correctable_ = false;
   const double mu_tol = 1e-9 * (1.0 + (na > 0 ? mu.tail(na).lpNorm<Eigen::Infinity>() : 0.0));
   for (int k = 0; k < na; ++k)
-    if (!(mu[ne + k] >= -mu_tol)) return false;
+    if (!(mu[ne + k] >= -mu_tol)) holds = false;
   for (int j = 0; j < ne; ++j) {
     const double residual = std::abs(qp.CE.row(j).dot(x) + qp.ce0[j]), tol = 1e-9 * (1.0 + std::abs(qp.ce0[j]));
     if (!(residual <= tol) && !(residual <= tol + 1e-9 * qp.CE.row(j).cwiseAbs().dot(x.cwiseAbs()))) return false;
@@ -102,7 +138,14 @@ bool WarmStartQPSolver::try_guess(const DenseQP& qp, VectorX& x) noexcept {
   ineq_.noalias() = qp.CI * x;
   for (int i = 0; i < qp.n_in(); ++i) {
     const double value = ineq_[i] + qp.ci0[i], tol = 1e-9 * (1.0 + std::abs(qp.ci0[i]));
-    if (!(value >= -tol) && !(value >= -tol - 1e-9 * qp.CI.row(i).cwiseAbs().dot(x.cwiseAbs()))) return false;
+    const bool violated =
+        !(value >= -tol) && !(value >= -tol - 1e-9 * qp.CI.row(i).cwiseAbs().dot(x.cwiseAbs()));
+    violated_[i] = violated;
+    if (violated) holds = false;
+  }
+  if (!holds) {
+    correctable_ = true;
+    return false;
   }
   // H x + g - A^T mu = 0. The controller's H is diagonal, and then H x is a scaling.
   if (H_diagonal_)
@@ -231,8 +274,20 @@ bool WarmStartQPSolver::solve_with_bounds_fixed(const DenseQP& qp, VectorX& x, E
 }
 
 QPStatus WarmStartQPSolver::solve(const DenseQP& qp, VectorX& x) noexcept {
-  warm_ = have_guess_ && try_guess(qp, x);
-  if (warm_) return QPStatus::Optimal;
+  warm_ = false;
+  corrections_ = 0;
+  if (have_guess_ && shape_fits(qp, x)) {
+    // The last set first; when it fails on signs or rows only, a few corrected sets before the cold solver (a
+    // changed set in a control loop is mostly the last one with a row or two in or out).
+    while (solve_guess(qp, x)) {
+      if (check_guess(qp, x)) {
+        warm_ = true;
+        return QPStatus::Optimal;
+      }
+      if (corrections_ == kMaxCorrections || !correct_guess(qp)) break;
+      ++corrections_;
+    }
+  }
   const QPStatus st = cold_->solve(qp, x);
   have_guess_ = st == QPStatus::Optimal;
   active_.clear();

@@ -7,6 +7,7 @@
 
 #include "legstiff/controller.hpp"
 #include "legstiff/urdf.hpp"
+#include "legstiff/warm_start_qp.hpp"
 #include "test_support.hpp"
 
 using namespace legstiff;
@@ -123,4 +124,41 @@ TEST(ControllerNoMalloc, EveryPathUnderEigenRuntimeNoMalloc) {
   every_path(b1, q, Stance::at_configuration(b1, q, {"FR_foot", "FL_foot", "RR_foot", "RL_foot"}), std::nullopt);
   const LargeRobot big = large_legged_manipulator(25);
   every_path(big.model, big.q0, big.stance, std::nullopt);
+}
+
+// The warm start's corrected sets (warm_start_qp.hpp) along a moving box-bounded QP: the last set, corrected sets
+// and the cold solver all run with Eigen's allocations forbidden. Asserted reached: some answers took corrections.
+TEST(ControllerNoMalloc, WarmStartCorrectionsUnderEigenRuntimeNoMalloc) {
+  const int n = 6;
+  DenseQP qp;
+  qp.resize(n, 1, 2 * n + 1);
+  qp.H = VectorX::LinSpaced(n, 1.0, 6.0).asDiagonal();
+  qp.CE.setOnes();  // sum x = 0.5
+  qp.ce0[0] = -0.5;
+  for (int j = 0; j < n; ++j) {
+    qp.CI(2 * j, j) = -1.0, qp.ci0[2 * j] = 1.0;     // x_j <= 1
+    qp.CI(2 * j + 1, j) = 1.0, qp.ci0[2 * j + 1] = 1.0;  // x_j >= -1
+  }
+  qp.CI.row(2 * n).head(2) << -1.0, 1.0;  // x_0 - x_1 <= 1.5: a general row
+  qp.ci0[2 * n] = 1.5;
+  WarmStartQPSolver solver(make_eiquadprog_solver());
+  solver.reserve(n, 1, 2 * n + 1);
+  auto cold = make_eiquadprog_solver();
+  cold->reserve(n, 1, 2 * n + 1);
+  VectorX x(n), x_cold(n);
+  int corrected = 0, held = 0;
+  for (int t = 0; t < 300; ++t) {
+    for (int j = 0; j < n; ++j) qp.g[j] = -8.0 * std::sin(0.05 * t + j);
+    {
+      Forbid forbid;
+      ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal) << t;
+    }
+    corrected += solver.warm_started() && solver.corrections() > 0;
+    held += solver.warm_started() && solver.corrections() == 0;
+    ASSERT_EQ(cold->solve(qp, x_cold), QPStatus::Optimal);
+    EXPECT_LT((x - x_cold).lpNorm<Eigen::Infinity>(), 1e-9) << t;
+  }
+  std::printf("%d answers held the last set, %d a corrected one (the first went cold)\n", held, corrected);
+  EXPECT_GT(corrected, 10);
+  EXPECT_GT(held, 10);
 }

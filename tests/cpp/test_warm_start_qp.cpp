@@ -85,7 +85,7 @@ int expect_cold_answer(MovingQP& m, double t, WarmStartQPSolver& solver, DenseQP
 
 TEST(WarmStartQP, GivesTheColdSolversAnswerAlongMovingProblems) {
   std::mt19937 rng(20261217);
-  int warm = 0, refused = 0, active = 0;
+  int warm = 0, corrected = 0, refused = 0, active = 0;
   for (auto [n, n_eq, n_in, diagonal] :
        {std::tuple{6, 0, 12, false}, {10, 3, 20, false}, {30, 12, 60, false}, {10, 3, 20, true}, {30, 12, 60, true}}) {
     MovingQP m(n, n_eq, n_in, rng, diagonal);
@@ -97,12 +97,19 @@ TEST(WarmStartQP, GivesTheColdSolversAnswerAlongMovingProblems) {
       const int rows = expect_cold_answer(m, t, solver, *cold, 0);
       ASSERT_GE(rows, 0);
       active += rows;
-      if (t > 0) (solver.warm_started() ? warm : refused)++;
+      if (t == 0) continue;
+      if (!solver.warm_started())
+        ++refused;
+      else
+        (solver.corrections() == 0 ? warm : corrected)++;
     }
   }
-  // Both branches were exercised, on problems whose rows bind.
+  std::printf("moving QPs: %d ticks held the last set, %d a corrected one, %d went cold\n", warm, corrected, refused);
+  // Every branch was exercised, on problems whose rows bind: the last set, a corrected set (checked above against
+  // the cold solver like the rest), and the cold solver after a guess no correction saved.
   EXPECT_GT(warm, 500);
-  EXPECT_GT(refused, 20);
+  EXPECT_GT(corrected, 20);
+  EXPECT_GE(refused, 1);
   EXPECT_GT(active, 1000);
 }
 
@@ -150,7 +157,7 @@ TEST(WarmStartQP, AnInfeasibleProblemIsReportedAndForgetsTheGuess) {
   EXPECT_TRUE(solver.warm_started());
 }
 
-TEST(WarmStartQP, ADependentGuessOrAWrongSignIsRefusedForTheColdAnswer) {
+TEST(WarmStartQP, ADependentGuessIsRefusedAndAWrongSignCorrected) {
   // min |x - (2, 2)|^2 / 2 with x0 <= 1 and x1 <= 1: both rows active.
   DenseQP qp;
   qp.resize(2, 0, 3);
@@ -168,11 +175,21 @@ TEST(WarmStartQP, ADependentGuessOrAWrongSignIsRefusedForTheColdAnswer) {
   ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal);
   EXPECT_FALSE(solver.warm_started());
   EXPECT_LT((x - Eigen::Vector2d(1.0, 2.0)).norm(), 1e-12);
-  // The target moves inside x0 <= 1: the guessed row's multiplier would be negative.
+  // The target moves inside x0 <= 1: the guessed row's multiplier is negative, so one correction drops it.
   qp.g << 0.0, -2.0;
   ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal);
-  EXPECT_FALSE(solver.warm_started());
+  EXPECT_TRUE(solver.warm_started());
+  EXPECT_EQ(solver.corrections(), 1);
+  EXPECT_EQ(solver.active_set_size(), 0);
   EXPECT_LT((x - Eigen::Vector2d(0.0, 2.0)).norm(), 1e-12);
+  // Back past both rows: the empty set's x violates rows 0 and 1, and one correction adds both.
+  qp.g << -2.0, -3.0;
+  qp.CI.row(1) << 0.0, -1.0;
+  ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal);
+  EXPECT_TRUE(solver.warm_started());
+  EXPECT_EQ(solver.corrections(), 1);
+  EXPECT_EQ(solver.active_set_size(), 2);
+  EXPECT_LT((x - Eigen::Vector2d(1.0, 1.0)).norm(), 1e-12);
 }
 
 // A row of large coefficients that cancel, met with a small margin: rounding leaves its value below
@@ -207,7 +224,7 @@ TEST(WarmStartQP, ARowRoundedPastItsOffsetIsJudgedOnItsTerms) {
   EXPECT_GT(past_offset, 0);
 }
 
-TEST(WarmStartQP, BothBranchesAllocateNothing) {
+TEST(WarmStartQP, EveryBranchAllocatesNothing) {
   std::mt19937 rng(5);
   for (bool diagonal : {false, true}) {
   MovingQP m(10, 3, 20, rng, diagonal, diagonal);  // the diagonal one with bounds: the path that fixes them
@@ -216,14 +233,18 @@ TEST(WarmStartQP, BothBranchesAllocateNothing) {
   VectorX x(10);
   m.at(0.0);
   ASSERT_EQ(solver.solve(m.qp, x), QPStatus::Optimal);
-  bool saw_warm = false, saw_cold = false;
-  for (int t = 1; t < 100; ++t) {
-    m.at(10.0 * t);  // large steps: the guess is refused often
+  // The last set held, a corrected set held, and corrections gave up for the cold solver.
+  bool saw_warm = false, saw_corrected = false, saw_cold_after_corrections = false;
+  for (int t = 1; t < 200; ++t) {
+    m.at(t < 100 ? 10.0 * t : 1000.0 + 40.0 * t);  // large steps, then larger: the guess is refused often
     AllocationGuard guard;
     solver.solve(m.qp, x);
     EXPECT_EQ(guard.count(), 0u) << t;
-    (solver.warm_started() ? saw_warm : saw_cold) = true;
+    if (solver.warm_started())
+      (solver.corrections() == 0 ? saw_warm : saw_corrected) = true;
+    else if (solver.corrections() > 0)
+      saw_cold_after_corrections = true;
   }
-  EXPECT_TRUE(saw_warm && saw_cold) << diagonal;
+  EXPECT_TRUE(saw_warm && saw_corrected && saw_cold_after_corrections) << diagonal;
   }
 }

@@ -101,7 +101,8 @@ struct ControllerDiagnostics {
   int binding_family = kNoFamily;   // family with the largest multiplier when RELAXED
   int active_families = kNoFamily;  // bit set of the families with an active constraint
   bool margins_dropped = false;     // RELAXED only once bound_margin was dropped
-  bool warm_started = false;        // the last QP solved was answered by the last tick's active set
+  bool warm_started = false;        // the last QP solved was answered by the last tick's active set (or a
+                                    // correction of it: WarmStartQPSolver)
   bool certified_infeasible = false;  // bound propagation over the torque box showed, with no solver, (26)
                                       // infeasible (a row of B^ tau = rhs out of reach) or the relaxed QP
                                       // (a contact row)

@@ -19,7 +19,8 @@ class WarmStartQPSolver final : public DenseQPSolver {
   void reserve(int n, int n_eq, int n_in) override;
   // Guessed set first: x from the equality-constrained QP on CE and the guessed rows of CI, accepted only if every
   // row of CI holds, CE holds, the guessed rows' multipliers are >= 0 and x is stationary (all to a relative
-  // 1e-9). Convexity makes that the optimum. Else the cold solver, whose active set becomes the next guess.
+  // 1e-9). Convexity makes that the optimum. When signs or rows fail, up to kMaxCorrections primal-dual active-set
+  // steps correct the set, each verified alike. Else the cold solver, whose active set becomes the next guess.
   // The KKT solve is Goldfarb-Idnani's range-space one: a QR of L^-1 A^T, never the squared A H^-1 A^T, and x
   // from the QR alone, not through the multipliers, which a relaxed QP's 1e6 slack weight makes huge. With a
   // diagonal H, guessed rows that bound a single variable fix it first, and the QR spans the rest only.
@@ -31,9 +32,17 @@ class WarmStartQPSolver final : public DenseQPSolver {
   const char* name() const noexcept override { return "warm-started"; }
 
   bool warm_started() const noexcept override { return warm_; }  // the last answer came from the guessed set
+  // How many corrected sets the last solve tried after the last set; with warm_started(), the one that held.
+  int corrections() const noexcept { return corrections_; }
+  static constexpr int kMaxCorrections = 3;  // then the cold solver: past a few rows the set has moved too far
 
  private:
-  bool try_guess(const DenseQP& qp, VectorX& x) noexcept;
+  bool shape_fits(const DenseQP& qp, const VectorX& x) const noexcept;  // the reserved shape; else cold only
+  bool solve_guess(const DenseQP& qp, VectorX& x) noexcept;  // the KKT solve of active_: x, and mu_ of [CE; CI_active]
+  // Whether x and mu_ meet every KKT condition. When only signs or rows fail, violated_ marks the rows that do.
+  bool check_guess(const DenseQP& qp, const VectorX& x) noexcept;
+  // One primal-dual active-set step on active_ from the last check; false when the set would not change.
+  bool correct_guess(const DenseQP& qp) noexcept;
   // Goldfarb-Idnani's range-space KKT solve on W = L^-1 A^T (n x m), t = b of the rows A x + b = 0 and gt = L^-1 g:
   // the multipliers mu (m) and L^T x (n). False when the rows are nearly dependent. Both solves below end here.
   bool range_space_core(Eigen::Ref<MatrixX> W, Eigen::Ref<VectorX> t, Eigen::Ref<VectorX> gt, Eigen::Ref<VectorX> mu,
@@ -72,7 +81,11 @@ class WarmStartQPSolver final : public DenseQPSolver {
   std::vector<char> fixed_;             // per variable: whether a guessed bound fixes it (n)
   VectorX mu_reduced_;          // the multipliers of [CE; CI_general] in the solve with bounds fixed (capacity)
   VectorX xr_;                  // that solve's x over the free variables, before the scaling by L^-T (n)
+  std::vector<char> row_in_guess_;     // per row of CI: in active_ (n_in)
+  std::vector<char> violated_;         // per row of CI: violated by the last checked x (n_in)
   bool warm_ = false;
+  int corrections_ = 0;
+  bool correctable_ = false;           // the last check failed on signs or rows only
 };
 
 // The controller's default: eiquadprog, warm-started.
