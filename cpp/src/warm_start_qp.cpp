@@ -107,15 +107,24 @@ bool WarmStartQPSolver::correct_guess(const DenseQP& qp) noexcept {
   }
   const bool dropped = kept < na;
   active_.resize(kept);
+  kept_ = kept;
   row_in_guess_.assign(row_in_guess_.size(), 0);
   for (int row : active_) row_in_guess_[row] = 1;
-  bool added = false;
   for (int i = 0; i < qp.n_in(); ++i) {
     if (row_in_guess_[i] || !violated_[i]) continue;
     active_.push_back(i);  // within capacity: at most n_in distinct rows
-    added = true;
   }
-  return dropped || added;
+  return dropped || static_cast<int>(active_.size()) > kept;
+}
+
+bool WarmStartQPSolver::narrow_correction() noexcept {
+  // Rows joining together can be dependent with each other and the rest (a foot's friction facets where they
+  // meet its normal row), which the KKT solve refuses: then only the most violated joins, as a primal step would.
+  if (static_cast<int>(active_.size()) <= kept_ + 1 || most_violated_ < 0 || row_in_guess_[most_violated_])
+    return false;
+  active_.resize(kept_);
+  active_.push_back(most_violated_);
+  return true;
 }
 
 bool WarmStartQPSolver::check_guess(const DenseQP& qp, const VectorX& x) noexcept {
@@ -128,6 +137,8 @@ bool WarmStartQPSolver::check_guess(const DenseQP& qp, const VectorX& x) noexcep
   // The dual signs and the rows are all checked, so that a failed guess leaves what correct_guess() needs.
   bool holds = true;
   correctable_ = false;
+  most_violated_ = -1;
+  double worst = 0.0;  // the most violated row's value over 1 + |ci0|
   const double mu_tol = 1e-9 * (1.0 + (na > 0 ? mu.tail(na).lpNorm<Eigen::Infinity>() : 0.0));
   for (int k = 0; k < na; ++k)
     if (!(mu[ne + k] >= -mu_tol)) holds = false;
@@ -141,7 +152,10 @@ bool WarmStartQPSolver::check_guess(const DenseQP& qp, const VectorX& x) noexcep
     const bool violated =
         !(value >= -tol) && !(value >= -tol - 1e-9 * qp.CI.row(i).cwiseAbs().dot(x.cwiseAbs()));
     violated_[i] = violated;
-    if (violated) holds = false;
+    if (!violated) continue;
+    holds = false;
+    if (most_violated_ < 0 || value / (1.0 + std::abs(qp.ci0[i])) < worst)
+      most_violated_ = i, worst = value / (1.0 + std::abs(qp.ci0[i]));
   }
   if (!holds) {
     correctable_ = true;
@@ -279,7 +293,11 @@ QPStatus WarmStartQPSolver::solve(const DenseQP& qp, VectorX& x) noexcept {
   if (have_guess_ && shape_fits(qp, x)) {
     // The last set first; when it fails on signs or rows only, a few corrected sets before the cold solver (a
     // changed set in a control loop is mostly the last one with a row or two in or out).
-    while (solve_guess(qp, x)) {
+    while (true) {
+      if (!solve_guess(qp, x)) {
+        if (corrections_ > 0 && narrow_correction()) continue;  // the same step with one row joining, not all
+        break;
+      }
       if (check_guess(qp, x)) {
         warm_ = true;
         return QPStatus::Optimal;

@@ -105,11 +105,10 @@ TEST(WarmStartQP, GivesTheColdSolversAnswerAlongMovingProblems) {
     }
   }
   std::printf("moving QPs: %d ticks held the last set, %d a corrected one, %d went cold\n", warm, corrected, refused);
-  // Every branch was exercised, on problems whose rows bind: the last set, a corrected set (checked above against
-  // the cold solver like the rest), and the cold solver after a guess no correction saved.
+  // Both warm branches were exercised, on problems whose rows bind: the last set, and a corrected set (checked above
+  // against the cold solver like the rest). The cold solver after a refused guess: the tests below.
   EXPECT_GT(warm, 500);
   EXPECT_GT(corrected, 20);
-  EXPECT_GE(refused, 1);
   EXPECT_GT(active, 1000);
 }
 
@@ -190,6 +189,32 @@ TEST(WarmStartQP, ADependentGuessIsRefusedAndAWrongSignCorrected) {
   EXPECT_EQ(solver.corrections(), 1);
   EXPECT_EQ(solver.active_set_size(), 2);
   EXPECT_LT((x - Eigen::Vector2d(1.0, 1.0)).norm(), 1e-12);
+}
+
+// Two rows that join in one correction but are the same row: the KKT solve refuses the pair, and the step is taken
+// again with only the most violated joining.
+TEST(WarmStartQP, RowsThatJoinDependentAreNarrowedToTheMostViolated) {
+  DenseQP qp;
+  qp.resize(2, 0, 3);
+  qp.H.setIdentity();
+  qp.g.setZero();
+  qp.CI << -1.0, 0.0, -2.0, 0.0, 0.0, -1.0;  // x0 <= 1, the same row scaled by 2, x1 <= 1
+  qp.ci0 << 1.0, 2.0, 1.0;
+  WarmStartQPSolver solver(make_eiquadprog_solver());
+  solver.reserve(2, 0, 3);
+  VectorX x(2);
+  ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal);  // x = 0, nothing active: the guess is the empty set
+  ASSERT_EQ(solver.active_set_size(), 0);
+  qp.g << -2.0, 0.0;  // the empty set's x = (2, 0) violates rows 0 and 1
+  {
+    AllocationGuard guard;
+    ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal);
+    EXPECT_EQ(guard.count(), 0u);
+  }
+  EXPECT_TRUE(solver.warm_started());
+  EXPECT_EQ(solver.corrections(), 1);
+  ASSERT_EQ(solver.active_set_size(), 1);
+  EXPECT_LT((x - Eigen::Vector2d(1.0, 0.0)).norm(), 1e-12);
 }
 
 // A row of large coefficients that cancel, met with a small margin: rounding leaves its value below

@@ -43,6 +43,9 @@ class WarmStartQPSolver final : public DenseQPSolver {
   bool check_guess(const DenseQP& qp, const VectorX& x) noexcept;
   // One primal-dual active-set step on active_ from the last check; false when the set would not change.
   bool correct_guess(const DenseQP& qp) noexcept;
+  // After a step whose joining rows the KKT solve refused: the step again with only the most violated joining.
+  // False when at most one row joined.
+  bool narrow_correction() noexcept;
   // Goldfarb-Idnani's range-space KKT solve on W = L^-1 A^T (n x m), t = b of the rows A x + b = 0 and gt = L^-1 g:
   // the multipliers mu (m) and L^T x (n). False when the rows are nearly dependent. Both solves below end here.
   bool range_space_core(Eigen::Ref<MatrixX> W, Eigen::Ref<VectorX> t, Eigen::Ref<VectorX> gt, Eigen::Ref<VectorX> mu,
@@ -86,6 +89,8 @@ class WarmStartQPSolver final : public DenseQPSolver {
   bool warm_ = false;
   int corrections_ = 0;
   bool correctable_ = false;           // the last check failed on signs or rows only
+  int most_violated_ = -1;             // the last check's most violated row (relative to 1 + |ci0|), or -1
+  int kept_ = 0;                       // the last correction's rows kept from the set before it
 };
 
 // The controller's default: eiquadprog, warm-started.
