@@ -98,7 +98,6 @@ bool WarmStartQPSolver::solve_guess(const DenseQP& qp, VectorX& x) noexcept {
 bool WarmStartQPSolver::correct_guess(const DenseQP& qp) noexcept {
   // One primal-dual active-set step: the guessed rows with a negative multiplier leave, and the rows the guessed
   // x violates join (violated_ and mu_ hold the last check's values). False when nothing would change.
-  if (!correctable_) return false;
   const int ne = qp.n_eq(), na = static_cast<int>(active_.size());
   int kept = 0;
   for (int k = 0; k < na; ++k) {
@@ -127,7 +126,7 @@ bool WarmStartQPSolver::narrow_correction() noexcept {
   return true;
 }
 
-bool WarmStartQPSolver::check_guess(const DenseQP& qp, const VectorX& x) noexcept {
+WarmStartQPSolver::GuessCheck WarmStartQPSolver::check_guess(const DenseQP& qp, const VectorX& x) noexcept {
   const int ne = qp.n_eq(), na = static_cast<int>(active_.size());
   const auto mu = mu_.head(ne + na);
   // Verify every KKT condition, each row to 1e-9 of the terms it sums (so that a large entry of x elsewhere, such
@@ -136,7 +135,6 @@ bool WarmStartQPSolver::check_guess(const DenseQP& qp, const VectorX& x) noexcep
   // terms, which is tighter: passing it passes the full one, and the terms are summed only for a row it fails.
   // The dual signs and the rows are all checked, so that a failed guess leaves what correct_guess() needs.
   bool holds = true;
-  correctable_ = false;
   most_violated_ = -1;
   double worst = 0.0;  // the most violated row's value over 1 + |ci0|
   const double mu_tol = 1e-9 * (1.0 + (na > 0 ? mu.tail(na).lpNorm<Eigen::Infinity>() : 0.0));
@@ -144,7 +142,8 @@ bool WarmStartQPSolver::check_guess(const DenseQP& qp, const VectorX& x) noexcep
     if (!(mu[ne + k] >= -mu_tol)) holds = false;
   for (int j = 0; j < ne; ++j) {
     const double residual = std::abs(qp.CE.row(j).dot(x) + qp.ce0[j]), tol = 1e-9 * (1.0 + std::abs(qp.ce0[j]));
-    if (!(residual <= tol) && !(residual <= tol + 1e-9 * qp.CE.row(j).cwiseAbs().dot(x.cwiseAbs()))) return false;
+    if (!(residual <= tol) && !(residual <= tol + 1e-9 * qp.CE.row(j).cwiseAbs().dot(x.cwiseAbs())))
+      return GuessCheck::Refused;
   }
   ineq_.noalias() = qp.CI * x;
   for (int i = 0; i < qp.n_in(); ++i) {
@@ -154,13 +153,10 @@ bool WarmStartQPSolver::check_guess(const DenseQP& qp, const VectorX& x) noexcep
     violated_[i] = violated;
     if (!violated) continue;
     holds = false;
-    if (most_violated_ < 0 || value / (1.0 + std::abs(qp.ci0[i])) < worst)
-      most_violated_ = i, worst = value / (1.0 + std::abs(qp.ci0[i]));
+    const double relative = value / (1.0 + std::abs(qp.ci0[i]));
+    if (most_violated_ < 0 || relative < worst) most_violated_ = i, worst = relative;
   }
-  if (!holds) {
-    correctable_ = true;
-    return false;
-  }
+  if (!holds) return GuessCheck::SignsOrRows;
   // H x + g - A^T mu = 0. The controller's H is diagonal, and then H x is a scaling.
   if (H_diagonal_)
     gt_ = qp.H.diagonal().cwiseProduct(x);
@@ -175,10 +171,10 @@ bool WarmStartQPSolver::check_guess(const DenseQP& qp, const VectorX& x) noexcep
     double rows_scale = 0.0;
     for (int j = 0; j < ne; ++j) rows_scale += std::abs(mu[j]) * qp.CE.row(j).lpNorm<Eigen::Infinity>();
     for (int k = 0; k < na; ++k) rows_scale += std::abs(mu[ne + k]) * qp.CI.row(active_[k]).lpNorm<Eigen::Infinity>();
-    if (!(residual <= 1e-9 * (1.0 + scale + rows_scale))) return false;
+    if (!(residual <= 1e-9 * (1.0 + scale + rows_scale))) return GuessCheck::Refused;
   }
   multiplier_.head(na) = mu.tail(na);
-  return true;
+  return GuessCheck::Holds;
 }
 
 bool WarmStartQPSolver::range_space_core(Eigen::Ref<MatrixX> W, Eigen::Ref<VectorX> t, Eigen::Ref<VectorX> gt,
@@ -298,11 +294,12 @@ QPStatus WarmStartQPSolver::solve(const DenseQP& qp, VectorX& x) noexcept {
         if (corrections_ > 0 && narrow_correction()) continue;  // the same step with one row joining, not all
         break;
       }
-      if (check_guess(qp, x)) {
+      const GuessCheck check = check_guess(qp, x);
+      if (check == GuessCheck::Holds) {
         warm_ = true;
         return QPStatus::Optimal;
       }
-      if (corrections_ == kMaxCorrections || !correct_guess(qp)) break;
+      if (check == GuessCheck::Refused || corrections_ == kMaxCorrections || !correct_guess(qp)) break;
       ++corrections_;
     }
   }

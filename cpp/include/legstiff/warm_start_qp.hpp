@@ -39,9 +39,11 @@ class WarmStartQPSolver final : public DenseQPSolver {
  private:
   bool shape_fits(const DenseQP& qp, const VectorX& x) const noexcept;  // the reserved shape; else cold only
   bool solve_guess(const DenseQP& qp, VectorX& x) noexcept;  // the KKT solve of active_: x, and mu_ of [CE; CI_active]
-  // Whether x and mu_ meet every KKT condition. When only signs or rows fail, violated_ marks the rows that do.
-  bool check_guess(const DenseQP& qp, const VectorX& x) noexcept;
-  // One primal-dual active-set step on active_ from the last check; false when the set would not change.
+  // Holds: x and mu_ meet every KKT condition. SignsOrRows: only the multipliers' signs or the rows fail, and
+  // violated_ marks the rows that do (a correction can follow). Refused: CE or stationarity fails.
+  enum class GuessCheck { Holds, SignsOrRows, Refused };
+  GuessCheck check_guess(const DenseQP& qp, const VectorX& x) noexcept;
+  // One primal-dual active-set step on active_ from a SignsOrRows check; false when the set would not change.
   bool correct_guess(const DenseQP& qp) noexcept;
   // After a step whose joining rows the KKT solve refused: the step again with only the most violated joining.
   // False when at most one row joined.
@@ -88,7 +90,6 @@ class WarmStartQPSolver final : public DenseQPSolver {
   std::vector<char> violated_;         // per row of CI: violated by the last checked x (n_in)
   bool warm_ = false;
   int corrections_ = 0;
-  bool correctable_ = false;           // the last check failed on signs or rows only
   int most_violated_ = -1;             // the last check's most violated row (relative to 1 + |ci0|), or -1
   int kept_ = 0;                       // the last correction's rows kept from the set before it
 };
