@@ -27,22 +27,30 @@ MassFactorization::MassFactorization(const Model& model) : n_(model.nv()), paren
 }
 
 bool MassFactorization::compute(const MatrixX& M) noexcept {
-  for (int i = 0; i < n_; ++i) {
-    L_(i, i) = M(i, i);
-    for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) L_(i, *a) = M(i, *a);
+  // On raw rows: with a model's few dofs per chain, Eigen's index arithmetic per entry outweighs the flops.
+  const int n = n_;
+  double* L = L_.data();
+  const int* list = ancestor_list_.data();
+  const int* begin = ancestor_begin_.data();
+  for (int i = 0; i < n; ++i) {
+    double* Li = L + i * n;
+    const double* Mi = M.data() + static_cast<Eigen::Index>(i) * M.outerStride();  // column i of M: M(a, i) = M(i, a)
+    Li[i] = Mi[i];
+    for (const int* a = list + begin[i]; a != list + begin[i + 1]; ++a) Li[*a] = Mi[*a];
   }
   // From the leaves up: L_kk = sqrt(H_kk), L_ki = H_ki / L_kk, then remove row k from its ancestors.
-  for (int k = n_ - 1; k >= 0; --k) {
-    if (!(L_(k, k) > 0.0) || !std::isfinite(L_(k, k))) return false;
-    const double a = std::sqrt(L_(k, k));
-    L_(k, k) = a;
-    const int *first = ancestors(k), *last = ancestors(k + 1);
-    for (const int* p = first; p != last; ++p) L_(k, *p) /= a;
+  for (int k = n - 1; k >= 0; --k) {
+    double* Lk = L + k * n;
+    if (!(Lk[k] > 0.0) || !std::isfinite(Lk[k])) return false;
+    const double a = std::sqrt(Lk[k]);
+    Lk[k] = a;
+    const int *first = list + begin[k], *last = list + begin[k + 1];
+    for (const int* p = first; p != last; ++p) Lk[*p] /= a;
     for (const int* p = first; p != last; ++p) {  // i = *p; its ancestors are the rest of k's
-      const int i = *p;
-      const double lki = L_(k, i);
-      L_(i, i) -= lki * lki;
-      for (const int* q = p + 1; q != last; ++q) L_(i, *q) -= lki * L_(k, *q);
+      double* Li = L + *p * n;
+      const double lki = Lk[*p];
+      Li[*p] -= lki * lki;
+      for (const int* q = p + 1; q != last; ++q) Li[*q] -= lki * Lk[*q];
     }
   }
   return true;
