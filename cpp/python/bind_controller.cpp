@@ -49,6 +49,18 @@ void bind_controller(py::module_& m) {
             return py::make_tuple(s, ds, dds);
           },
           py::arg("kind"), py::arg("x"), "(s, ds/dx, d2s/dx2) of the normalised profile at x in [0, 1]");
+  py::class_<TimeShiftedReference, Reference, std::shared_ptr<TimeShiftedReference>>(
+      m, "TimeShiftedReference",
+      "`reference` started at start_time (s): sample(t) is reference.sample(t - start_time). For a reference handed "
+      "to a running loop, whose clock is past the reference's own t = 0.")
+      .def(py::init([](std::shared_ptr<Reference> reference, double start_time) {
+             return std::make_shared<TimeShiftedReference>(std::move(reference), start_time);
+           }),
+           py::arg("reference"), py::arg("start_time"))
+      .def_property_readonly("start_time", &TimeShiftedReference::start_time, "s")
+      .def_property_readonly(
+          "reference", [](const TimeShiftedReference& r) { return std::const_pointer_cast<Reference>(r.reference()); },
+          "the wrapped reference");
   py::class_<ConstantReference, Reference, std::shared_ptr<ConstantReference>>(m, "ConstantReference")
       .def(py::init<const Model&, const VectorX&>(), py::arg("model"), py::arg("q"), "Holds q (nq,) at rest.");
 

@@ -22,6 +22,23 @@ PolynomialTrajectory::PolynomialTrajectory(const Model& model, const VectorX& q0
                                            TrajectoryKind kind)
     : PolynomialTrajectory(std::make_shared<const Model>(model), q0, qf, duration, kind) {}
 
+namespace {
+
+const Reference& require_reference(const std::shared_ptr<const Reference>& reference) {
+  if (!reference) throw Error("TimeShiftedReference: the reference is null");
+  return *reference;
+}
+
+}  // namespace
+
+TimeShiftedReference::TimeShiftedReference(std::shared_ptr<const Reference> reference, double start_time)
+    : Reference(require_reference(reference).model_tag(), require_reference(reference).nq(),
+                require_reference(reference).nv()),  // each argument checks: their order is unspecified
+      reference_(std::move(reference)), start_time_(start_time) {
+  if (!std::isfinite(start_time))
+    throw Error("TimeShiftedReference: start_time must be finite, got " + std::to_string(start_time) + " s");
+}
+
 ConstantReference::ConstantReference(const Model& model, const VectorX& q) : Reference(model), q_(q) {
   check_configuration(model, q, "q");
 }

@@ -5,7 +5,8 @@
 // Each tick, on an absolute deadline (clock_nanosleep, CLOCK_MONOTONIC): read the state from the plant,
 // Controller::update(), act on its Status, write the torques. The C++ simulator stands in for the robot behind
 // the Plant interface below; a driver implements the same two calls. A second thread hands the loop a new
-// reference halfway through (Controller::set_reference is safe against the running loop).
+// reference halfway through (Controller::set_reference is safe against the running loop), started at the loop's
+// time of the handoff (TimeShiftedReference), so the arm moves on from where it is.
 // --realtime asks for mlockall and SCHED_FIFO and says so when they are not permitted.
 // At the end it prints JSON: per status, update latency p50, p99, p99.9 and max; deadline misses; wake-up jitter.
 #include <sched.h>
@@ -13,6 +14,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -138,13 +140,16 @@ int main(int argc, char** argv) {
   jitter.us.assign(ticks, 0.0);
   long misses = 0, plant_faults = 0, counts[5] = {0, 0, 0, 0, 0};
   double t = 0.0;
+  std::atomic<double> loop_time{0.0};  // t, for the planner thread
 
-  // The reference handoff: another thread publishes a new target while the loop runs.
+  // The reference handoff: another thread publishes a new target while the loop runs. The loop samples references
+  // at its own time t, so the new one starts a tick after the handoff instead of at t = 0, long past.
   std::thread planner([&] {
     std::this_thread::sleep_for(std::chrono::duration<double>(duration / 2));
     VectorX q_back = qf;
     q_back[8] -= 0.03;
-    controller.set_reference(std::make_shared<PolynomialTrajectory>(robot, qf, q_back, 0.6));
+    const auto back = std::make_shared<PolynomialTrajectory>(robot, qf, q_back, 0.6);
+    controller.set_reference(std::make_shared<TimeShiftedReference>(back, loop_time.load() + 1.0 / rate));
   });
 
   if (realtime) try_realtime();
@@ -169,6 +174,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     t += 1.0 / rate;
+    loop_time.store(t, std::memory_order_relaxed);
     clock_gettime(CLOCK_MONOTONIC, &now);
     if (seconds(next, now) > 0.0) {
       ++misses;  // late: skip the sleep, keep the absolute schedule

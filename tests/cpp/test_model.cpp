@@ -68,6 +68,8 @@ TEST(Model, ObjectsOfAnotherModelAreRejectedNamingBoth) {
   auto b1_ref = std::make_shared<ConstantReference>(b1.model, b1.q0);
   msg = error_of([&] { ctrl.set_reference(b1_ref); });
   EXPECT_NE(msg.find("reference"), std::string::npos) << msg;
+  msg = error_of([&] { ctrl.set_reference(std::make_shared<TimeShiftedReference>(b1_ref, 2.0)); });
+  EXPECT_NE(msg.find("reference"), std::string::npos) << msg;  // a shift keeps the model it was built on
   error_of([&] { check_path(ctrl, *b1_ref, 0.0, 1.0, 3); });
   PlannerTarget target;
   target.position = Vector3(0.5, 0.3, 0.0);

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <string>
+
 #include "alloc_counter.hpp"
 #include "legstiff/error.hpp"
 #include "legstiff/sample_models.hpp"
@@ -44,4 +47,54 @@ TEST(Trajectory, SamplingDoesNotAllocate) {
   EXPECT_EQ(guard.count(), 0u);
   EXPECT_LT((q - qf).norm(), 1e-12);
   EXPECT_THROW(PolynomialTrajectory(m, q0, qf, -1.0), Error);
+}
+
+// A reference handed to a running loop starts at the loop's time of the handoff: the shifted trajectory at t is the
+// trajectory at t - start_time, it holds the start before it, and a shift of a shift adds up. Its model is the
+// wrapped reference's, so a controller of another model still rejects it.
+TEST(Trajectory, ATimeShiftedReferenceIsTheReferenceStartedLater) {
+  const Model m = paper_quadruped();
+  const VectorX q0 = paper_quadruped_q0();
+  VectorX qf = q0;
+  qf.tail(6).array() += 0.2;
+  const auto traj = std::make_shared<PolynomialTrajectory>(m, q0, qf, 0.6);
+  const auto shifted = std::make_shared<TimeShiftedReference>(traj, 4.25);
+  const TimeShiftedReference twice(shifted, 0.5);
+  EXPECT_EQ(shifted->start_time(), 4.25);
+  EXPECT_EQ(shifted->reference(), traj);
+  EXPECT_EQ(shifted->model_tag(), traj->model_tag());
+  EXPECT_EQ(shifted->nq(), m.nq());
+  EXPECT_EQ(shifted->nv(), m.nv());
+  VectorX q(m.nq()), v(m.nv()), a(m.nv()), qr(m.nq()), vr(m.nv()), ar(m.nv());
+  int moving = 0;
+  for (double t = 3.0; t < 6.0; t += 0.05) {
+    shifted->sample(t, q, v, a);
+    traj->sample(t - 4.25, qr, vr, ar);
+    EXPECT_EQ(q, qr);
+    EXPECT_EQ(v, vr);
+    EXPECT_EQ(a, ar);
+    if (t < 4.25) EXPECT_EQ(q, q0) << t;  // held at the start before it
+    moving += vr.norm() > 1e-3;
+    twice.sample(t + 0.5, qr, vr, ar);
+    EXPECT_EQ(q, qr);
+  }
+  EXPECT_GT(moving, 5);  // the samples crossed the motion, not only its held ends
+  AllocationGuard guard;
+  shifted->sample(4.5, q, v, a);
+  EXPECT_EQ(guard.count(), 0u);
+
+  std::string msg;
+  try {
+    TimeShiftedReference(nullptr, 1.0);
+  } catch (const Error& e) {
+    msg = e.what();
+  }
+  EXPECT_NE(msg.find("null"), std::string::npos) << msg;
+  msg.clear();
+  try {
+    TimeShiftedReference(traj, std::nan(""));
+  } catch (const Error& e) {
+    msg = e.what();
+  }
+  EXPECT_NE(msg.find("start_time"), std::string::npos) << msg;
 }

@@ -344,3 +344,28 @@ def test_objects_built_on_a_model_share_it_and_keep_it_alive():
                       (lambda: legstiff.PolynomialTrajectory(None, sc.q0, sc.q0, 1.0), "PolynomialTrajectory")]:
         with pytest.raises(Exception, match=f"{who}: the model is null"):
             make()
+
+
+def test_time_shifted_reference_is_the_reference_started_later(b1_z1_path):
+    """The binding of TimeShiftedReference: its samples are the wrapped reference's at t - start_time, the start
+    is held before it, it keeps the wrapped reference's model (a controller of another model rejects it), and a
+    None reference is rejected by name."""
+    sc = paper_scene(0.005)
+    traj = arm_reach(sc)
+    shifted = legstiff.TimeShiftedReference(traj, 2.5)
+    assert shifted.start_time == 2.5 and isinstance(shifted.reference, legstiff.PolynomialTrajectory)
+    moving = 0
+    for t in np.linspace(2.0, 3.5, 31):
+        for got, want in zip(shifted.sample(t, sc.model), traj.sample(t - 2.5, sc.model)):
+            np.testing.assert_array_equal(got, want)
+        moving += np.linalg.norm(traj.sample(t - 2.5)[1]) > 1e-3
+    assert moving > 5  # the samples crossed the motion
+    np.testing.assert_array_equal(shifted.sample(1.0)[0], sc.q0)
+    legstiff.Controller(sc.model, sc.stance, sc.plane).set_reference(shifted)
+    b1 = b1_scene(b1_z1_path)
+    with pytest.raises(ValueError, match="reference"):
+        legstiff.Controller(b1.model, b1.stance, b1.plane).set_reference(shifted)
+    with pytest.raises(ValueError, match="null"):
+        legstiff.TimeShiftedReference(None, 1.0)
+    with pytest.raises(ValueError, match="start_time"):
+        legstiff.TimeShiftedReference(traj, float("nan"))

@@ -1,5 +1,8 @@
-// Point-to-point polynomial trajectories on the configuration space.
+// The references a controller tracks: point-to-point polynomial trajectories on the configuration space, a held
+// configuration, and any reference shifted in time.
 #pragma once
+
+#include <memory>
 
 #include "legstiff/model.hpp"
 
@@ -22,6 +25,8 @@ class Reference {
 
  protected:
   explicit Reference(const Model& model) : model_tag_(model), nq_(model.nq()), nv_(model.nv()) {}
+  // The model of another reference, for one that wraps it.
+  Reference(const ModelTag& tag, int nq, int nv) : model_tag_(tag), nq_(nq), nv_(nv) {}
 
  private:
   ModelTag model_tag_;
@@ -52,6 +57,25 @@ class PolynomialTrajectory final : public Reference {
   double T_;
   TrajectoryKind kind_;
   mutable VectorX step_;
+};
+
+// Another reference started at start_time: sample(t) is the other's sample(t - start_time). A reference handed to
+// a running loop (Controller::set_reference) is sampled at the loop's clock, which is past its own t = 0; shifted
+// to the loop's time of the handoff, it starts where it should instead of part-way through.
+class TimeShiftedReference final : public Reference {
+ public:
+  // Throws Error when `reference` is null or start_time is not finite.
+  TimeShiftedReference(std::shared_ptr<const Reference> reference, double start_time);
+  // As safe to call from two threads as the wrapped reference's sample().
+  void sample(double t, VectorX& q, VectorX& v, VectorX& a) const noexcept override {
+    reference_->sample(t - start_time_, q, v, a);
+  }
+  double start_time() const { return start_time_; }  // s, on the clock sample() is called with
+  const std::shared_ptr<const Reference>& reference() const { return reference_; }
+
+ private:
+  std::shared_ptr<const Reference> reference_;
+  double start_time_;
 };
 
 // Holds one configuration, at rest.
