@@ -8,6 +8,7 @@ function(run)
     message(FATAL_ERROR "${ARGN} failed (${rc}):\n${out}\n${err}")
   endif()
   message(STATUS "${out}")
+  set(out "${out}" PARENT_SCOPE)
 endfunction()
 set(no_python -DCMAKE_DISABLE_FIND_PACKAGE_Python=ON -DCMAKE_DISABLE_FIND_PACKAGE_Python3=ON
               -DCMAKE_DISABLE_FIND_PACKAGE_PythonInterp=ON)
@@ -21,4 +22,10 @@ run(${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/cpp -B ${WORK_DIR}/example -G ${G
 run(${CMAKE_COMMAND} --build ${WORK_DIR}/example)
 run(${WORK_DIR}/example/control_loop)
 run(${WORK_DIR}/example/realtime_loop --duration 2)
+# A reference beyond the torque limits: the loop must see RELAXED ticks, and no FAILED one.
+run(${WORK_DIR}/example/realtime_loop --duration 2 --overreach)
+string(FIND "${out}" "\"RELAXED\"" relaxed_at)
+if(relaxed_at EQUAL -1)
+  message(FATAL_ERROR "realtime_loop --overreach reported no RELAXED tick:\n${out}")
+endif()
 run(${WORK_DIR}/example/urdf_info ${B1_Z1_URDF})

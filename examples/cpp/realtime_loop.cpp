@@ -1,6 +1,6 @@
 // A fixed-rate 1 kHz control loop to copy into a robot driver.
 //
-//   realtime_loop [--duration S] [--rate HZ] [--realtime]
+//   realtime_loop [--duration S] [--rate HZ] [--realtime] [--overreach]
 //
 // Each tick, on an absolute deadline (clock_nanosleep, CLOCK_MONOTONIC): read the state from the plant,
 // Controller::update(), act on its Status, write the torques. The C++ simulator stands in for the robot behind
@@ -8,7 +8,11 @@
 // reference halfway through (Controller::set_reference is safe against the running loop), started at the loop's
 // time of the handoff (TimeShiftedReference), so the arm moves on from where it is.
 // --realtime asks for mlockall and SCHED_FIFO and says so when they are not permitted.
-// At the end it prints JSON: per status, update latency p50, p99, p99.9 and max; deadline misses; wake-up jitter.
+// --overreach hands over a reference that asks more of the arm than its torque limits give (as a hasty planner
+// would): the controller answers RELAXED, the best torques within the limits, and the loop goes on.
+// A watchdog stops the loop after 50 ms of FAILED or INVALID_INPUT ticks in a row (a driver would switch to its
+// own safe mode there). At the end it prints JSON: per status, update latency p50, p99, p99.9 and max; deadline
+// misses; wake-up jitter. Exit status 0: every tick OPTIMAL (or RELAXED, with --overreach) and no plant fault.
 #include <sched.h>
 #include <sys/mman.h>
 #include <time.h>
@@ -94,14 +98,15 @@ void try_realtime() {
 
 int main(int argc, char** argv) {
   double duration = 10.0, rate = 1000.0;
-  bool realtime = false;
+  bool realtime = false, overreach = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--duration" && i + 1 < argc) duration = std::atof(argv[++i]);
     else if (a == "--rate" && i + 1 < argc) rate = std::atof(argv[++i]);
     else if (a == "--realtime") realtime = true;
+    else if (a == "--overreach") overreach = true;
     else {
-      std::fprintf(stderr, "usage: realtime_loop [--duration S] [--rate HZ] [--realtime]\n");
+      std::fprintf(stderr, "usage: realtime_loop [--duration S] [--rate HZ] [--realtime] [--overreach]\n");
       return 2;
     }
   }
@@ -148,30 +153,42 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(std::chrono::duration<double>(duration / 2));
     VectorX q_back = qf;
     q_back[8] -= 0.03;
-    const auto back = std::make_shared<PolynomialTrajectory>(robot, qf, q_back, 0.6);
+    if (overreach) q_back.tail(2).array() -= 0.1;  // in 0.1 s: 120 rad/s^2 at the start, beyond +-10 N m
+    const auto back = std::make_shared<PolynomialTrajectory>(robot, qf, q_back, overreach ? 0.1 : 0.6);
     controller.set_reference(std::make_shared<TimeShiftedReference>(back, loop_time.load() + 1.0 / rate));
   });
 
   if (realtime) try_realtime();
+  const long watchdog_ticks = std::max(1L, static_cast<long>(0.05 * rate));  // 50 ms of unsafe ticks in a row
+  long unsafe_in_a_row = 0;
+  bool stopped = false;
   timespec next{}, now{}, t_start{}, t_end{};
   clock_gettime(CLOCK_MONOTONIC, &next);
-  for (long k = 0; k < ticks; ++k) {
+  for (long k = 0; k < ticks && !stopped; ++k) {
     add_ns(next, period_ns);
     clock_gettime(CLOCK_MONOTONIC, &t_start);
-    if (!plant.read_state(in.q, in.v)) {
-      ++plant_faults;
-      continue;
-    }
-    // The loop tracks the reference through compute(); update() is what compute() calls.
-    const Status s = controller.compute(t, in.q, in.v, out.tau);
-    clock_gettime(CLOCK_MONOTONIC, &t_end);
-    by_status[static_cast<int>(s)].add(1e6 * seconds(t_start, t_end));
-    ++counts[static_cast<int>(s)];
-    // Act on the status: FAILED and INVALID_INPUT already carry the documented safe torques.
-    if (s == Status::InvalidInput) ++plant_faults;
-    if (!plant.write_torques(out.tau)) {
-      std::fprintf(stderr, "realtime_loop: the plant refused the torques at t = %.3f s\n", t);
-      return 1;
+    if (plant.read_state(in.q, in.v)) {
+      // The loop tracks the reference through compute(); update() is what compute() calls.
+      const Status s = controller.compute(t, in.q, in.v, out.tau);
+      clock_gettime(CLOCK_MONOTONIC, &t_end);
+      by_status[static_cast<int>(s)].add(1e6 * seconds(t_start, t_end));
+      ++counts[static_cast<int>(s)];
+      // Act on the status. OPTIMAL and RELAXED torques are within the limits and keep the feet's rows (RELAXED
+      // gives up tracking, not the contacts). FAILED and INVALID_INPUT carry the documented safe torques, which
+      // are for a moment, not for good: the watchdog ends the loop when they last.
+      unsafe_in_a_row = (s == Status::Failed || s == Status::InvalidInput) ? unsafe_in_a_row + 1 : 0;
+      if (unsafe_in_a_row >= watchdog_ticks) {
+        std::fprintf(stderr, "realtime_loop: watchdog: %ld unsafe ticks in a row, stopping at t = %.3f s\n",
+                     unsafe_in_a_row, t);
+        stopped = true;
+      }
+      if (!plant.write_torques(out.tau)) {
+        std::fprintf(stderr, "realtime_loop: the plant refused the torques at t = %.3f s\n", t);
+        ++plant_faults;
+        stopped = true;
+      }
+    } else {
+      ++plant_faults;  // no fresh state: nothing written, the actuators hold the last torques
     }
     t += 1.0 / rate;
     loop_time.store(t, std::memory_order_relaxed);
@@ -189,6 +206,7 @@ int main(int argc, char** argv) {
 
   std::printf("{\n  \"rate_hz\": %.1f,\n  \"ticks\": %ld,\n  \"deadline_misses\": %ld,\n  \"plant_faults\": %ld,\n",
               rate, ticks, misses, plant_faults);
+  std::printf("  \"stopped_by_watchdog\": %s,\n", stopped && unsafe_in_a_row >= watchdog_ticks ? "true" : "false");
   std::printf("  \"wakeup_jitter\": %s,\n  \"update_latency\": {", jitter.json().c_str());
   bool first = true;
   for (int s = 0; s < 5; ++s) {
@@ -199,5 +217,6 @@ int main(int argc, char** argv) {
   const double err = (sim.contact_data().r_D - plane.point()).norm();
   std::printf("\n  },\n  \"final_plane_force_N\": %.4f,\n  \"final_distance_from_plane_point_m\": %.6f\n}\n",
               sim.contact_data().plane_force, err);
-  return counts[static_cast<int>(Status::Optimal)] == ticks - plant_faults ? 0 : 1;
+  const long good = counts[static_cast<int>(Status::Optimal)] + (overreach ? counts[static_cast<int>(Status::Relaxed)] : 0);
+  return !stopped && plant_faults == 0 && good == ticks ? 0 : 1;
 }
