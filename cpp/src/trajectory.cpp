@@ -32,8 +32,7 @@ const Reference& require_reference(const std::shared_ptr<const Reference>& refer
 }  // namespace
 
 TimeShiftedReference::TimeShiftedReference(std::shared_ptr<const Reference> reference, double start_time)
-    : Reference(require_reference(reference).model_tag(), require_reference(reference).nq(),
-                require_reference(reference).nv()),  // each argument checks: their order is unspecified
+    : Reference(require_reference(reference)),  // the wrapped reference's model: its tag and sizes, copied
       reference_(std::move(reference)), start_time_(start_time) {
   if (!std::isfinite(start_time))
     throw Error("TimeShiftedReference: start_time must be finite, got " + std::to_string(start_time) + " s");

@@ -161,7 +161,7 @@ int main(int argc, char** argv) {
   if (realtime) try_realtime();
   const long watchdog_ticks = std::max(1L, static_cast<long>(0.05 * rate));  // 50 ms of unsafe ticks in a row
   long unsafe_in_a_row = 0;
-  bool stopped = false;
+  bool watchdog_fired = false, stopped = false;
   timespec next{}, now{}, t_start{}, t_end{};
   clock_gettime(CLOCK_MONOTONIC, &next);
   for (long k = 0; k < ticks && !stopped; ++k) {
@@ -180,7 +180,7 @@ int main(int argc, char** argv) {
       if (unsafe_in_a_row >= watchdog_ticks) {
         std::fprintf(stderr, "realtime_loop: watchdog: %ld unsafe ticks in a row, stopping at t = %.3f s\n",
                      unsafe_in_a_row, t);
-        stopped = true;
+        watchdog_fired = stopped = true;
       }
       if (!plant.write_torques(out.tau)) {
         std::fprintf(stderr, "realtime_loop: the plant refused the torques at t = %.3f s\n", t);
@@ -206,7 +206,7 @@ int main(int argc, char** argv) {
 
   std::printf("{\n  \"rate_hz\": %.1f,\n  \"ticks\": %ld,\n  \"deadline_misses\": %ld,\n  \"plant_faults\": %ld,\n",
               rate, ticks, misses, plant_faults);
-  std::printf("  \"stopped_by_watchdog\": %s,\n", stopped && unsafe_in_a_row >= watchdog_ticks ? "true" : "false");
+  std::printf("  \"stopped_by_watchdog\": %s,\n", watchdog_fired ? "true" : "false");
   std::printf("  \"wakeup_jitter\": %s,\n  \"update_latency\": {", jitter.json().c_str());
   bool first = true;
   for (int s = 0; s < 5; ++s) {

@@ -25,8 +25,6 @@ class Reference {
 
  protected:
   explicit Reference(const Model& model) : model_tag_(model), nq_(model.nq()), nv_(model.nv()) {}
-  // The model of another reference, for one that wraps it.
-  Reference(const ModelTag& tag, int nq, int nv) : model_tag_(tag), nq_(nq), nv_(nv) {}
 
  private:
   ModelTag model_tag_;
