@@ -142,14 +142,18 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
 
   qp_.resize(na, dof_, n_in);
   qp_.H.diagonal() = weight_;
-  // The relaxed QP keeps a slack only on the rows of B^ tau = rhs that act on the feet's dofs (dk of them): a dof
-  // that moves no foot has the row tau_j - sigma_j = rhs_j, and substituting it only adds w to W_jj.
-  const int dk = projection_.equations_on_feet();
-  qp_relaxed_.resize(na + dk, dk, n_in);
+  // The relaxed QP, x = [tau; eta]: L^-1 B^ tau - eta = L^-1 rhs, with K = C^T M C = L L^T, so that w |eta|^2 is
+  // w eps^T K eps, eps the acceleration error in null(A). The diagonal Hessian is constant; L changes per tick.
+  qp_relaxed_.resize(na + dof_, dof_, n_in);
   qp_relaxed_.H.diagonal().head(na) = weight_;
-  for (int j : projection_.free_actuators()) qp_relaxed_.H(j, j) += settings.slack_weight;
-  qp_relaxed_.H.diagonal().tail(dk).setConstant(settings.slack_weight);
-  qp_relaxed_.CE.rightCols(dk) = -MatrixX::Identity(dk, dk);
+  qp_relaxed_.H.diagonal().tail(dof_).setConstant(settings.slack_weight);
+  qp_relaxed_.CE.rightCols(dof_) = -MatrixX::Identity(dof_, dof_);
+  null_space_inertia_.setZero(dof_, dof_);
+  mass_times_basis_.setZero(nv, dof_);
+  metric_actuation_.setZero(dof_, na);
+  metric_rhs_.setZero(dof_);
+  tracking_residual_.setZero(dof_);
+  null_space_inertia_llt_.compute(MatrixX::Identity(dof_, dof_));  // sizes its storage
   for (int r = 0; r < n_torque_; ++r) {
     const int j = torque_row_index_[r];
     const double sg = torque_row_sign_[r];
@@ -176,13 +180,13 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
   }
   solver_relaxed_ = make_eiquadprog_solver();
   if (settings.warm_start) solver_relaxed_ = make_warm_started(std::move(solver_relaxed_));
-  solver_relaxed_->reserve(na + dk, dk, n_in);
+  solver_relaxed_->reserve(na + dof_, dof_, n_in);
   ineq_.setZero(n_in);
   box_min_.setZero(std::max(dof_, n_normal_ + n_friction_));
   box_max_.setZero(box_min_.size());
   box_scale_.setZero(box_min_.size());
   x_.setZero(na);
-  x_relaxed_.setZero(na + dk);
+  x_relaxed_.setZero(na + dof_);
   certificate_.resize(dof_, n_normal_ + n_friction_, na);
 
   const int np = model_->root_nv();

@@ -200,12 +200,12 @@ Status Controller::solve_relaxed(ControllerOutput& out, bool exact_solved) noexc
   last_failed_ = !solved;
   if (!solved) return Status::Failed;
   out.tau = x_relaxed_.head(model_->na());
-  // Kept for the next tick: y = rhs - B^ tau, the slack, and the contact rows' multipliers (the relaxed QP's
-  // equalities are its dk rows on the feet).
+  // Kept for the next tick: y = K^-1 (rhs - B^ tau), the slack's dual on the rows of B^, and the contact rows'
+  // multipliers (the relaxed QP's equalities are its nv - m rows).
   certificate_from_last_tick_ = settings_.reuse_certificate &&
-                                certificate_.set_from_relaxed(projection_.actuation(), projection_.rhs(), out.tau,
-                                                              *solver_relaxed_, projection_.equations_on_feet(),
-                                                              settings_.slack_weight);
+                                certificate_.set_from_relaxed(metric_actuation_, metric_rhs_, out.tau,
+                                                              *solver_relaxed_, dof_, settings_.slack_weight,
+                                                              &null_space_inertia_llt_);
   dg.slack_norm = relaxed_.slack_norm;
   dg.active_families = relaxed_.active_families;
   dg.binding_family = relaxed_.binding_family;
@@ -269,16 +269,24 @@ bool Controller::last_tick_certificate_proves_empty() noexcept {
 }
 
 bool Controller::solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexcept {
-  // Relaxed: B^ tau - sigma = rhs, with the contact and torque rows unchanged and sigma penalised. On the feet's
-  // dofs the equality stays in the problem: substituting sigma there puts w = 1e6 beside the effort in one dense
-  // Hessian, and eiquadprog's answers then lost about 1e-5 of the objective against this form's diagonal one.
-  const int na = model_->na(), dk = projection_.equations_on_feet();
-  const VectorX& rhs = projection_.rhs();
+  // Relaxed: B^ tau - sigma = rhs, with the contact and torque rows unchanged. sigma = K eps, eps the acceleration
+  // error in null(A) and K = C^T M C, and the slack is priced as w eps^T K eps (Gauss's least constraint): the
+  // error goes where it moves the least inertia. Priced as w |sigma|^2 instead, a torque-sized error on a light arm
+  // or leg is a large acceleration, and when the plane's push outgrows the friction the legs and arm took the
+  // error and the stance was lost. With K = L L^T and eta = L^-1 sigma the Hessian stays diagonal.
+  const int na = model_->na();
   last_relaxed_ = true;  // last_qp() reports the relaxed QP, solved or not
-  qp_relaxed_.CE.leftCols(na) = projection_.actuation().topRows(dk);
-  qp_relaxed_.ce0 = -rhs.head(dk);
-  const std::vector<int>& free = projection_.free_actuators();
-  for (std::size_t j = 0; j < free.size(); ++j) qp_relaxed_.g[free[j]] = -settings_.slack_weight * rhs[dk + j];
+  const MatrixX& C = projection_.basis();
+  mass_times_basis_.noalias() = data_.M * C;
+  null_space_inertia_.noalias() = C.transpose() * mass_times_basis_;
+  null_space_inertia_llt_.compute(null_space_inertia_);
+  if (null_space_inertia_llt_.info() != Eigen::Success) return false;
+  metric_actuation_ = projection_.actuation();
+  null_space_inertia_llt_.matrixL().solveInPlace(metric_actuation_);
+  metric_rhs_ = projection_.rhs();
+  null_space_inertia_llt_.matrixL().solveInPlace(metric_rhs_);
+  qp_relaxed_.CE.leftCols(na) = metric_actuation_;
+  qp_relaxed_.ce0 = -metric_rhs_;
   qp_relaxed_.CI.topRows(n_normal_ + n_friction_).leftCols(na) = qp_.CI.topRows(n_normal_ + n_friction_);
   qp_relaxed_.ci0.head(n_normal_ + n_friction_) = qp_.ci0.head(n_normal_ + n_friction_);
   if (certify && contact_rows_unreachable(qp_relaxed_)) {
@@ -288,13 +296,13 @@ bool Controller::solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexc
   const QPStatus st = solver_relaxed_->solve(qp_relaxed_, x_relaxed_);
   dg.qp_iterations += solver_relaxed_->iterations();
   relaxed_.warm_started = solver_relaxed_->warm_started();
-  relaxed_.active_set_size = solver_relaxed_->active_set_size() + static_cast<int>(free.size());
+  relaxed_.active_set_size = solver_relaxed_->active_set_size();
   if (st != QPStatus::Optimal || !x_relaxed_.allFinite() || !satisfies_inequalities(qp_relaxed_, x_relaxed_))
     return false;
-  double slack2 = x_relaxed_.tail(dk).squaredNorm();
-  for (std::size_t j = 0; j < free.size(); ++j) slack2 += std::pow(x_relaxed_[free[j]] - rhs[dk + j], 2);
-  relaxed_.slack_norm = std::sqrt(slack2);
-  relaxed_.active_families = families_of_active(*solver_relaxed_, dk, &relaxed_.binding_family);
+  tracking_residual_.noalias() = projection_.actuation() * x_relaxed_.head(na);
+  tracking_residual_ -= projection_.rhs();
+  relaxed_.slack_norm = tracking_residual_.norm();
+  relaxed_.active_families = families_of_active(*solver_relaxed_, dof_, &relaxed_.binding_family);
   return true;
 }
 

@@ -1,4 +1,6 @@
 """The per-loop minimum-effort controller, eqs. (21)-(26)."""
+from types import SimpleNamespace
+
 import numpy as np
 import osqp
 import pytest
@@ -75,7 +77,7 @@ def test_qp_matches_osqp_and_satisfies_constraints(robot, rng, b1_z1_path):
         assert np.array_equal(x[:sc.model.na], out.tau)
         x_ref = osqp_solve(qp)
         assert np.abs(x - x_ref).max() < 1e-6
-        assert np.abs(qp.CE @ x + qp.ce0).max() < 1e-9
+        assert np.abs(qp.CE @ x + qp.ce0).max() < 1e-9 * (1 + np.abs(qp.ce0).max())  # relative to the rows
         assert (qp.CI @ x + qp.ci0).min() > -1e-9
     assert checked["OPTIMAL"] >= 10, checked
     # Perturbed states that the QP cannot track exactly exercise the relaxed problem too, each solved twice: the
@@ -88,7 +90,8 @@ def test_qp_matches_osqp_and_satisfies_constraints(robot, rng, b1_z1_path):
             if out.status == legstiff.Status.RELAXED:
                 qp, x = c.last_qp(), c.last_qp_solution()
                 assert np.abs(x - osqp_solve(qp)).max() < 1e-6
-                assert np.abs(qp.CE @ x + qp.ce0).max() < 1e-9 and (qp.CI @ x + qp.ci0).min() > -1e-9
+                assert np.abs(qp.CE @ x + qp.ce0).max() < 1e-9 * (1 + np.abs(qp.ce0).max())
+                assert (qp.CI @ x + qp.ci0).min() > -1e-9
                 relaxed_warm += out.diagnostics.warm_started
     print(robot, checked, "RELAXED answered warm:", relaxed_warm)
     assert relaxed_warm >= 3
@@ -369,3 +372,87 @@ def test_time_shifted_reference_is_the_reference_started_later(b1_z1_path):
         legstiff.TimeShiftedReference(None, 1.0)
     with pytest.raises(ValueError, match="start_time"):
         legstiff.TimeShiftedReference(traj, float("nan"))
+
+
+def _relaxed_objective_terms(sc, c, q, v):
+    """The relaxed QP's objective, formed from forward dynamics alone: qdd(tau) is affine, so G = d qdd / d tau is
+    exact from unit torques, and e = G (tau - tau*) is the acceleration error of tau, tau* any torque that tracks
+    (B^ tau* = rhs). Returns G, tau* and the mass matrix M."""
+    m, na = sc.model, sc.model.na
+    fd = lambda tau: legstiff.forward_dynamics(m, sc.data, sc.stance, sc.plane, sc.cd, q, v, tau,
+                                               legstiff.Baumgarte(enabled=False))
+    base = fd(np.zeros(na))
+    G = np.column_stack([fd(np.eye(na)[j]) - base for j in range(na)])
+    tau_star = np.linalg.lstsq(c.projected_actuation, c.projected_rhs, rcond=None)[0]
+    assert np.abs(c.projected_actuation @ tau_star - c.projected_rhs).max() < 1e-9  # tau* tracks
+    M = legstiff.crba(m, legstiff.Data(m), q)
+    return G, tau_star, M
+
+
+@pytest.mark.parametrize("robot", ["paper", "b1"])
+def test_relaxed_prices_the_acceleration_error_in_kinetic_energy(robot, b1_z1_path):
+    """When (26) is infeasible, RELAXED spends tracking where it moves the least inertia: its torques minimise
+    1/2 tau^T W tau + w/2 e^T M e over the contact and torque rows, e the acceleration error the torques leave
+    (Gauss's least constraint). Checked against OSQP on that objective formed from forward dynamics alone. The
+    residual's plain norm, w/2 |B^ tau - rhs|^2, gives other torques with a larger kinetic error: asserted, so that
+    the test tells the two apart."""
+    w = 100.0  # a moderate slack weight keeps OSQP's problem well conditioned; the property holds for any w
+    if robot == "paper":
+        sc, c = paper_controller(min_normal_force=45.0, slack_weight=w)
+    else:
+        sc, _ = b1_controller(b1_z1_path)
+        share = 1.2 * sc.model.total_mass * 9.81 / sc.stance.size  # N_L past the weight per foot binds on the sum
+        sc, c = b1_controller(b1_z1_path, min_normal_force=share, slack_weight=w)
+    na, nv = sc.model.na, sc.model.nv
+    v = 0.01 * np.cos(np.arange(nv))
+    out = c.solve(sc.q0, v, sc.q0, np.zeros(nv), np.zeros(nv))
+    assert out.status == legstiff.Status.RELAXED and out.diagnostics.binding_family == "normal_force"
+    G, tau_star, M = _relaxed_objective_terms(sc, c, sc.q0, v)
+    rows = c.last_qp()
+    CI, ci0 = rows.CI[:, :na], rows.ci0
+    # The same objective in both metrics: tau^T W tau / 2 + w/2 |R (tau - tau*)|^2.
+    def solve(R):
+        return osqp_solve(SimpleNamespace(H=np.eye(na) + w * R.T @ R, g=-w * R.T @ R @ tau_star,
+                                          CE=np.zeros((0, na)), ce0=np.zeros(0), CI=CI, ci0=ci0))
+    L = np.linalg.cholesky(M)
+    kinetic = lambda tau: 0.5 * tau @ tau + 0.5 * w * (G @ (tau - tau_star)) @ M @ (G @ (tau - tau_star))
+    tau_ref = solve(L.T @ G)
+    assert np.abs(out.tau - tau_ref).max() < 1e-5 * (1 + np.abs(tau_ref).max())
+    assert kinetic(out.tau) <= kinetic(tau_ref) + 1e-9 * (1 + kinetic(tau_ref))
+    tau_plain = solve(c.projected_actuation)
+    assert np.abs(tau_plain - out.tau).max() > 1e-3
+    assert kinetic(tau_plain) > kinetic(out.tau) * (1 + 1e-6)
+    # slack_norm is still the torque-sized residual |B^ tau - rhs|.
+    r = c.projected_actuation @ out.tau - c.projected_rhs
+    assert abs(out.diagnostics.slack_norm - np.linalg.norm(r)) < 1e-9 * (1 + np.linalg.norm(r))
+
+
+def test_an_unreachable_press_keeps_the_stance():
+    """A reference that drives the arm 0.3 rad into the wall asks for more push than the feet's friction can hold.
+    RELAXED then gives way on the arm, not on the stance: the run completes with every foot inside its friction
+    cone and above N_L, the body stays within a centimetre or two, and the plane force stays at what friction
+    holds. Priced as the torque-sized residual, the same run lost a foot's contact 1.13 s after the handoff."""
+    sc, c = paper_controller()
+    m, q0 = sc.model, sc.q0
+    qf = q0.copy()
+    qf[8] += 0.05
+    qb = qf.copy()
+    qb[8] -= 0.03
+    qb[-2:] -= 0.3
+    sim = lambda duration: legstiff.Simulator(m, sc.stance, sc.plane, legstiff.SimulationSettings(
+        duration=duration, control_rate=1000.0, time_step=1e-3))
+    c.set_reference(legstiff.PolynomialTrajectory(m, q0, qf, 0.6))
+    first = sim(1.0).run(q0, np.zeros(9), c)
+    assert first.status == legstiff.SimulationStatus.COMPLETED
+    c.set_reference(legstiff.PolynomialTrajectory(m, qf, qb, 0.1))
+    log = sim(3.0).run(first.q[-1], first.v[-1], c)
+    status = np.asarray(log.controller_status)
+    relaxed = int((status == int(legstiff.Status.RELAXED)).sum())
+    print("RELAXED ticks", relaxed, "of", len(status), "plane force max", np.max(log.plane_force))
+    assert relaxed > 1000  # the press stayed out of reach, and the case was reached
+    assert log.status == legstiff.SimulationStatus.COMPLETED and log.samples == 3001
+    assert (status == int(legstiff.Status.OPTIMAL)).sum() + relaxed == len(status)  # never FAILED
+    N, f = np.asarray(log.normal_force), np.asarray(log.tangential_force)
+    assert N.min() >= 10.0 - 1e-6 and (np.abs(f) / N).max() <= 0.2 + 1e-9
+    assert np.abs(np.asarray(log.q)[:, :2] - first.q[-1][:2]).max() < 0.02
+    assert np.max(log.plane_force) < 25.0

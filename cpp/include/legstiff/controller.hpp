@@ -5,7 +5,8 @@
 //   2. projection: C spans the null space of A (QR), M^ = C^T M, h^_k = C^T h_k, B^ = C^T B (16)-(20)
 //      (null_space_projection.hpp: a QR over the dofs that move a foot only);
 //   3. QP (26): min tau^T W tau s.t. B^ tau = M^ u + h^_k, N_i >= N_L, |f_i| <= zeta N_i, tau limits,
-//      relaxed with a penalised tracking slack when infeasible. Or the unconstrained baseline (24).
+//      relaxed when infeasible, its tracking error priced in kinetic energy, w eps^T (C^T M C) eps (Gauss's least
+//      constraint), so that it goes where it moves the least inertia. Or the unconstrained baseline (24).
 //      First the W-weighted minimum-norm solution tau_p of B^ tau = rhs is tried, its rows checked on its
 //      reactions alone: when it satisfies every inequality it is the QP's unique solution, with no active set and
 //      no maps B1, B2 (most ticks). Otherwise the solver receives (26) with its equality eliminated,
@@ -74,7 +75,7 @@ struct ControllerSettings {
   VectorX tau_min;                   // per-actuator lower torque bound (na); empty means -effort limit of the model
   VectorX tau_max;                   // per-actuator upper torque bound (na); empty means +effort limit
   VectorX torque_weight;             // diagonal W of the effort cost (na, > 0); empty means identity
-  double slack_weight = 1e6;         // penalty on the tracking slack of the relaxed QP (relative to W)
+  double slack_weight = 1e6;         // w of the relaxed QP's error cost w eps^T (C^T M C) eps (relative to W)
   ControllerMode mode = ControllerMode::Qp;  // QP (26) or the unconstrained baseline (24)
   Fallback fallback = Fallback::StaticHold;  // safe output on FAILED or INVALID_INPUT
   bool warm_start = true;            // try the last tick's active set first, verified by its KKT conditions
@@ -149,15 +150,15 @@ class Controller : public TorqueController {
   // The plane model in use: the given one, or the online estimate.
   const std::optional<CompliantPlane>& plane() const { return plane_; }
 
-  // The QP of the last update (the relaxed one when RELAXED), in DenseQP form: x = tau or [tau; sigma_K].
+  // The QP of the last update (the relaxed one when RELAXED), in DenseQP form: x = tau or [tau; eta].
   // When the update decided OPTIMAL at the least-effort candidate, no QP was needed: this call poses it then.
   const DenseQP& last_qp() const {
     pose_qp();
     return last_relaxed_ ? qp_relaxed_ : qp_;
   }
   bool last_qp_relaxed() const { return last_relaxed_; }
-  // The solver's x for last_qp(): tau, or [tau; sigma_K] when relaxed, sigma_K the slack of the rows of
-  // B^ tau = rhs on the dofs that move a foot (a dof that moves none has its slack tau_j - rhs_j substituted).
+  // The solver's x for last_qp(): tau, or [tau; eta] when relaxed, eta = L^-1 (B^ tau - rhs) the tracking slack
+  // in the metric of K = C^T M C = L L^T, so that |eta|^2 = eps^T K eps for the acceleration error eps in null(A).
   const VectorX& last_qp_solution() const { return last_relaxed_ ? x_relaxed_ : x_; }
   // Inequality row ranges of the QP: normal [0, s), friction [s, s + nf), torque limits after.
   int num_normal_rows() const { return n_normal_; }
@@ -267,6 +268,11 @@ class Controller : public TorqueController {
   RowMatrixX dlambda_;    // the reactions' response to z (m x nz), row-major for the Cholesky solve
   VectorX tau_p_, z_;
   VectorX x_, x_relaxed_;
+  // The relaxed QP's metric: K = C^T M C (nv-m square), the inertia of null(A), and its Cholesky factor L; M C; the
+  // rows it solves, L^-1 B^ and L^-1 rhs; and B^ tau - rhs of its answer.
+  MatrixX null_space_inertia_, mass_times_basis_, metric_actuation_;
+  Eigen::LLT<MatrixX> null_space_inertia_llt_;
+  VectorX metric_rhs_, tracking_residual_;
   bool last_relaxed_ = false;
   bool last_failed_ = false;  // the last tick was FAILED even without the margins: try those rows first
   // From the last RELAXED tick's relaxed QP, for (26) on the next tick: B^ tau = rhs, the contact rows, the box.

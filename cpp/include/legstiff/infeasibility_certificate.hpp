@@ -2,6 +2,8 @@
 // next tick's rows, so that a run of infeasible ticks skips the solves that would only find it so again.
 #pragma once
 
+#include <Eigen/Cholesky>
+
 #include "legstiff/qp_solver.hpp"
 #include "legstiff/spatial.hpp"
 
@@ -21,8 +23,11 @@ class InfeasibilityCertificate {
   // `solver` left it (n_eq equalities first in its active set): y = r - B tau and u = multiplier / w on its active
   // rows of C give g = (W tau) / w, so V is about -|B tau - r|^2 once the slack outweighs the effort. Active rows
   // past C's (the box's) are skipped: the box enters V whole. False on a size mismatch or a value not finite.
+  // metric: when the relaxed rows were L^-1 B and L^-1 r (a slack priced in the metric K = L L^T), its factor;
+  // y is then mapped back to the rows of B, y = L^-T (L^-1 r - L^-1 B tau), so that it is checked on B and r.
   bool set_from_relaxed(const MatrixX& B, const VectorX& r, Eigen::Ref<const VectorX> tau,
-                        const DenseQPSolver& solver, int n_eq, double w) noexcept;
+                        const DenseQPSolver& solver, int n_eq, double w,
+                        const Eigen::LLT<MatrixX>* metric = nullptr) noexcept;
 
   // Whether V < -rel_tol times the magnitude of its terms (so a point within about rel_tol of every row still
   // gives V above the threshold). A bound of the box that is infinite where g is not zero gives no certificate.
