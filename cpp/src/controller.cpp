@@ -149,9 +149,7 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
   qp_relaxed_.H.diagonal().tail(dof_).setConstant(settings.slack_weight);
   qp_relaxed_.CE.rightCols(dof_) = -MatrixX::Identity(dof_, dof_);
   null_space_inertia_.setZero(dof_, dof_);
-  mass_times_basis_.setZero(nv, dof_);
-  metric_actuation_.setZero(dof_, na);
-  metric_rhs_.setZero(dof_);
+  metric_rows_.setZero(dof_, na + 1);
   tracking_residual_.setZero(dof_);
   null_space_inertia_llt_.compute(MatrixX::Identity(dof_, dof_));  // sizes its storage
   for (int r = 0; r < n_torque_; ++r) {

@@ -203,7 +203,7 @@ Status Controller::solve_relaxed(ControllerOutput& out, bool exact_solved) noexc
   // Kept for the next tick: y = K^-1 (rhs - B^ tau), the slack's dual on the rows of B^, and the contact rows'
   // multipliers (the relaxed QP's equalities are its nv - m rows).
   certificate_from_last_tick_ = settings_.reuse_certificate &&
-                                certificate_.set_from_relaxed(metric_actuation_, metric_rhs_, out.tau,
+                                certificate_.set_from_relaxed(projection_.actuation(), projection_.rhs(), out.tau,
                                                               *solver_relaxed_, dof_, settings_.slack_weight,
                                                               &null_space_inertia_llt_);
   dg.slack_norm = relaxed_.slack_norm;
@@ -276,17 +276,14 @@ bool Controller::solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexc
   // error and the stance was lost. With K = L L^T and eta = L^-1 sigma the Hessian stays diagonal.
   const int na = model_->na();
   last_relaxed_ = true;  // last_qp() reports the relaxed QP, solved or not
-  const MatrixX& C = projection_.basis();
-  mass_times_basis_.noalias() = data_.M * C;
-  null_space_inertia_.noalias() = C.transpose() * mass_times_basis_;
+  projection_.null_space_inertia(data_.M, null_space_inertia_);
   null_space_inertia_llt_.compute(null_space_inertia_);
   if (null_space_inertia_llt_.info() != Eigen::Success) return false;
-  metric_actuation_ = projection_.actuation();
-  null_space_inertia_llt_.matrixL().solveInPlace(metric_actuation_);
-  metric_rhs_ = projection_.rhs();
-  null_space_inertia_llt_.matrixL().solveInPlace(metric_rhs_);
-  qp_relaxed_.CE.leftCols(na) = metric_actuation_;
-  qp_relaxed_.ce0 = -metric_rhs_;
+  metric_rows_.leftCols(na) = projection_.actuation();  // [B^ rhs], then L^-1 [B^ rhs] in one pass
+  metric_rows_.col(na) = projection_.rhs();
+  lower_solve_rows(null_space_inertia_llt_.matrixLLT(), metric_rows_);
+  qp_relaxed_.CE.leftCols(na) = metric_rows_.leftCols(na);
+  qp_relaxed_.ce0 = -metric_rows_.col(na);
   qp_relaxed_.CI.topRows(n_normal_ + n_friction_).leftCols(na) = qp_.CI.topRows(n_normal_ + n_friction_);
   qp_relaxed_.ci0.head(n_normal_ + n_friction_) = qp_.ci0.head(n_normal_ + n_friction_);
   if (certify && contact_rows_unreachable(qp_relaxed_)) {

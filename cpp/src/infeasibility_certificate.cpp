@@ -22,7 +22,7 @@ bool InfeasibilityCertificate::set_from_relaxed(const MatrixX& B, const VectorX&
     return false;
   y_ = r;
   y_.noalias() -= B * tau;
-  if (metric) metric->matrixU().solveInPlace(y_);
+  if (metric) metric->solveInPlace(y_);
   u_.setZero();
   for (int k = 0; k < solver.active_set_size() - n_eq; ++k) {
     const int row = solver.active_inequality(k);

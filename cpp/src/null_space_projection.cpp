@@ -32,6 +32,8 @@ NullSpaceProjection::NullSpaceProjection(const Model& model, const Stance& stanc
   AtK_.setZero(nk_, m_);
   a_coeffs_.setZero(m_);
   CK_.setZero(nk_, dk_);
+  MK_.setZero(nk_, nk_ + nf_);
+  MtCK_.setZero(nk_ + nf_, dk_);
   C_.setZero(nv_, dk_ + nf_);
   Bhat_.setZero(dk_ + nf_, na_);
   Mu_.setZero(nv_);
@@ -65,6 +67,23 @@ bool NullSpaceProjection::compute_basis(const MatrixX& A) noexcept {
     Bhat_(dk_ + j, free_actuated_[j]) = 1.0;
   }
   return CK_.allFinite();
+}
+
+void NullSpaceProjection::null_space_inertia(const MatrixX& M, MatrixX& K) noexcept {
+  // Only C_K is dense. M's rows on the constrained dofs, gathered (columns: constrained dofs, then free ones), then
+  // contiguous dot products: (M C)_K per column, C_K^T of it, and the free dofs' own block of M.
+  for (int i = 0; i < nk_ + nf_; ++i) {
+    const double* col = M.col(i < nk_ ? constrained_[i] : np_ + free_actuated_[i - nk_]).data();
+    for (int r = 0; r < nk_; ++r) MK_(r, i) = col[constrained_[r]];
+  }
+  for (int c = 0; c < dk_; ++c)
+    for (int i = 0; i < nk_ + nf_; ++i) MtCK_(i, c) = MK_.col(i).dot(CK_.col(c));
+  for (int c = 0; c < dk_; ++c) {
+    for (int d = c; d < dk_; ++d) K(c, d) = K(d, c) = MtCK_.col(c).head(nk_).dot(CK_.col(d));
+    for (int j = 0; j < nf_; ++j) K(dk_ + j, c) = K(c, dk_ + j) = MtCK_(nk_ + j, c);
+  }
+  for (int j = 0; j < nf_; ++j)
+    for (int i = 0; i < nf_; ++i) K(dk_ + i, dk_ + j) = M(np_ + free_actuated_[i], np_ + free_actuated_[j]);
 }
 
 void NullSpaceProjection::project(const MatrixX& M, const VectorX& u, const VectorX& bias_with_plane) noexcept {

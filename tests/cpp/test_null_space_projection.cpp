@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <Eigen/QR>
 
 #include "alloc_counter.hpp"
@@ -65,6 +67,15 @@ TEST(NullSpaceProjection, SpansTheNullSpaceOfTheWholeA) {
       const VectorX u = VectorX::Random(nv);
       p.project(d.M, u, cd.bias_with_plane);
       EXPECT_LT((p.rhs() - C.transpose() * (d.M * u + cd.bias_with_plane)).norm(), 1e-10);
+      // K = C^T M C from C's structure: the dense product, and allocation-free.
+      MatrixX K = MatrixX::Constant(C.cols(), C.cols(), std::nan(""));
+      {
+        AllocationGuard guard;
+        p.null_space_inertia(d.M, K);
+        EXPECT_EQ(guard.count(), 0u);
+      }
+      const MatrixX K_dense = C.transpose() * d.M * C;
+      EXPECT_LT((K - K_dense).norm(), 1e-12 * (1.0 + K_dense.norm())) << s.model.name();
     }
   }
 }

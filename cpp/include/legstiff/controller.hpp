@@ -268,11 +268,12 @@ class Controller : public TorqueController {
   RowMatrixX dlambda_;    // the reactions' response to z (m x nz), row-major for the Cholesky solve
   VectorX tau_p_, z_;
   VectorX x_, x_relaxed_;
-  // The relaxed QP's metric: K = C^T M C (nv-m square), the inertia of null(A), and its Cholesky factor L; M C; the
-  // rows it solves, L^-1 B^ and L^-1 rhs; and B^ tau - rhs of its answer.
-  MatrixX null_space_inertia_, mass_times_basis_, metric_actuation_;
+  // The relaxed QP's metric: K = C^T M C (nv-m square), the inertia of null(A), and its Cholesky factor L; the
+  // rows it solves, L^-1 [B^ rhs] (nv-m x na+1, row-major for the substitution); and B^ tau - rhs of its answer.
+  MatrixX null_space_inertia_;
   Eigen::LLT<MatrixX> null_space_inertia_llt_;
-  VectorX metric_rhs_, tracking_residual_;
+  RowMatrixX metric_rows_;
+  VectorX tracking_residual_;
   bool last_relaxed_ = false;
   bool last_failed_ = false;  // the last tick was FAILED even without the margins: try those rows first
   // From the last RELAXED tick's relaxed QP, for (26) on the next tick: B^ tau = rhs, the contact rows, the box.

@@ -23,8 +23,8 @@ class InfeasibilityCertificate {
   // `solver` left it (n_eq equalities first in its active set): y = r - B tau and u = multiplier / w on its active
   // rows of C give g = (W tau) / w, so V is about -|B tau - r|^2 once the slack outweighs the effort. Active rows
   // past C's (the box's) are skipped: the box enters V whole. False on a size mismatch or a value not finite.
-  // metric: when the relaxed rows were L^-1 B and L^-1 r (a slack priced in the metric K = L L^T), its factor;
-  // y is then mapped back to the rows of B, y = L^-T (L^-1 r - L^-1 B tau), so that it is checked on B and r.
+  // metric: when the slack was priced as w/2 (B tau - r)^T K^-1 (B tau - r) instead, K's factor: y = K^-1 (r - B tau),
+  // the dual of that problem's rows of B.
   bool set_from_relaxed(const MatrixX& B, const VectorX& r, Eigen::Ref<const VectorX> tau,
                         const DenseQPSolver& solver, int n_eq, double w,
                         const Eigen::LLT<MatrixX>* metric = nullptr) noexcept;

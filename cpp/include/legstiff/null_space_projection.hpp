@@ -34,6 +34,9 @@ class NullSpaceProjection {
   // B^ tau = rhs is tau_min_norm + Z z, with Z = W^-1/2 Q (na x nz) and Q orthonormal, so that
   // tau^T W tau = |W^1/2 tau_min_norm|^2 + |z|^2. Rows of Z on dofs that move no foot are zero.
   void equality_null_space(const VectorX& w_inv, MatrixX& Z) noexcept;
+  // K = C^T M C (nv-m square): the inertia of null(A), after compute_basis, from C's structure (C_K on the dofs
+  // that move a foot, the identity on the others). M: the joint-space inertia (nv x nv, both triangles).
+  void null_space_inertia(const MatrixX& M, MatrixX& K) noexcept;
 
   int equations_on_feet() const { return dk_; }  // dk: rows of B^ tau = rhs on the dofs that move a foot, first
   const std::vector<int>& free_actuators() const { return free_actuated_; }  // actuators that move no foot, in
@@ -53,6 +56,8 @@ class NullSpaceProjection {
   MatrixX AtK_;      // the constrained rows of A^T (nk x m), factorised in place
   VectorX a_coeffs_;
   MatrixX CK_;       // C on the constrained dofs (nk x dk)
+  MatrixX MK_;       // for null_space_inertia: M's constrained rows (nk x nk + nf), and M^T C_K of them
+  MatrixX MtCK_;
   MatrixX C_, Bhat_;
   VectorX Mu_, rhs_;
   MatrixX BkT_;      // W^-1/2 B^_K^T (ka x dk), factorised in place by min_norm
