@@ -2,10 +2,10 @@
 
 namespace legstiff {
 
-void lower_solve_rows(const MatrixX& llt, Eigen::Ref<RowMatrixX> X) noexcept {
+void cholesky_solve_rows(const MatrixX& llt, Eigen::Ref<RowMatrixX> X) noexcept {
   const Eigen::Index n = llt.rows(), k = X.cols(), stride = X.outerStride();
   double* x = X.data();
-  for (Eigen::Index j = 0; j < n; ++j) {
+  for (Eigen::Index j = 0; j < n; ++j) {  // L Y = X, forward
     double* xj = x + j * stride;
     const double r = 1.0 / llt(j, j);
     for (Eigen::Index c = 0; c < k; ++c) xj[c] *= r;
@@ -15,12 +15,6 @@ void lower_solve_rows(const MatrixX& llt, Eigen::Ref<RowMatrixX> X) noexcept {
       for (Eigen::Index c = 0; c < k; ++c) xi[c] -= l * xj[c];
     }
   }
-}
-
-void cholesky_solve_rows(const MatrixX& llt, Eigen::Ref<RowMatrixX> X) noexcept {
-  lower_solve_rows(llt, X);  // L Y = X, forward
-  const Eigen::Index n = llt.rows(), k = X.cols(), stride = X.outerStride();
-  double* x = X.data();
   for (Eigen::Index j = n - 1; j >= 0; --j) {  // L^T X = Y, backward
     double* xj = x + j * stride;
     const double r = 1.0 / llt(j, j);

@@ -142,14 +142,12 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
 
   qp_.resize(na, dof_, n_in);
   qp_.H.diagonal() = weight_;
-  // The relaxed QP, x = [tau; eta]: L^-1 B^ tau - eta = L^-1 rhs, with K = C^T M C = L L^T, so that w |eta|^2 is
+  // The relaxed QP, x = [tau; eta]: B^ tau - L eta = rhs, with K = C^T M C = L L^T, so that w |eta|^2 is
   // w eps^T K eps, eps the acceleration error in null(A). The diagonal Hessian is constant; L changes per tick.
   qp_relaxed_.resize(na + dof_, dof_, n_in);
   qp_relaxed_.H.diagonal().head(na) = weight_;
   qp_relaxed_.H.diagonal().tail(dof_).setConstant(settings.slack_weight);
-  qp_relaxed_.CE.rightCols(dof_) = -MatrixX::Identity(dof_, dof_);
   null_space_inertia_.setZero(dof_, dof_);
-  metric_rows_.setZero(dof_, na + 1);
   tracking_residual_.setZero(dof_);
   null_space_inertia_llt_.compute(MatrixX::Identity(dof_, dof_));  // sizes its storage
   for (int r = 0; r < n_torque_; ++r) {

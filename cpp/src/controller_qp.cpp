@@ -273,17 +273,19 @@ bool Controller::solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexc
   // error in null(A) and K = C^T M C, and the slack is priced as w eps^T K eps (Gauss's least constraint): the
   // error goes where it moves the least inertia. Priced as w |sigma|^2 instead, a torque-sized error on a light arm
   // or leg is a large acceleration, and when the plane's push outgrows the friction the legs and arm took the
-  // error and the stance was lost. With K = L L^T and eta = L^-1 sigma the Hessian stays diagonal.
+  // error and the stance was lost. With K = L L^T and sigma = L eta, |eta|^2 = eps^T K eps, and the Hessian stays
+  // diagonal.
   const int na = model_->na();
   last_relaxed_ = true;  // last_qp() reports the relaxed QP, solved or not
   projection_.null_space_inertia(data_.M, null_space_inertia_);
   null_space_inertia_llt_.compute(null_space_inertia_);
   if (null_space_inertia_llt_.info() != Eigen::Success) return false;
-  metric_rows_.leftCols(na) = projection_.actuation();  // [B^ rhs], then L^-1 [B^ rhs] in one pass
-  metric_rows_.col(na) = projection_.rhs();
-  lower_solve_rows(null_space_inertia_llt_.matrixLLT(), metric_rows_);
-  qp_relaxed_.CE.leftCols(na) = metric_rows_.leftCols(na);
-  qp_relaxed_.ce0 = -metric_rows_.col(na);
+  // B^ tau - L eta = rhs: the rows as they are, and L's lower triangle beside them (its upper one stays zero).
+  const MatrixX& factor = null_space_inertia_llt_.matrixLLT();
+  qp_relaxed_.CE.leftCols(na) = projection_.actuation();
+  for (int j = 0; j < dof_; ++j)
+    for (int i = j; i < dof_; ++i) qp_relaxed_.CE(i, na + j) = -factor(i, j);
+  qp_relaxed_.ce0 = -projection_.rhs();
   qp_relaxed_.CI.topRows(n_normal_ + n_friction_).leftCols(na) = qp_.CI.topRows(n_normal_ + n_friction_);
   qp_relaxed_.ci0.head(n_normal_ + n_friction_) = qp_.ci0.head(n_normal_ + n_friction_);
   if (certify && contact_rows_unreachable(qp_relaxed_)) {

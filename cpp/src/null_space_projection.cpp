@@ -32,7 +32,7 @@ NullSpaceProjection::NullSpaceProjection(const Model& model, const Stance& stanc
   AtK_.setZero(nk_, m_);
   a_coeffs_.setZero(m_);
   CK_.setZero(nk_, dk_);
-  MK_.setZero(nk_, nk_ + nf_);
+  MK_.setZero(nk_ + nf_, nk_);
   MtCK_.setZero(nk_ + nf_, dk_);
   C_.setZero(nv_, dk_ + nf_);
   Bhat_.setZero(dk_ + nf_, na_);
@@ -70,18 +70,18 @@ bool NullSpaceProjection::compute_basis(const MatrixX& A) noexcept {
 }
 
 void NullSpaceProjection::null_space_inertia(const MatrixX& M, MatrixX& K) noexcept {
-  // Only C_K is dense. M's rows on the constrained dofs, gathered (columns: constrained dofs, then free ones), then
-  // contiguous dot products: (M C)_K per column, C_K^T of it, and the free dofs' own block of M.
-  for (int i = 0; i < nk_ + nf_; ++i) {
-    const double* col = M.col(i < nk_ ? constrained_[i] : np_ + free_actuated_[i - nk_]).data();
-    for (int r = 0; r < nk_; ++r) MK_(r, i) = col[constrained_[r]];
+  // Only C_K is dense: M's columns on the constrained dofs, gathered at the constrained dofs and then the free ones
+  // (M is symmetric, so this is M's rows too), times C_K gives (M C) on the constrained columns; C_K^T of its top
+  // rows is K's block on the feet's dofs, its bottom rows K's coupling to the free dofs, and K's free block is M's.
+  for (int r = 0; r < nk_; ++r) {
+    const double* col = M.col(constrained_[r]).data();
+    for (int i = 0; i < nk_; ++i) MK_(i, r) = col[constrained_[i]];
+    for (int j = 0; j < nf_; ++j) MK_(nk_ + j, r) = col[np_ + free_actuated_[j]];
   }
-  for (int c = 0; c < dk_; ++c)
-    for (int i = 0; i < nk_ + nf_; ++i) MtCK_(i, c) = MK_.col(i).dot(CK_.col(c));
-  for (int c = 0; c < dk_; ++c) {
-    for (int d = c; d < dk_; ++d) K(c, d) = K(d, c) = MtCK_.col(c).head(nk_).dot(CK_.col(d));
-    for (int j = 0; j < nf_; ++j) K(dk_ + j, c) = K(c, dk_ + j) = MtCK_(nk_ + j, c);
-  }
+  MtCK_.noalias() = MK_ * CK_;
+  K.topLeftCorner(dk_, dk_).noalias() = CK_.transpose() * MtCK_.topRows(nk_);
+  K.bottomLeftCorner(nf_, dk_) = MtCK_.bottomRows(nf_);
+  K.topRightCorner(dk_, nf_) = MtCK_.bottomRows(nf_).transpose();
   for (int j = 0; j < nf_; ++j)
     for (int i = 0; i < nf_; ++i) K(dk_ + i, dk_ + j) = M(np_ + free_actuated_[i], np_ + free_actuated_[j]);
 }

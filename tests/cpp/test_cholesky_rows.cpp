@@ -21,7 +21,6 @@ TEST(CholeskyRows, SolvesLikeEigensLltOnWholeMatricesAndColumnBlocksWithoutAlloc
       const Eigen::LLT<MatrixX> llt(S);
       RowMatrixX X(n, k + 2);  // a column block of it has an outer stride wider than its k columns
       for (Eigen::Index i = 0; i < X.size(); ++i) X.data()[i] = normal(rng);
-      const RowMatrixX X0 = X;
       const MatrixX ref = llt.solve(MatrixX(X.leftCols(k)));
       const RowMatrixX untouched = X.rightCols(2);
       RowMatrixX whole = X.leftCols(k);
@@ -31,15 +30,6 @@ TEST(CholeskyRows, SolvesLikeEigensLltOnWholeMatricesAndColumnBlocksWithoutAlloc
         cholesky_solve_rows(llt.matrixLLT(), whole);
         EXPECT_EQ(guard.count(), 0u);
       }
-      RowMatrixX lower = X0.leftCols(k);
-      {
-        AllocationGuard guard;
-        lower_solve_rows(llt.matrixLLT(), lower);
-        EXPECT_EQ(guard.count(), 0u);
-      }
-      const MatrixX lower_ref = llt.matrixL().solve(MatrixX(X0.leftCols(k)));
-      EXPECT_LT((MatrixX(lower) - lower_ref).norm(), 1e-10 * (1.0 + lower_ref.norm()) * (1.0 + S.norm()))
-          << "L^-1 X, " << n << " x " << k;
       const double tol = 1e-10 * (1.0 + ref.norm()) * (1.0 + S.norm() * llt.solve(MatrixX::Identity(n, n)).norm());
       EXPECT_LT((MatrixX(X.leftCols(k)) - ref).norm(), tol) << n << " x " << k;
       EXPECT_LT((MatrixX(whole) - ref).norm(), tol) << n << " x " << k;

@@ -76,7 +76,7 @@ def test_qp_matches_osqp_and_satisfies_constraints(robot, rng, b1_z1_path):
         x = c.last_qp_solution()
         assert np.array_equal(x[:sc.model.na], out.tau)
         x_ref = osqp_solve(qp)
-        assert np.abs(x - x_ref).max() < 1e-6
+        assert np.abs(x - x_ref).max() < 1e-6 * (1 + np.abs(x_ref).max())  # OSQP's accuracy scales with x
         assert np.abs(qp.CE @ x + qp.ce0).max() < 1e-9 * (1 + np.abs(qp.ce0).max())  # relative to the rows
         assert (qp.CI @ x + qp.ci0).min() > -1e-9
     assert checked["OPTIMAL"] >= 10, checked
@@ -89,7 +89,8 @@ def test_qp_matches_osqp_and_satisfies_constraints(robot, rng, b1_z1_path):
             out = c.solve(q, v, sc.q0, np.zeros(sc.model.nv), np.zeros(sc.model.nv))
             if out.status == legstiff.Status.RELAXED:
                 qp, x = c.last_qp(), c.last_qp_solution()
-                assert np.abs(x - osqp_solve(qp)).max() < 1e-6
+                x_ref = osqp_solve(qp)
+                assert np.abs(x - x_ref).max() < 1e-6 * (1 + np.abs(x_ref).max())
                 assert np.abs(qp.CE @ x + qp.ce0).max() < 1e-9 * (1 + np.abs(qp.ce0).max())
                 assert (qp.CI @ x + qp.ci0).min() > -1e-9
                 relaxed_warm += out.diagnostics.warm_started

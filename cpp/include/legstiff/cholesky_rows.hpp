@@ -10,7 +10,5 @@ namespace legstiff {
 // right-hand sides is blocked for large ones, and column by column each step waits on a division; at the
 // contact terms' sizes (12 x 19 on a quadruped) this runs about 1.3x faster than either, allocation-free.
 void cholesky_solve_rows(const MatrixX& llt, Eigen::Ref<RowMatrixX> X) noexcept;
-// X <- L^-1 X alone, the forward half of cholesky_solve_rows.
-void lower_solve_rows(const MatrixX& llt, Eigen::Ref<RowMatrixX> X) noexcept;
 
 }  // namespace legstiff

@@ -157,8 +157,8 @@ class Controller : public TorqueController {
     return last_relaxed_ ? qp_relaxed_ : qp_;
   }
   bool last_qp_relaxed() const { return last_relaxed_; }
-  // The solver's x for last_qp(): tau, or [tau; eta] when relaxed, eta = L^-1 (B^ tau - rhs) the tracking slack
-  // in the metric of K = C^T M C = L L^T, so that |eta|^2 = eps^T K eps for the acceleration error eps in null(A).
+  // The solver's x for last_qp(): tau, or [tau; eta] when relaxed, B^ tau - rhs = L eta the tracking slack in the
+  // metric of K = C^T M C = L L^T, so that |eta|^2 = eps^T K eps for the acceleration error eps in null(A).
   const VectorX& last_qp_solution() const { return last_relaxed_ ? x_relaxed_ : x_; }
   // Inequality row ranges of the QP: normal [0, s), friction [s, s + nf), torque limits after.
   int num_normal_rows() const { return n_normal_; }
@@ -268,11 +268,10 @@ class Controller : public TorqueController {
   RowMatrixX dlambda_;    // the reactions' response to z (m x nz), row-major for the Cholesky solve
   VectorX tau_p_, z_;
   VectorX x_, x_relaxed_;
-  // The relaxed QP's metric: K = C^T M C (nv-m square), the inertia of null(A), and its Cholesky factor L; the
-  // rows it solves, L^-1 [B^ rhs] (nv-m x na+1, row-major for the substitution); and B^ tau - rhs of its answer.
+  // The relaxed QP's metric: K = C^T M C (nv-m square), the inertia of null(A), and its Cholesky factor L; and
+  // B^ tau - rhs of its answer.
   MatrixX null_space_inertia_;
   Eigen::LLT<MatrixX> null_space_inertia_llt_;
-  RowMatrixX metric_rows_;
   VectorX tracking_residual_;
   bool last_relaxed_ = false;
   bool last_failed_ = false;  // the last tick was FAILED even without the margins: try those rows first

@@ -56,7 +56,7 @@ class NullSpaceProjection {
   MatrixX AtK_;      // the constrained rows of A^T (nk x m), factorised in place
   VectorX a_coeffs_;
   MatrixX CK_;       // C on the constrained dofs (nk x dk)
-  MatrixX MK_;       // for null_space_inertia: M's constrained rows (nk x nk + nf), and M^T C_K of them
+  MatrixX MK_;       // for null_space_inertia: M on the constrained columns (nk + nf x nk), and M C_K of them
   MatrixX MtCK_;
   MatrixX C_, Bhat_;
   VectorX Mu_, rhs_;
