@@ -234,3 +234,26 @@ def test_a_body_no_rigid_body_can_be_is_named_or_balanced_on_request():
     # MuJoCo replaced the three moments by their mean: the arm differs from the Model's, as the option says.
     k = scene.mj_model.body("arm").id
     assert np.allclose(scene.mj_model.body_inertia[k], 0.07 / 3, rtol=1e-12)
+
+
+def test_an_unreachable_press_keeps_the_stance_in_mujoco():
+    """The paper's robot asked to drive its arm 0.3 rad into the wall, past what its feet's friction can hold, run
+    on MuJoCo's measured state: the relaxed QP gives way on the arm, and the stance holds in the independent
+    engine too. No foot slips more than 0.1 mm or lifts, every friction ratio stays within zeta, the plate force
+    stays at what friction holds, and the run never diverges or fails."""
+    sc = load("paper")
+    stance, plane, _, _ = sc.build()
+    m, q0 = sc.model, sc.q0
+    qb = q0.copy()
+    qb[8] += 0.02
+    qb[-2:] -= 0.3
+    ctrl = _core.Controller(m, stance, plane, _core.ControllerSettings())
+    log = lm.simulate(lm.Scene(m, stance, plane), ctrl, _core.PolynomialTrajectory(m, q0, qb, 0.6), 3.0, 1000.0, q0)
+    relaxed = log.status.count("RELAXED")
+    print("RELAXED", relaxed, "of", len(log.status), "plate max", log.plate_force.max(), "slip max", log.slip.max())
+    assert log.diverged_at is None and len(log.status) == 3000
+    assert relaxed > 1000 and log.status.count("OPTIMAL") + relaxed == 3000  # reached, and never FAILED
+    assert log.slip.max() < 1e-4 and log.height.max() < 1e-4
+    assert log.friction_ratio.max() <= sc.friction_ratio + 1e-3
+    assert log.plate_force.max() < 30.0
+    assert np.abs(log.q[:, :2] - q0[:2]).max() < 0.02
