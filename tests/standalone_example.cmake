@@ -28,4 +28,15 @@ string(FIND "${out}" "\"RELAXED\"" relaxed_at)
 if(relaxed_at EQUAL -1)
   message(FATAL_ERROR "realtime_loop --overreach reported no RELAXED tick:\n${out}")
 endif()
+# Torque limits too small to hold the robot up: every tick FAILED, and the watchdog must stop the loop on its 50th
+# (50 ms in a row at 1 kHz), with exit status 1.
+execute_process(COMMAND ${WORK_DIR}/example/realtime_loop --duration 2 --starve RESULT_VARIABLE rc
+                OUTPUT_VARIABLE out ERROR_VARIABLE err)
+string(FIND "${out}" "\"watchdog_trip\": \"unsafe_run\"" trip_at)
+string(FIND "${out}" "\"FAILED\": {\"count\": 50," failed_at)
+if(NOT rc EQUAL 1 OR trip_at EQUAL -1 OR failed_at EQUAL -1)
+  message(FATAL_ERROR "realtime_loop --starve: the watchdog did not stop the loop on its 50th FAILED tick "
+                      "(exit ${rc}):\n${out}\n${err}")
+endif()
+message(STATUS "${out}\n${err}")
 run(${WORK_DIR}/example/urdf_info ${B1_Z1_URDF})

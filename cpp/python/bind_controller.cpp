@@ -7,6 +7,7 @@
 #include "legstiff/controller.hpp"
 #include "legstiff/error.hpp"
 #include "legstiff/path_check.hpp"
+#include "legstiff/status_watchdog.hpp"
 #include "legstiff/task_space_reference.hpp"
 
 namespace py = pybind11;
@@ -294,4 +295,25 @@ void bind_controller(py::module_& m) {
       .def_property_readonly("feasible", &PathReport::feasible);
   m.def("check_path", &check_path, py::arg("controller"), py::arg("reference"), py::arg("t0"), py::arg("t1"),
         py::arg("n"), "Evaluate the controller's QP at n reference states of [t0, t1] (perfect tracking assumed).");
+
+  py::class_<StatusWatchdogSettings>(m, "StatusWatchdogSettings", "See status_watchdog.hpp.")
+      .def(py::init<>())
+      .def_readwrite("max_unsafe_run", &StatusWatchdogSettings::max_unsafe_run, "unsafe ticks in a row that trip it")
+      .def_readwrite("window", &StatusWatchdogSettings::window, "ticks in the sliding window")
+      .def_readwrite("max_unsafe_in_window", &StatusWatchdogSettings::max_unsafe_in_window,
+                     "unsafe ticks within the window that trip it");
+  py::enum_<WatchdogTrip>(m, "WatchdogTrip")
+      .value("NONE", WatchdogTrip::None)
+      .value("UNSAFE_RUN", WatchdogTrip::UnsafeRun)
+      .value("UNSAFE_SHARE", WatchdogTrip::UnsafeShare);
+  py::class_<StatusWatchdog>(m, "StatusWatchdog",
+                             "Trips when FAILED and INVALID_INPUT ticks last too long in a row or fill too much of a "
+                             "sliding window.")
+      .def(py::init<const StatusWatchdogSettings&>(), py::arg("settings") = StatusWatchdogSettings())
+      .def("step", &StatusWatchdog::step, py::arg("status"), "Record one tick's Status; True once tripped.")
+      .def("reset", &StatusWatchdog::reset)
+      .def_property_readonly("tripped", &StatusWatchdog::tripped)
+      .def_property_readonly("trip", &StatusWatchdog::trip)
+      .def_property_readonly("unsafe_run", &StatusWatchdog::unsafe_run)
+      .def_property_readonly("unsafe_in_window", &StatusWatchdog::unsafe_in_window);
 }

@@ -1,6 +1,6 @@
 // A fixed-rate 1 kHz control loop to copy into a robot driver.
 //
-//   realtime_loop [--duration S] [--rate HZ] [--realtime] [--overreach]
+//   realtime_loop [--duration S] [--rate HZ] [--realtime] [--overreach] [--starve]
 //
 // Each tick, on an absolute deadline (clock_nanosleep, CLOCK_MONOTONIC): read the state from the plant,
 // Controller::update(), act on its Status, write the torques. The C++ simulator stands in for the robot behind
@@ -10,9 +10,12 @@
 // --realtime asks for mlockall and SCHED_FIFO and says so when they are not permitted.
 // --overreach hands over a reference that asks more of the arm than its torque limits give (as a hasty planner
 // would): the controller answers RELAXED, the best torques within the limits, and the loop goes on.
-// A watchdog stops the loop after 50 ms of FAILED or INVALID_INPUT ticks in a row (a driver would switch to its
-// own safe mode there). At the end it prints JSON: per status, update latency p50, p99, p99.9 and max; deadline
-// misses; wake-up jitter. Exit status 0: every tick OPTIMAL (or RELAXED, with --overreach) and no plant fault.
+// A StatusWatchdog stops the loop after 50 ms of FAILED or INVALID_INPUT ticks in a row, or when they make up a
+// quarter of the last 200 ms (a driver would switch to its own safe mode there). --starve limits every joint to
+// 0.3 N m, too little to hold the robot up, so that every tick is FAILED and the watchdog stops the loop.
+// At the end it prints JSON: per status, update latency p50, p99, p99.9 and max; deadline misses; wake-up jitter;
+// whether and why the watchdog stopped it. Exit status 0: every tick OPTIMAL (or RELAXED, with --overreach), no
+// plant fault and no stop.
 #include <sched.h>
 #include <sys/mman.h>
 #include <time.h>
@@ -28,6 +31,7 @@
 #include <vector>
 
 #include "legstiff/controller.hpp"
+#include "legstiff/status_watchdog.hpp"
 #include "legstiff/sample_models.hpp"
 #include "legstiff/simulator.hpp"
 
@@ -98,15 +102,16 @@ void try_realtime() {
 
 int main(int argc, char** argv) {
   double duration = 10.0, rate = 1000.0;
-  bool realtime = false, overreach = false;
+  bool realtime = false, overreach = false, starve = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--duration" && i + 1 < argc) duration = std::atof(argv[++i]);
     else if (a == "--rate" && i + 1 < argc) rate = std::atof(argv[++i]);
     else if (a == "--realtime") realtime = true;
     else if (a == "--overreach") overreach = true;
+    else if (a == "--starve") starve = true;
     else {
-      std::fprintf(stderr, "usage: realtime_loop [--duration S] [--rate HZ] [--realtime] [--overreach]\n");
+      std::fprintf(stderr, "usage: realtime_loop [--duration S] [--rate HZ] [--realtime] [--overreach] [--starve]\n");
       return 2;
     }
   }
@@ -125,7 +130,12 @@ int main(int argc, char** argv) {
   forward_kinematics(model, data, q0);
   const Vector3 n(-0.8660254037844387, -0.5, 0.0);
   const CompliantPlane plane(model, "D", get_frame_placement(model, data, model.frame_id("D")).p, n, 1000.0);
-  Controller controller(robot, stance, plane);
+  ControllerSettings settings;
+  if (starve) {
+    settings.tau_min = VectorX::Constant(model.na(), -0.3);
+    settings.tau_max = VectorX::Constant(model.na(), 0.3);
+  }
+  Controller controller(robot, stance, plane, settings);
   VectorX qf = q0;
   qf[8] += 0.05;
   controller.set_reference(std::make_shared<PolynomialTrajectory>(robot, q0, qf, 0.6));
@@ -159,9 +169,12 @@ int main(int argc, char** argv) {
   });
 
   if (realtime) try_realtime();
-  const long watchdog_ticks = std::max(1L, static_cast<long>(0.05 * rate));  // 50 ms of unsafe ticks in a row
-  long unsafe_in_a_row = 0;
-  bool watchdog_fired = false, stopped = false;
+  StatusWatchdogSettings watch;
+  watch.max_unsafe_run = std::max(1, static_cast<int>(0.05 * rate));  // 50 ms in a row
+  watch.window = std::max(1, static_cast<int>(0.2 * rate));            // or a quarter of 200 ms
+  watch.max_unsafe_in_window = std::max(1, watch.window / 4);
+  StatusWatchdog watchdog(watch);
+  bool stopped = false;
   timespec next{}, now{}, t_start{}, t_end{};
   clock_gettime(CLOCK_MONOTONIC, &next);
   for (long k = 0; k < ticks && !stopped; ++k) {
@@ -176,11 +189,11 @@ int main(int argc, char** argv) {
       // Act on the status. OPTIMAL and RELAXED torques are within the limits and keep the feet's rows (RELAXED
       // gives up tracking, not the contacts). FAILED and INVALID_INPUT carry the documented safe torques, which
       // are for a moment, not for good: the watchdog ends the loop when they last.
-      unsafe_in_a_row = (s == Status::Failed || s == Status::InvalidInput) ? unsafe_in_a_row + 1 : 0;
-      if (unsafe_in_a_row >= watchdog_ticks) {
-        std::fprintf(stderr, "realtime_loop: watchdog: %ld unsafe ticks in a row, stopping at t = %.3f s\n",
-                     unsafe_in_a_row, t);
-        watchdog_fired = stopped = true;
+      if (watchdog.step(s)) {
+        std::fprintf(stderr, "realtime_loop: watchdog (%s): %d unsafe ticks in a row, %d of the last %d; stopping "
+                     "at t = %.3f s\n", to_string(watchdog.trip()), watchdog.unsafe_run(), watchdog.unsafe_in_window(),
+                     watch.window, t);
+        stopped = true;
       }
       if (!plant.write_torques(out.tau)) {
         std::fprintf(stderr, "realtime_loop: the plant refused the torques at t = %.3f s\n", t);
@@ -206,7 +219,8 @@ int main(int argc, char** argv) {
 
   std::printf("{\n  \"rate_hz\": %.1f,\n  \"ticks\": %ld,\n  \"deadline_misses\": %ld,\n  \"plant_faults\": %ld,\n",
               rate, ticks, misses, plant_faults);
-  std::printf("  \"stopped_by_watchdog\": %s,\n", watchdog_fired ? "true" : "false");
+  std::printf("  \"stopped_by_watchdog\": %s,\n  \"watchdog_trip\": \"%s\",\n", watchdog.tripped() ? "true" : "false",
+              to_string(watchdog.trip()));
   std::printf("  \"wakeup_jitter\": %s,\n  \"update_latency\": {", jitter.json().c_str());
   bool first = true;
   for (int s = 0; s < 5; ++s) {

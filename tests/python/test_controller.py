@@ -457,3 +457,19 @@ def test_an_unreachable_press_keeps_the_stance():
     assert N.min() >= 10.0 - 1e-6 and (np.abs(f) / N).max() <= 0.2 + 1e-9
     assert np.abs(np.asarray(log.q)[:, :2] - first.q[-1][:2]).max() < 0.02
     assert np.max(log.plane_force) < 25.0
+
+
+def test_status_watchdog_trips_on_the_tick_each_rule_names():
+    """The binding of StatusWatchdog: 50 FAILED ticks in a row trip it on the 50th; FAILED interleaved with RELAXED
+    never runs two in a row, and trips it on the 50th FAILED within 200 ticks; bad settings name their field."""
+    w = legstiff.StatusWatchdog()
+    assert [w.step(legstiff.Status.FAILED) for _ in range(50)] == [False] * 49 + [True]
+    assert w.trip == legstiff.WatchdogTrip.UNSAFE_RUN and w.unsafe_run == 50
+    w.reset()
+    statuses = [legstiff.Status.FAILED if k % 2 == 0 else legstiff.Status.RELAXED for k in range(300)]
+    first = next(k for k, s in enumerate(statuses) if w.step(s))
+    assert first == 98 and w.trip == legstiff.WatchdogTrip.UNSAFE_SHARE and w.unsafe_in_window == 50
+    s = legstiff.StatusWatchdogSettings()
+    s.max_unsafe_in_window = 0
+    with pytest.raises(ValueError, match="max_unsafe_in_window"):
+        legstiff.StatusWatchdog(s)
