@@ -6,6 +6,8 @@
 
 #include "alloc_counter.hpp"
 #include "legstiff/controller.hpp"
+#include "legstiff/simulator.hpp"
+#include "legstiff/trajectory.hpp"
 #include "legstiff/urdf.hpp"
 #include "test_support.hpp"
 
@@ -339,4 +341,41 @@ TEST(ControllerQP, AnUnboundedJointKeepsTheRowsItEntersReachable) {
     EXPECT_GE(certified, 3) << c.model.name();
     EXPECT_GE(kept_reachable, 1) << c.model.name();
   }
+}
+
+// A reference past what the feet's friction holds (the paper's arm 0.3 rad into the wall): the relaxed QP prices
+// its error in kinetic energy, so the light arm gives way and the stance holds. The run completes with every foot
+// above N_L and inside its friction cone, and the body stays within 2 cm. With the torque-sized residual priced
+// instead, this run lost a foot's contact at 0.62 s.
+TEST(ControllerQP, AnUnreachablePressKeepsTheStance) {
+  PaperScene s;
+  VectorX qb = s.q0;
+  qb[8] += 0.02;
+  qb.tail(2).array() -= 0.3;
+  Controller ctrl(s.model, s.stance, s.plane);
+  ctrl.set_reference(std::make_shared<PolynomialTrajectory>(s.model, s.q0, qb, 0.6));
+  SimulationSettings set;
+  set.duration = 3.0;
+  set.control_rate = 1000.0;
+  Simulator sim(s.model, s.stance, s.plane, set);
+  const SimulationLog& log = sim.run(s.q0, VectorX::Zero(9), ctrl);
+  ASSERT_EQ(log.status, SimulationStatus::Completed);
+  ASSERT_EQ(log.samples, 3001);
+  int relaxed = 0, failed = 0;
+  double drift = 0.0;
+  for (int k = 0; k < log.samples; ++k) {
+    relaxed += log.controller_status[k] == static_cast<int>(Status::Relaxed);
+    failed += log.controller_status[k] == static_cast<int>(Status::Failed);
+    drift = std::max(drift, (log.q.row(k).head(2) - s.q0.head(2).transpose()).cwiseAbs().maxCoeff());
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_GE(log.normal_force(k, i), 10.0 - 1e-6) << k;
+      EXPECT_LE(std::abs(log.tangential_force(k, i)), 0.2 * log.normal_force(k, i) + 1e-9) << k;
+    }
+  }
+  std::printf("RELAXED %d of %d, body drift %.4f m, plane force max %.2f N\n", relaxed, log.samples, drift,
+              log.plane_force.head(log.samples).maxCoeff());
+  EXPECT_GT(relaxed, 1000) << "the press stayed out of reach: the case was reached";
+  EXPECT_EQ(failed, 0);
+  EXPECT_LT(drift, 0.02);
+  EXPECT_LT(log.plane_force.head(log.samples).maxCoeff(), 30.0);
 }
