@@ -151,7 +151,9 @@ void bind_controller(py::module_& m) {
       .def_readwrite("tau_min", &ControllerSettings::tau_min, "(na,), N m; empty: -model effort limits")
       .def_readwrite("tau_max", &ControllerSettings::tau_max, "(na,), N m; empty: +model effort limits")
       .def_readwrite("torque_weight", &ControllerSettings::torque_weight, "(na,) diagonal W, or empty")
-      .def_readwrite("slack_weight", &ControllerSettings::slack_weight, "w of the relaxed QP's error cost w eps^T (C^T M C) eps, eps the acceleration error in null(A) (relative to W)")
+      .def_readwrite("slack_weight", &ControllerSettings::slack_weight,
+                     "w of the relaxed QP's error cost w eps^T (C^T M C) eps, eps the acceleration error in null(A) "
+                     "(relative to W)")
       .def_readwrite("mode", &ControllerSettings::mode)
       .def_readwrite("fallback", &ControllerSettings::fallback)
       .def_readwrite("warm_start", &ControllerSettings::warm_start,

@@ -250,7 +250,7 @@ Status Controller::update(const ControllerInput& in, ControllerOutput& out) noex
     return out.status = Status::InvalidInput;  // cannot be written without allocating
   }
   out.diagnostics = ControllerDiagnostics();
-  qp_posed_ = factors_valid_ = false;
+  qp_posed_ = factors_valid_ = relaxed_equalities_posed_ = false;
   auto finish = [&](Status s) {
     out.status = s;
     if (correction_) out.diagnostics.ee_offset = correction_->offset();

@@ -277,15 +277,20 @@ bool Controller::solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexc
   // diagonal.
   const int na = model_->na();
   last_relaxed_ = true;  // last_qp() reports the relaxed QP, solved or not
-  projection_.null_space_inertia(data_.M, null_space_inertia_);
-  null_space_inertia_llt_.compute(null_space_inertia_);
-  if (null_space_inertia_llt_.info() != Eigen::Success) return false;
-  // B^ tau - L eta = rhs: the rows as they are, and L's lower triangle beside them (its upper one stays zero).
-  const MatrixX& factor = null_space_inertia_llt_.matrixLLT();
-  qp_relaxed_.CE.leftCols(na) = projection_.actuation();
-  for (int j = 0; j < dof_; ++j)
-    for (int i = j; i < dof_; ++i) qp_relaxed_.CE(i, na + j) = -factor(i, j);
-  qp_relaxed_.ce0 = -projection_.rhs();
+  // Once a tick: only the inequalities differ between its relaxed solves. Posed before the certificate below
+  // answers, so that last_qp() reports this tick's relaxed QP either way.
+  if (!relaxed_equalities_posed_) {
+    projection_.null_space_inertia(data_.M, null_space_inertia_);
+    null_space_inertia_llt_.compute(null_space_inertia_);
+    if (null_space_inertia_llt_.info() != Eigen::Success) return false;
+    // B^ tau - L eta = rhs: the rows as they are, and L's lower triangle beside them (its upper one stays zero).
+    const MatrixX& factor = null_space_inertia_llt_.matrixLLT();
+    qp_relaxed_.CE.leftCols(na) = projection_.actuation();
+    for (int j = 0; j < dof_; ++j)
+      for (int i = j; i < dof_; ++i) qp_relaxed_.CE(i, na + j) = -factor(i, j);
+    qp_relaxed_.ce0 = -projection_.rhs();
+    relaxed_equalities_posed_ = true;
+  }
   qp_relaxed_.CI.topRows(n_normal_ + n_friction_).leftCols(na) = qp_.CI.topRows(n_normal_ + n_friction_);
   qp_relaxed_.ci0.head(n_normal_ + n_friction_) = qp_.ci0.head(n_normal_ + n_friction_);
   if (certify && contact_rows_unreachable(qp_relaxed_)) {

@@ -284,6 +284,7 @@ class Controller : public TorqueController {
     bool warm_started = false;
   } relaxed_;
   mutable bool qp_posed_ = false;  // qp_ holds (26) of the last update
+  bool relaxed_equalities_posed_ = false;  // qp_relaxed_'s equalities and K's factor hold this update's
   bool factors_valid_ = false;     // the last update reached (26): its factorisations and projection hold
 
   ControllerInput in_;
