@@ -62,7 +62,10 @@ def test_every_status_keeps_its_promise(dq, v, reach, accel, force):
 
 
 def test_the_status_property_reached_optimal_and_relaxed():
-    # Runs after the property (file order): it must have seen both solved paths, or it tested less than it says.
+    # It must have seen both solved paths, or it tested less than it says. Under pytest-xdist's worksteal the
+    # property may have run on another worker: then it runs here.
+    if not reached:
+        test_every_status_keeps_its_promise()
     assert reached.get("OPTIMAL", 0) > 10 and reached.get("RELAXED", 0) > 10, reached
 
 
@@ -170,4 +173,6 @@ def test_b1_z1_every_status_keeps_its_promise(drop, zeta, n_min, limit, hold, de
 
 
 def test_b1_z1_status_property_reached_every_status():
+    if not b1_reached:  # the property ran on another pytest-xdist worker: run it here
+        test_b1_z1_every_status_keeps_its_promise()
     assert all(b1_reached.get(k, 0) >= 5 for k in ("OPTIMAL", "RELAXED", "FAILED", "hold clipped")), b1_reached
