@@ -8,6 +8,7 @@
 #include "legstiff/controller.hpp"
 #include "legstiff/foot_rows.hpp"
 #include "legstiff/friction_cone.hpp"
+#include "legstiff/tolerance.hpp"
 
 namespace legstiff {
 
@@ -161,8 +162,8 @@ bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noe
     const double value = ineq_[i] + qp.ci0[i], tol = 1e-7 * (1.0 + std::abs(qp.ci0[i]));
     if (i >= contact_rows) {
       if (!(value >= -tol - 1e-7 * scale)) return false;
-    } else if (!(value >= -tol) &&
-               !(value >= -tol - 1e-7 * qp.CI.row(i).head(na).lpNorm<Eigen::Infinity>() * scale)) {
+    } else if (!within_tolerance(-value, tol,
+                                 [&] { return 1e-7 * qp.CI.row(i).head(na).lpNorm<Eigen::Infinity>() * scale; })) {
       return false;
     }
   }

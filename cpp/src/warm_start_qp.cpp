@@ -1,6 +1,7 @@
 #include "legstiff/warm_start_qp.hpp"
 
 #include "legstiff/householder.hpp"
+#include "legstiff/tolerance.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -142,14 +143,14 @@ WarmStartQPSolver::GuessCheck WarmStartQPSolver::check_guess(const DenseQP& qp, 
     if (!(mu[ne + k] >= -mu_tol)) holds = false;
   for (int j = 0; j < ne; ++j) {
     const double residual = std::abs(qp.CE.row(j).dot(x) + qp.ce0[j]), tol = 1e-9 * (1.0 + std::abs(qp.ce0[j]));
-    if (!(residual <= tol) && !(residual <= tol + 1e-9 * qp.CE.row(j).cwiseAbs().dot(x.cwiseAbs())))
+    if (!within_tolerance(residual, tol, [&] { return 1e-9 * qp.CE.row(j).cwiseAbs().dot(x.cwiseAbs()); }))
       return GuessCheck::Refused;
   }
   ineq_.noalias() = qp.CI * x;
   for (int i = 0; i < qp.n_in(); ++i) {
     const double value = ineq_[i] + qp.ci0[i], tol = 1e-9 * (1.0 + std::abs(qp.ci0[i]));
     const bool violated =
-        !(value >= -tol) && !(value >= -tol - 1e-9 * qp.CI.row(i).cwiseAbs().dot(x.cwiseAbs()));
+        !within_tolerance(-value, tol, [&] { return 1e-9 * qp.CI.row(i).cwiseAbs().dot(x.cwiseAbs()); });
     violated_[i] = violated;
     if (!violated) continue;
     holds = false;
@@ -166,13 +167,13 @@ WarmStartQPSolver::GuessCheck WarmStartQPSolver::check_guess(const DenseQP& qp, 
   gt_ += qp.g;
   gt_.noalias() -= qp.CE.transpose() * mu.head(ne);
   for (int k = 0; k < na; ++k) gt_.noalias() -= mu[ne + k] * qp.CI.row(active_[k]).transpose();
-  const double residual = gt_.lpNorm<Eigen::Infinity>();
-  if (!(residual <= 1e-9 * (1.0 + scale))) {
+  const auto rows_terms = [&] {  // what the multipliers' rows add to the sum
     double rows_scale = 0.0;
     for (int j = 0; j < ne; ++j) rows_scale += std::abs(mu[j]) * qp.CE.row(j).lpNorm<Eigen::Infinity>();
     for (int k = 0; k < na; ++k) rows_scale += std::abs(mu[ne + k]) * qp.CI.row(active_[k]).lpNorm<Eigen::Infinity>();
-    if (!(residual <= 1e-9 * (1.0 + scale + rows_scale))) return GuessCheck::Refused;
-  }
+    return 1e-9 * rows_scale;
+  };
+  if (!within_tolerance(gt_.lpNorm<Eigen::Infinity>(), 1e-9 * (1.0 + scale), rows_terms)) return GuessCheck::Refused;
   multiplier_.head(na) = mu.tail(na);
   return GuessCheck::Holds;
 }
