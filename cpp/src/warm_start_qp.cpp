@@ -17,6 +17,8 @@ void WarmStartQPSolver::reserve(int n, int n_eq, int n_in) {
   const int capacity = n_eq + n_in;
   active_.clear();
   active_.reserve(n_in);
+  guess_.clear();
+  guess_.reserve(n_in);
   multiplier_.setZero(n_in);
   H_.setZero(n, n);
   // Sized by a factorisation, not by LLT(n), which leaves its info uninitialised (UBSan: an invalid enum).
@@ -288,8 +290,9 @@ QPStatus WarmStartQPSolver::solve(const DenseQP& qp, VectorX& x) noexcept {
   warm_ = false;
   corrections_ = 0;
   if (have_guess_ && shape_fits(qp, x)) {
-    // The last set first; when it fails on signs or rows only, a few corrected sets before the cold solver (a
-    // changed set in a control loop is mostly the last one with a row or two in or out).
+    // The last optimal set first; when it fails on signs or rows only, a few corrected sets before the cold solver
+    // (a changed set in a control loop is mostly the last one with a row or two in or out).
+    active_ = guess_;  // within the reserved capacity
     while (true) {
       if (!solve_guess(qp, x)) {
         if (corrections_ > 0 && narrow_correction()) continue;  // the same step with one row joining, not all
@@ -298,6 +301,7 @@ QPStatus WarmStartQPSolver::solve(const DenseQP& qp, VectorX& x) noexcept {
       const GuessCheck check = check_guess(qp, x);
       if (check == GuessCheck::Holds) {
         warm_ = true;
+        guess_ = active_;
         return QPStatus::Optimal;
       }
       if (check == GuessCheck::Refused || corrections_ == kMaxCorrections || !correct_guess(qp)) break;
@@ -305,15 +309,15 @@ QPStatus WarmStartQPSolver::solve(const DenseQP& qp, VectorX& x) noexcept {
     }
   }
   const QPStatus st = cold_->solve(qp, x);
-  have_guess_ = st == QPStatus::Optimal;
   active_.clear();
-  if (have_guess_) {
-    const int n_active = std::min(cold_->active_set_size() - n_eq_, static_cast<int>(active_.capacity()));
-    for (int k = 0; k < n_active; ++k) {
-      active_.push_back(cold_->active_inequality(k));
-      multiplier_[k] = cold_->active_multiplier(k);
-    }
+  if (st != QPStatus::Optimal) return st;  // no set to report; the last optimal one stays the guess
+  have_guess_ = true;
+  const int n_active = std::min(cold_->active_set_size() - n_eq_, static_cast<int>(active_.capacity()));
+  for (int k = 0; k < n_active; ++k) {
+    active_.push_back(cold_->active_inequality(k));
+    multiplier_[k] = cold_->active_multiplier(k);
   }
+  guess_ = active_;
   return st;
 }
 

@@ -135,7 +135,7 @@ TEST(WarmStartQP, BoundsInTheGuessAreFixedAndGiveTheColdSolversAnswer) {
   EXPECT_GT(warm_with_bounds, 100);
 }
 
-TEST(WarmStartQP, AnInfeasibleProblemIsReportedAndForgetsTheGuess) {
+TEST(WarmStartQP, AnInfeasibleProblemIsReportedAndTheLastOptimalSetStaysTheGuess) {
   DenseQP qp;
   qp.resize(2, 0, 2);
   qp.H.setIdentity();
@@ -149,11 +149,17 @@ TEST(WarmStartQP, AnInfeasibleProblemIsReportedAndForgetsTheGuess) {
   qp.ci0[1] = 0.5;  // x0 <= 0.5: no point; the guess {x0 >= 1} gives x0 = 1, which breaks the second row
   EXPECT_EQ(solver.solve(qp, x), QPStatus::Infeasible);
   EXPECT_FALSE(solver.warm_started());
+  EXPECT_EQ(solver.active_set_size(), 0) << "no solution, so no active set is reported";
+  // A control loop's infeasible ticks come in runs between feasible ones: the set from before the run answers the
+  // first feasible problem after it, as a fresh guess would.
   qp.ci0[1] = 2.0;
   ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal);
-  EXPECT_FALSE(solver.warm_started()) << "after a failure the next solve is cold";
-  ASSERT_EQ(solver.solve(qp, x), QPStatus::Optimal);
-  EXPECT_TRUE(solver.warm_started());
+  EXPECT_TRUE(solver.warm_started()) << "the set from before the infeasible solve";
+  EXPECT_NEAR(x[0], 1.0, 1e-12);
+  EXPECT_NEAR(x[1], 0.0, 1e-12);
+  ASSERT_EQ(solver.active_set_size(), 1);
+  EXPECT_EQ(solver.active_inequality(0), 0);
+  EXPECT_NEAR(solver.active_multiplier(0), 1.0, 1e-12);  // d/dx0 of x0^2 / 2 at x0 = 1
 }
 
 TEST(WarmStartQP, ADependentGuessIsRefusedAndAWrongSignCorrected) {
@@ -271,5 +277,18 @@ TEST(WarmStartQP, EveryBranchAllocatesNothing) {
       saw_cold_after_corrections = true;
   }
   EXPECT_TRUE(saw_warm && saw_corrected && saw_cold_after_corrections) << diagonal;
+  // An infeasible solve (a row and its negation, both asking 1), then the last feasible problem again: the guess
+  // kept across the failure answers it.
+  m.at(1000.0 + 40.0 * 199);
+  const DenseQP feasible = m.qp;
+  m.qp.CI.row(1) = -m.qp.CI.row(0);
+  m.qp.ci0[0] = m.qp.ci0[1] = -1.0;
+  {
+    AllocationGuard guard;
+    EXPECT_NE(solver.solve(m.qp, x), QPStatus::Optimal);
+    EXPECT_EQ(solver.solve(feasible, x), QPStatus::Optimal);
+    EXPECT_EQ(guard.count(), 0u) << diagonal;
+  }
+  EXPECT_TRUE(solver.warm_started()) << diagonal;
   }
 }

@@ -67,8 +67,9 @@ class WarmStartQPSolver final : public DenseQPSolver {
 
   std::unique_ptr<DenseQPSolver> cold_;
   int n_eq_ = 0;
-  std::vector<int> active_;     // guessed (after a solve: the solution's) active inequality rows, into CI
-  bool have_guess_ = false;     // the last solve was optimal, so active_ is worth trying
+  std::vector<int> active_;     // the set being tried; after a solve, the solution's active rows (into CI)
+  std::vector<int> guess_;      // the last optimal solve's active rows, kept across infeasible solves
+  bool have_guess_ = false;     // some solve was optimal, so guess_ is worth trying
   VectorX multiplier_;          // the multipliers of active_ (the cold solver's, or the KKT solve's)
   MatrixX H_;                   // the H that H_factor_ factors; refactored only when H changes
   Eigen::LLT<MatrixX> H_factor_;
