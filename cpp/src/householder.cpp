@@ -21,7 +21,11 @@ void householder_qr_in_place(Eigen::Ref<MatrixX> a, Eigen::Ref<VectorX> coeffs) 
   const Eigen::Index rows = a.rows(), cols = a.cols();
   for (Eigen::Index k = 0; k < cols; ++k) {
     double* v = a.col(k).data() + k;  // v[0] = c0, v[1..] the tail
-    const Eigen::Index len = rows - k;
+    // The column's trailing exact zeros, as it stands now: the reflector is zero there and leaves those rows of the
+    // later columns alone, so it spans only up to the last nonzero (the relaxed QP's rows [B^ -L] end in L's
+    // triangle). The same arithmetic, less the products with zero.
+    Eigen::Index len = rows - k;
+    while (len > 1 && v[len - 1] == 0.0) --len;
     double tail = 0.0;
     for (Eigen::Index i = 1; i < len; ++i) tail += v[i] * v[i];
     const double c0 = v[0];

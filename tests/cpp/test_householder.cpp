@@ -32,3 +32,48 @@ TEST(Householder, MatchesEigenQrWithoutAllocating) {
     EXPECT_FALSE(householder_full_rank(qr, cols, 1e-10));
   }
 }
+
+// Columns that end in exact zeros, as the relaxed QP's rows [B^ -L]^T do (L's triangle below a dense block), then
+// an upper triangle, all zero below the diagonal: each reflector spans only to its column's last nonzero, and the
+// factors are still Eigen's, with the reflectors' essential parts zero past that row.
+TEST(Householder, ColumnsEndingInZerosAreFactorisedAsEigenDoes) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g;
+  const int top = 18, tri = 12, extra = 5, rows = top + tri, cols = tri + extra;
+  MatrixX a = MatrixX::Zero(rows, cols);
+  for (int j = 0; j < tri; ++j) {
+    for (int i = 0; i < top; ++i) a(i, j) = g(rng);
+    for (int i = 0; i <= j; ++i) a(top + i, j) = g(rng);  // column j ends at row top + j
+  }
+  for (int j = tri; j < cols; ++j) a(j - tri, j) = 1.0 + std::abs(g(rng));  // one entry each, as a torque row
+  MatrixX qr = a, q = MatrixX::Identity(rows, rows);
+  VectorX coeffs(cols);
+  {
+    legstiff_test::AllocationGuard guard;
+    householder_qr_in_place(qr, coeffs);
+    apply_householder_q(qr, coeffs, q);
+    EXPECT_EQ(guard.count(), 0u);
+  }
+  for (int j = 0; j < tri; ++j)
+    EXPECT_TRUE((qr.col(j).tail(rows - top - j - 1).array() == 0.0).all()) << "column " << j;
+  const Eigen::HouseholderQR<MatrixX> ref(a);
+  EXPECT_LT((q - MatrixX(ref.householderQ())).norm(), 1e-12 * rows);
+  const MatrixX r = qr.topRows(cols).triangularView<Eigen::Upper>();
+  const MatrixX r_ref = ref.matrixQR().topRows(cols).triangularView<Eigen::Upper>();
+  EXPECT_LT((r - r_ref).norm(), 1e-12 * a.norm());
+  EXPECT_LT((q.leftCols(cols) * r - a).norm(), 1e-12 * a.norm());
+  VectorX x = VectorX::NullaryExpr(rows, [&] { return g(rng); }), y = x;
+  apply_householder_qt(qr, coeffs, y);
+  EXPECT_LT((y - q.transpose() * x).norm(), 1e-12 * x.norm());
+}
+
+TEST(Householder, AnUpperTriangleIsLeftAsItIs) {
+  MatrixX a = MatrixX::Zero(6, 4);
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i <= j; ++i) a(i, j) = 1.0 + i + 4 * j;
+  MatrixX qr = a;
+  VectorX coeffs(4);
+  householder_qr_in_place(qr, coeffs);
+  EXPECT_TRUE((coeffs.array() == 0.0).all());
+  EXPECT_EQ(qr, a);
+}
