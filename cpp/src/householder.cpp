@@ -54,7 +54,8 @@ void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<c
     const double tau = coeffs[k];
     if (tau == 0.0) continue;
     const double* v = qr.col(k).data() + k;
-    const Eigen::Index len = rows - k;
+    Eigen::Index len = rows - k;
+    while (len > 1 && v[len - 1] == 0.0) --len;  // once for all of x's columns: a reflector that stopped short
     for (Eigen::Index j = 0; j < x.cols(); ++j) reflect(v, len, tau, x.col(j).data() + k);
   }
 }
