@@ -208,17 +208,23 @@ bool WarmStartQPSolver::range_space_core(Eigen::Ref<MatrixX> W, Eigen::Ref<Vecto
 }
 
 bool WarmStartQPSolver::solve_range_space(const DenseQP& qp, VectorX& x, Eigen::Ref<VectorX> mu) noexcept {
+  // The guessed rows first, then CE: the relaxed QP's rows on tau alone end in zeros over its slack, and factored
+  // first their reflectors stop there (householder_qr_in_place), and no slack row fills in before CE's own
+  // reflectors, which then span fewer rows. Any order gives the same solution.
   const int ne = qp.n_eq(), na = static_cast<int>(active_.size()), m = ne + na;
   auto W = W_.leftCols(m);
-  for (int j = 0; j < ne; ++j) W.col(j) = qp.CE.row(j).transpose();
-  for (int k = 0; k < na; ++k) W.col(ne + k) = qp.CI.row(active_[k]).transpose();
+  for (int k = 0; k < na; ++k) W.col(k) = qp.CI.row(active_[k]).transpose();
+  for (int j = 0; j < ne; ++j) W.col(na + j) = qp.CE.row(j).transpose();
   solve_l(W);
   gt_ = qp.g;
   solve_l(gt_);
   auto t = t_.head(m);
-  for (int j = 0; j < ne; ++j) t[j] = qp.ce0[j];
-  for (int k = 0; k < na; ++k) t[ne + k] = qp.ci0[active_[k]];
-  if (!range_space_core(W, t, gt_, mu, x)) return false;
+  for (int k = 0; k < na; ++k) t[k] = qp.ci0[active_[k]];
+  for (int j = 0; j < ne; ++j) t[na + j] = qp.ce0[j];
+  auto mu_w = mu_reduced_.head(m);  // in W's order
+  if (!range_space_core(W, t, gt_, mu_w, x)) return false;
+  mu.head(ne) = mu_w.tail(ne);
+  mu.tail(na) = mu_w.head(na);
   solve_lt(x);
   return true;
 }
@@ -252,30 +258,31 @@ int WarmStartQPSolver::split_bounds(const DenseQP& qp, VectorX& x) noexcept {
 bool WarmStartQPSolver::solve_with_bounds_fixed(const DenseQP& qp, VectorX& x, Eigen::Ref<VectorX> mu) noexcept {
   // The fixed variables leave the problem (H is diagonal, so they do not couple to the rest through it): the
   // range-space solve of the free variables on CE and the general rows, their right-hand sides moved by the fixed
-  // values; then each bound row's multiplier from stationarity on its own variable.
+  // values; then each bound row's multiplier from stationarity on its own variable. The general rows come first,
+  // as in solve_range_space.
   const int ne = qp.n_eq(), nf = static_cast<int>(free_.size()), ng = static_cast<int>(general_.size());
   const int mr = ne + ng;
   if (mr > nf) return false;
   auto W = W_.topLeftCorner(nf, mr);
   for (int i = 0; i < nf; ++i) {
     const int j = free_[i];
-    for (int e = 0; e < ne; ++e) W(i, e) = qp.CE(e, j) * inv_sqrt_h_[j];
-    for (int c = 0; c < ng; ++c) W(i, ne + c) = qp.CI(active_[general_[c]], j) * inv_sqrt_h_[j];
+    for (int c = 0; c < ng; ++c) W(i, c) = qp.CI(active_[general_[c]], j) * inv_sqrt_h_[j];
+    for (int e = 0; e < ne; ++e) W(i, ng + e) = qp.CE(e, j) * inv_sqrt_h_[j];
     gt_[i] = qp.g[j] * inv_sqrt_h_[j];
   }
   auto t = t_.head(mr);
-  for (int e = 0; e < ne; ++e) t[e] = qp.ce0[e];
-  for (int c = 0; c < ng; ++c) t[ne + c] = qp.ci0[active_[general_[c]]];
+  for (int c = 0; c < ng; ++c) t[c] = qp.ci0[active_[general_[c]]];
+  for (int e = 0; e < ne; ++e) t[ng + e] = qp.ce0[e];
   for (std::size_t b = 0; b < bound_.size(); ++b) {
     const int j = bound_col_[b];
-    for (int e = 0; e < ne; ++e) t[e] += qp.CE(e, j) * x[j];
-    for (int c = 0; c < ng; ++c) t[ne + c] += qp.CI(active_[general_[c]], j) * x[j];
+    for (int c = 0; c < ng; ++c) t[c] += qp.CI(active_[general_[c]], j) * x[j];
+    for (int e = 0; e < ne; ++e) t[ng + e] += qp.CE(e, j) * x[j];
   }
   auto mur = mu_reduced_.head(mr);
   if (!range_space_core(W, t, gt_.head(nf), mur, xr_.head(nf))) return false;
   for (int i = 0; i < nf; ++i) x[free_[i]] = inv_sqrt_h_[free_[i]] * xr_[i];
-  for (int e = 0; e < ne; ++e) mu[e] = mur[e];
-  for (int c = 0; c < ng; ++c) mu[ne + general_[c]] = mur[ne + c];
+  for (int e = 0; e < ne; ++e) mu[e] = mur[ng + e];
+  for (int c = 0; c < ng; ++c) mu[ne + general_[c]] = mur[c];
   for (std::size_t b = 0; b < bound_.size(); ++b) {  // on the bound's variable j:
     const int k = bound_[b], j = bound_col_[b];       // H_jj x_j + g_j - CE_j^T mu_E - CI_Gj^T mu_G - a mu_k = 0
     double r = qp.H(j, j) * x[j] + qp.g[j];

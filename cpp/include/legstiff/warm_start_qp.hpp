@@ -85,7 +85,7 @@ class WarmStartQPSolver final : public DenseQPSolver {
   std::vector<int> general_;            // the other guessed rows (indices into active_)
   std::vector<int> free_;               // the variables no bound fixes
   std::vector<char> fixed_;             // per variable: whether a guessed bound fixes it (n)
-  VectorX mu_reduced_;          // the multipliers of [CE; CI_general] in the solve with bounds fixed (capacity)
+  VectorX mu_reduced_;          // the KKT solves' multipliers in their W's column order, guessed rows first (capacity)
   VectorX xr_;                  // that solve's x over the free variables, before the scaling by L^-T (n)
   std::vector<char> row_in_guess_;     // per row of CI: in active_ (n_in)
   std::vector<char> violated_;         // per row of CI: violated by the last checked x (n_in)
