@@ -24,9 +24,9 @@ PathReport check_path(Controller& controller, const Reference& reference, double
     s.slack_norm = out.diagnostics.slack_norm;
     s.binding_family = out.diagnostics.binding_family;
     s.min_normal_force = out.normal_force.minCoeff();
-    const bool bad = s.status == Status::Relaxed || s.status == Status::Failed || s.status == Status::InvalidInput;
+    const bool bad = s.status == Status::Relaxed || holds_safe_torques(s.status);
     report.relaxed += s.status == Status::Relaxed;
-    report.failed += s.status == Status::Failed || s.status == Status::InvalidInput;
+    report.failed += holds_safe_torques(s.status);
     report.worst_slack = std::max(report.worst_slack, s.slack_norm);
     if (bad && !open) report.relaxed_intervals.emplace_back(t, t);
     if (bad) report.relaxed_intervals.back().second = t;

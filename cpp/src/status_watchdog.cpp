@@ -27,7 +27,7 @@ StatusWatchdog::StatusWatchdog(const StatusWatchdogSettings& settings) : setting
 }
 
 bool StatusWatchdog::step(Status status) noexcept {
-  const unsigned char unsafe = status == Status::Failed || status == Status::InvalidInput;
+  const unsigned char unsafe = holds_safe_torques(status);
   run_ = unsafe ? run_ + 1 : 0;
   in_window_ += unsafe - ring_[head_];
   ring_[head_] = unsafe;

@@ -17,6 +17,13 @@ TEST(Status, EveryStatusHasItsDocumentedName) {
   EXPECT_STREQ(to_string(static_cast<Status>(99)), "UNKNOWN");  // a corrupted value still prints
 }
 
+TEST(Status, OnlyFailedAndInvalidInputHoldTheSafeTorques) {
+  static_assert(holds_safe_torques(Status::Failed) && holds_safe_torques(Status::InvalidInput));
+  EXPECT_FALSE(holds_safe_torques(Status::Optimal));
+  EXPECT_FALSE(holds_safe_torques(Status::Relaxed));
+  EXPECT_FALSE(holds_safe_torques(Status::Unconstrained));
+}
+
 TEST(Status, EveryConstraintFamilyHasItsName) {
   EXPECT_STREQ(constraint_family_name(kNormalForce), "normal_force");
   EXPECT_STREQ(constraint_family_name(kFriction), "friction");

@@ -14,4 +14,7 @@ enum class Status : int {
 
 const char* to_string(Status s);
 
+// FAILED and INVALID_INPUT: no solution, and the output holds the safe torques, which are meant for a moment.
+constexpr bool holds_safe_torques(Status s) noexcept { return s == Status::Failed || s == Status::InvalidInput; }
+
 }  // namespace legstiff
