@@ -15,17 +15,21 @@ inline void reflect(const double* v, Eigen::Index len, double tau, double* x) no
   for (Eigen::Index i = 1; i < len; ++i) x[i] -= s * v[i];
 }
 
+// len, less v's trailing exact zeros (v[0] always counts): a reflector is zero there, so it leaves those rows alone
+// and need not span them. The same arithmetic, less the products with zero.
+inline Eigen::Index nonzero_length(const double* v, Eigen::Index len) noexcept {
+  while (len > 1 && v[len - 1] == 0.0) --len;
+  return len;
+}
+
 }  // namespace
 
 void householder_qr_in_place(Eigen::Ref<MatrixX> a, Eigen::Ref<VectorX> coeffs) noexcept {
   const Eigen::Index rows = a.rows(), cols = a.cols();
   for (Eigen::Index k = 0; k < cols; ++k) {
     double* v = a.col(k).data() + k;  // v[0] = c0, v[1..] the tail
-    // The column's trailing exact zeros, as it stands now: the reflector is zero there and leaves those rows of the
-    // later columns alone, so it spans only up to the last nonzero (the relaxed QP's rows [B^ -L] end in L's
-    // triangle). The same arithmetic, less the products with zero.
-    Eigen::Index len = rows - k;
-    while (len > 1 && v[len - 1] == 0.0) --len;
+    // The column as it stands now (the relaxed QP's rows [B^ -L] end in L's triangle).
+    const Eigen::Index len = nonzero_length(v, rows - k);
     double tail = 0.0;
     for (Eigen::Index i = 1; i < len; ++i) tail += v[i] * v[i];
     const double c0 = v[0];
@@ -54,8 +58,7 @@ void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<c
     const double tau = coeffs[k];
     if (tau == 0.0) continue;
     const double* v = qr.col(k).data() + k;
-    Eigen::Index len = rows - k;
-    while (len > 1 && v[len - 1] == 0.0) --len;  // once for all of x's columns: a reflector that stopped short
+    const Eigen::Index len = nonzero_length(v, rows - k);  // once for all of x's columns
     for (Eigen::Index j = 0; j < x.cols(); ++j) reflect(v, len, tau, x.col(j).data() + k);
   }
 }

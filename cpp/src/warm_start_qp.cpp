@@ -210,7 +210,7 @@ bool WarmStartQPSolver::range_space_core(Eigen::Ref<MatrixX> W, Eigen::Ref<Vecto
 bool WarmStartQPSolver::solve_range_space(const DenseQP& qp, VectorX& x, Eigen::Ref<VectorX> mu) noexcept {
   // The guessed rows first, then CE: the relaxed QP's rows on tau alone end in zeros over its slack, and factored
   // first their reflectors stop there (householder_qr_in_place), and no slack row fills in before CE's own
-  // reflectors, which then span fewer rows. Any order gives the same solution.
+  // reflectors, which then span fewer rows. Any order gives the same solution, up to rounding.
   const int ne = qp.n_eq(), na = static_cast<int>(active_.size()), m = ne + na;
   auto W = W_.leftCols(m);
   for (int k = 0; k < na; ++k) W.col(k) = qp.CI.row(active_[k]).transpose();
