@@ -13,6 +13,12 @@ if [ -f "$prefix/lib/cmake/eiquadprog/eiquadprogConfig.cmake" ]; then
   exit 0
 fi
 pip_python=${PYTHON:-python3}
+# Debian's python3 comes without pip: say so, rather than fail inside pip's own error.
+if ! "$pip_python" -m pip --version >/dev/null 2>&1; then
+  echo "install_cpp_deps.sh: '$pip_python' has no pip; on Debian: apt-get install python3-pip, or set PYTHON to a" \
+       "Python that has it (PYTHON=.venv/bin/python after scripts/install.sh)" >&2
+  exit 1
+fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 # --no-deps: eiquadprog's CMake package needs only Eigen, not the cmeel-boost wheel it lists.
