@@ -25,6 +25,15 @@ using namespace planning_detail;
 
 namespace {
 
+// The joint whose coordinate q[i] is, for messages: "joint 'name'", or "the floating base".
+std::string coordinate_owner(const Model& model, int i) {
+  for (const Body& b : model.bodies())
+    if (b.nq > 0 && i >= b.idx_q && i < b.idx_q + b.nq)
+      return b.joint_type == JointType::Planar || b.joint_type == JointType::FreeFlyer ? "the floating base"
+                                                                                        : "joint '" + b.joint_name + "'";
+  return "no joint";
+}
+
 // Max violation of each family at x.
 void assess(Problem& p, const VectorX& x, const PlannerSettings& s, const Model& model, PlannerResult& r) {
   VectorX c(p.nc());
@@ -106,7 +115,9 @@ PlannerResult plan_final_configuration(const Model& model, const Stance& stance,
   const VectorX qlo = s.q_min.size() ? s.q_min : model.lower_position_limit();
   const VectorX qhi = s.q_max.size() ? s.q_max : model.upper_position_limit();
   for (int i = 0; i < nq; ++i)
-    if (qlo[i] > qhi[i]) throw Error("planner: joint limits have min > max at q[" + std::to_string(i) + "]");
+    if (qlo[i] > qhi[i])
+      throw Error("planner: joint limits have min > max at q[" + std::to_string(i) + "] (" + coordinate_owner(model, i) +
+                  "): q_min " + std::to_string(qlo[i]) + " > q_max " + std::to_string(qhi[i]));
   const VectorX effort = model.effort_limit().tail(na);
   const VectorX tlo = s.tau_min.size() ? s.tau_min : VectorX(-effort), thi = s.tau_max.size() ? s.tau_max : effort;
   for (int i = 0; i < na; ++i)

@@ -148,6 +148,28 @@ def _load_robot(robot: dict, base_dir: str, source: str):
             [(path, ""), (arm_path, arm.get("prefix", ""))])
 
 
+def _coordinate_order(model) -> str:
+    """The joints in the order of their coordinates in q, with the arity of those that take more than one."""
+    arity = {_core.JointType.Continuous: " (cos, sin)", _core.JointType.FreeFlyer: " (x y z, quaternion x y z w)",
+             _core.JointType.Planar: " (x y theta)"}
+    return ", ".join(b.joint_name + arity.get(b.joint_type, "") for b in model.bodies if b.nq)
+
+
+def _check_position_limits(model, q0: np.ndarray, source: str):
+    """q0 inside every revolute and prismatic joint's URDF limits. The planner keeps q_f inside them, and a q0
+    outside is mostly a q0 written in another joint order (an arm mounted mid-tree puts its joints between the
+    legs'), which the planner would otherwise report only as an empty joint box."""
+    lo, hi = np.asarray(model.lower_position_limit), np.asarray(model.upper_position_limit)
+    for b in model.bodies:
+        if b.joint_type not in (_core.JointType.Revolute, _core.JointType.Prismatic):
+            continue
+        i = b.idx_q
+        if not lo[i] <= q0[i] <= hi[i]:
+            raise ScenarioError(f"{source}: robot.q0[{i}] = {q0[i]:g} is outside the limits [{lo[i]:g}, {hi[i]:g}] "
+                                f"of joint '{b.joint_name}'; q0 lists the coordinates in the model's order: "
+                                f"{_coordinate_order(model)}")
+
+
 def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: str = "scenario") -> Scenario:
     """Validate a parsed scenario document and build its model."""
     _check_schema(doc, source)
@@ -171,14 +193,13 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
                                 f"frames are {model.frame_names()}")
     q0 = np.asarray(robot["q0"], dtype=float)
     if q0.size != model.nq:
-        coords = [f"{b.joint_name} (cos, sin)" if b.joint_type == _core.JointType.Continuous else b.joint_name
-                  for b in model.bodies if b.nq]
         raise ScenarioError(f"{source}: robot.q0 has {q0.size} entries, expected nq = {model.nq} "
-                            f"({', '.join(coords)})")
+                            f"({_coordinate_order(model)})")
     try:  # the unit quaternion and (cos, sin) pairs: the C++ rule, not a second copy of it
         model.check_configuration(q0, "robot.q0")
     except ValueError as e:
         raise ScenarioError(f"{source}: {e}") from None
+    _check_position_limits(model, q0, source)
     planar = model.floating_base == _core.FloatingBase.Planar
     dim = 2 if planar else 3
 

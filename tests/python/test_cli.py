@@ -164,6 +164,42 @@ def test_run_assembled_robot(tmp_path):
     assert s["controller"]["plane_force_max_N"] <= 1.05 * 25.0
 
 
+@pytest.mark.parametrize("engine", ["legstiff", "mujoco"])
+def test_hyq_with_a_panda_untuned_passes_every_claim(engine):
+    """HyQ with a Franka Panda on its trunk, on anymal_ur5_wall.toml's settings untouched: a robot and an arm the
+    controller was never tuned on, in legstiff's simulator and in MuJoCo."""
+    sc = scenario.load(os.path.join(EXAMPLES, "hyq_panda_wall.toml"))
+    assert sc.model.nv == 27
+    if engine == "mujoco":
+        pytest.importorskip("mujoco")
+        from legstiff import mujoco_run
+        r = mujoco_run.run(sc)
+    else:
+        from legstiff import pipeline
+        r = pipeline.run(sc)
+    assert r.passed, [(c.name, c.value) for c in r.claims if not c.passed]
+    assert r.metrics["controller"]["plane_force_max_N" if engine == "legstiff" else "plate_force_max_N"] <= 1.05 * 25
+
+
+def test_q0_in_another_joint_order_is_rejected_naming_the_joint_and_the_order(tmp_path):
+    """The arm mounted on HyQ's trunk comes between the left and the right legs in q. A q0 written legs first puts
+    the arm's angles on the fingers and the right legs: rejected at load, naming the first joint out of its limits
+    and the order q0 must follow, rather than failing in the planner on an empty joint box."""
+    text = open(os.path.join(EXAMPLES, "hyq_panda_wall.toml")).read()
+    legs_first = text.replace(
+        "      -0.2, 0.75, -1.5, -0.2, -0.75, 1.5,\n      0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785, 0.001, 0.001,\n"
+        "      -0.2, 0.75, -1.5, -0.2, -0.75, 1.5]",
+        "      -0.2, 0.75, -1.5, -0.2, -0.75, 1.5, -0.2, 0.75, -1.5, -0.2, -0.75, 1.5,\n"
+        "      0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785, 0.001, 0.001]")
+    assert legs_first != text
+    with pytest.raises(scenario.ScenarioError,
+                       match=r"robot\.q0\[20\] = -0\.785 is outside the limits \[0, 0\.04\] of joint "
+                             r"'panda_finger_joint1'; q0 lists the coordinates in the model's order: root_joint "
+                             r"\(x y z, quaternion x y z w\), lf_haa_joint, .*lh_kfe_joint, panda_joint1, .*"
+                             r"panda_finger_joint2, rf_haa_joint, .*rh_kfe_joint$"):
+        scenario.load(write(tmp_path, legs_first))
+
+
 def test_arm_assembly_errors_name_the_problem():
     from legstiff import robots
     base = '<robot name="b"><link name="base"/></robot>'

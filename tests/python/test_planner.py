@@ -184,7 +184,18 @@ class TestBadInput:
     def test_joint_limits_min_above_max(self):
         sc, target, s = paper_problem()
         s.q_min, s.q_max = np.full(9, 1.0), np.full(9, -1.0)
-        with pytest.raises(ValueError, match=r"joint limits have min > max at q\[0\]"):
+        with pytest.raises(ValueError, match=r"joint limits have min > max at q\[0\] \(the floating base\): "
+                                             r"q_min 1\.0+ > q_max -1\.0+"):
+            legstiff.plan_final_configuration(sc.model, sc.stance, sc.plane, "D", legstiff.PlannerTarget(target),
+                                              sc.q0, s)
+
+    def test_joint_limits_min_above_max_names_the_joint(self):
+        sc, target, s = paper_problem()
+        body = next(b for b in sc.model.bodies if b.idx_q == 4)  # a joint's coordinate, past the planar base's 3
+        lo, hi = np.array(sc.model.lower_position_limit), np.array(sc.model.upper_position_limit)
+        lo[4], hi[4] = 0.5, 0.25
+        s.q_min, s.q_max = lo, hi
+        with pytest.raises(ValueError, match=rf"min > max at q\[4\] \(joint '{body.joint_name}'\): q_min 0\.5"):
             legstiff.plan_final_configuration(sc.model, sc.stance, sc.plane, "D", legstiff.PlannerTarget(target),
                                               sc.q0, s)
 
