@@ -184,6 +184,8 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
     else:
         try:
             model, urdf_files = _load_robot(robot, base_dir, source)
+        except ScenarioError:  # already names its field (robot.arm, robot.urdf): not wrapped a second time
+            raise
         except ValueError as e:
             hint = "; in a scenario: robot.unbounded_zero_effort = true" if "unbounded_zero_effort" in str(e) else ""
             raise ScenarioError(f"{source}: robot.urdf: {e}{hint}") from None

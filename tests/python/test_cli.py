@@ -200,6 +200,21 @@ def test_q0_in_another_joint_order_is_rejected_naming_the_joint_and_the_order(tm
         scenario.load(write(tmp_path, legs_first))
 
 
+def test_scenario_arm_errors_name_the_field_once(tmp_path):
+    """An assembly error reaches the user as the file, robot.arm and the problem, once: not wrapped again as a
+    robot.urdf error with the file named twice."""
+    text = open(os.path.join(EXAMPLES, "anymal_ur5_wall.toml")).read()
+    path = write(tmp_path, text.replace('prefix = "ur5_"\n', ""))
+    with pytest.raises(scenario.ScenarioError) as e:
+        scenario.load(path)
+    assert str(e.value) == f"{path}: robot.arm: arm link 'base' is also in the base URDF; give a prefix"
+    missing = write(tmp_path, text.replace("robots/ur_description/urdf/ur5_robot.urdf", "robots/none.urdf"))
+    with pytest.raises(scenario.ScenarioError) as e:
+        scenario.load(missing)
+    assert str(e.value).startswith(f"{missing}: robot.arm.urdf 'robots/none.urdf' not found in package")
+    assert str(e.value).count(missing) == 1
+
+
 def test_arm_assembly_errors_name_the_problem():
     from legstiff import robots
     base = '<robot name="b"><link name="base"/></robot>'
