@@ -85,7 +85,7 @@ set(LEGSTIFF_EXPORTED legstiff_control)
 if(LEGSTIFF_BUILD_PLANNING)
   # Debian's packages; the exported targets name them, and legstiffConfig.cmake finds them again.
   find_package(tinyxml2 CONFIG REQUIRED)
-  find_package(NLopt CONFIG REQUIRED)
+  find_package(legstiff_NLopt REQUIRED)  # NLopt::nlopt_cxx, whatever CMake's version (cmake/Findlegstiff_NLopt.cmake)
   find_package(legstiff_Ipopt REQUIRED)
   add_library(legstiff_planning STATIC ${LEGSTIFF_PLANNING_FILES})
   add_library(legstiff::planning ALIAS legstiff_planning)
@@ -120,7 +120,7 @@ if(NOT SKBUILD)
   write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/legstiffConfigVersion.cmake
                                    COMPATIBILITY SameMajorVersion)
   install(FILES ${CMAKE_CURRENT_BINARY_DIR}/legstiffConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/legstiffConfigVersion.cmake
-                cmake/Findlegstiff_Ipopt.cmake
+                cmake/Findlegstiff_Ipopt.cmake cmake/Findlegstiff_NLopt.cmake
           DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/legstiff)
 endif()
 

@@ -6,7 +6,10 @@ cd "$(dirname "$0")/.."
 
 export DEBIAN_FRONTEND=noninteractive
 apt-get update -qq
+# python3-venv and python3-dev: a minimal Debian 12 has neither (nor, at times, python3 itself), and the venv below
+# and the extension's build need them.
 apt-get install -y -qq --no-install-recommends \
+  python3 python3-venv python3-dev \
   g++ cmake ninja-build pkg-config \
   libeigen3-dev libtinyxml2-dev coinor-libipopt-dev libnlopt-cxx-dev \
   libgtest-dev libbenchmark-dev libegl1 libegl-mesa0 libgl1-mesa-dri >/dev/null

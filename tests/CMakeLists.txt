@@ -29,9 +29,13 @@ add_test(NAME pytest COMMAND "${Python_EXECUTABLE}" -m pytest -q -p no:cacheprov
          WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
 
 # The C++ library installed and consumed on its own through find_package, as an embedding user would.
+# Debian's own CMake too, where another one runs the build: its find_package picks among Debian's side-by-side
+# configs differently (NLopt's C build over the C++ one, at 3.25).
+find_program(LEGSTIFF_DEBIAN_CMAKE cmake PATHS /usr/bin NO_DEFAULT_PATH)
 add_test(NAME cpp_standalone_example
          COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/standalone
                  -DPIP_PYTHON=${Python_EXECUTABLE} -DGENERATOR=${CMAKE_GENERATOR} -DB1_Z1_URDF=${LEGSTIFF_B1_Z1_URDF}
+                 -DDEBIAN_CMAKE=${LEGSTIFF_DEBIAN_CMAKE}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/standalone_example.cmake)
 set_tests_properties(cpp_standalone_example PROPERTIES TIMEOUT 900)
 

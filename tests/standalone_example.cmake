@@ -20,6 +20,15 @@ file(RENAME ${WORK_DIR}/prefix ${WORK_DIR}/moved)
 run(${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/cpp -B ${WORK_DIR}/example -G ${GENERATOR} ${no_python}
     -DCMAKE_PREFIX_PATH=${WORK_DIR}/moved)
 run(${CMAKE_COMMAND} --build ${WORK_DIR}/example)
+# The library and the installed package configured again by Debian's CMake, when the build's is another: the
+# configure alone, which is where a CMake version's different choice of a dependency's config shows.
+if(DEBIAN_CMAKE AND NOT DEBIAN_CMAKE STREQUAL CMAKE_COMMAND)
+  run(${DEBIAN_CMAKE} --version)
+  run(${DEBIAN_CMAKE} -S ${SOURCE_DIR} -B ${WORK_DIR}/lib_debian_cmake -G ${GENERATOR} ${no_python}
+      -DCMAKE_PREFIX_PATH=${WORK_DIR}/moved)
+  run(${DEBIAN_CMAKE} -S ${SOURCE_DIR}/examples/cpp -B ${WORK_DIR}/example_debian_cmake -G ${GENERATOR} ${no_python}
+      -DCMAKE_PREFIX_PATH=${WORK_DIR}/moved)
+endif()
 run(${WORK_DIR}/example/control_loop)
 run(${WORK_DIR}/example/realtime_loop --duration 2)
 # A reference beyond the torque limits: the loop must see RELAXED ticks, and no FAILED one.
