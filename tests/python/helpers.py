@@ -88,3 +88,22 @@ def derandomized():
     """The test run draws the same examples every time; a long run draws new ones, from pytest's --hypothesis-seed,
     so that it can be split into chunks."""
     return "LEGSTIFF_PROPERTY_EXAMPLES" not in os.environ
+
+
+def run_untuned(sc, engine, press_force):
+    """A scenario on a robot the controller was never tuned on, in legstiff's simulator or in MuJoCo: every claim
+    passes, and the plane force peaks within 5% of the press."""
+    import pytest
+
+    if engine == "mujoco":
+        pytest.importorskip("mujoco")
+        from legstiff import mujoco_run
+        r = mujoco_run.run(sc)
+    else:
+        from legstiff import pipeline
+        r = pipeline.run(sc)
+    assert r.passed, [(c.name, c.value) for c in r.claims if not c.passed]
+    assert r.metrics["controller"]["plane_force_max_N" if engine == "legstiff" else "plate_force_max_N"] <= \
+        1.05 * press_force
+    return r
+

@@ -9,6 +9,7 @@ import pytest
 
 import legstiff
 from legstiff import cli, scenario
+from helpers import run_untuned
 
 EXAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples")
 GOLDEN_METRICS = {"final_position_error_m", "plane_force_final_N", "min_normal_force_N", "max_abs_friction_ratio",
@@ -169,16 +170,8 @@ def test_hyq_with_a_panda_untuned_passes_every_claim(engine):
     """HyQ with a Franka Panda on its trunk, on anymal_ur5_wall.toml's settings untouched: a robot and an arm the
     controller was never tuned on, in legstiff's simulator and in MuJoCo."""
     sc = scenario.load(os.path.join(EXAMPLES, "hyq_panda_wall.toml"))
-    assert sc.model.nv == 27
-    if engine == "mujoco":
-        pytest.importorskip("mujoco")
-        from legstiff import mujoco_run
-        r = mujoco_run.run(sc)
-    else:
-        from legstiff import pipeline
-        r = pipeline.run(sc)
-    assert r.passed, [(c.name, c.value) for c in r.claims if not c.passed]
-    assert r.metrics["controller"]["plane_force_max_N" if engine == "legstiff" else "plate_force_max_N"] <= 1.05 * 25
+    assert sc.model.nv == 27 and sc.press_force == 25.0
+    run_untuned(sc, engine, 25.0)
 
 
 def test_q0_in_another_joint_order_is_rejected_naming_the_joint_and_the_order(tmp_path):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from legstiff import _core, pipeline, scenario
+from helpers import run_untuned
 
 EXAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples")
 ARM = ["joint1", "joint2", "joint3", "joint5", "joint6"]  # joint4 meets its URDF limit in this task: kept revolute
@@ -111,11 +112,4 @@ def test_anymal_with_a_kinova_arm_untuned_passes_every_claim(engine):
     sc = scenario.load(os.path.join(EXAMPLES, "anymal_kinova_wall.toml"))
     continuous = [b.joint_name for b in sc.model.bodies if b.joint_type == _core.JointType.Continuous]
     assert len(continuous) == 3 and sc.model.nq == sc.model.nv + 4
-    if engine == "mujoco":
-        pytest.importorskip("mujoco")
-        from legstiff import mujoco_run
-        r = mujoco_run.run(sc)
-    else:
-        r = pipeline.run(sc)
-    assert r.passed, [(c.name, c.value) for c in r.claims if not c.passed]
-    assert r.metrics["controller"]["plane_force_max_N" if engine == "legstiff" else "plate_force_max_N"] <= 1.05 * 15
+    run_untuned(sc, engine, 15.0)
