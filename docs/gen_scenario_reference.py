@@ -21,9 +21,9 @@ def main() -> None:
         "before anything runs, and an error names it (`section.key`). Generated from `legstiff/scenario.py` by "
         "`docs/gen_scenario_reference.py`.", "",
         "Beyond each key's own check: exactly one of `robot.urdf` and `robot.builtin`; exactly one of "
-        "`task.press_force` and `task.press_depth`; `robot.q0` has nq entries (a unit quaternion for a spatial "
-        "base, a unit (cos, sin) for each continuous joint), in the model's joint order, each revolute and prismatic "
-        "joint inside its URDF limits; vectors have the model's dimension; `task.slide` lies in the plane; "
+        "`task.press_force` and `task.press_depth`; `robot.q0`, as a list, has nq entries in the model's joint "
+        "order (a unit quaternion for a spatial base, a unit (cos, sin) for each continuous joint) and, as a table, "
+        "names every joint with coordinates once; each revolute and prismatic joint is inside its URDF limits; vectors have the model's dimension; `task.slide` lies in the plane; "
         "`simulation.step` is at most "
         "the control period.", "",
         scenario_reference.reference_markdown(other)])

@@ -148,11 +148,40 @@ def _load_robot(robot: dict, base_dir: str, source: str):
             [(path, ""), (arm_path, arm.get("prefix", ""))])
 
 
+# The coordinates of the joints that take more than one, as the messages spell them.
+_ARITY = {_core.JointType.Continuous: " (cos, sin)", _core.JointType.FreeFlyer: " (x y z, quaternion x y z w)",
+          _core.JointType.Planar: " (x y theta)"}
+
+
 def _coordinate_order(model) -> str:
     """The joints in the order of their coordinates in q, with the arity of those that take more than one."""
-    arity = {_core.JointType.Continuous: " (cos, sin)", _core.JointType.FreeFlyer: " (x y z, quaternion x y z w)",
-             _core.JointType.Planar: " (x y theta)"}
-    return ", ".join(b.joint_name + arity.get(b.joint_type, "") for b in model.bodies if b.nq)
+    return ", ".join(b.joint_name + _ARITY.get(b.joint_type, "") for b in model.bodies if b.nq)
+
+
+def _q_from_table(model, table: dict, source: str) -> np.ndarray:
+    """q in the model's order from robot.q0 given by joint name: every joint with coordinates named once, a number
+    for a revolute or prismatic joint, the floating base's coordinates as a list, a continuous joint's angle (rad)
+    or its (cos, sin)."""
+    joints = [b for b in model.bodies if b.nq]
+    names = [b.joint_name for b in joints]
+    unknown = [j for j in table if j not in names]
+    if unknown:
+        raise ScenarioError(f"{source}: robot.q0 names {', '.join(repr(j) for j in unknown)}, not a joint with "
+                            f"coordinates; they are {_coordinate_order(model)}")
+    missing = [j for j in names if j not in table]
+    if missing:
+        raise ScenarioError(f"{source}: robot.q0 leaves out {', '.join(missing)}; a table names every joint with "
+                            f"coordinates: {_coordinate_order(model)}")
+    q = np.zeros(model.nq)
+    for b in joints:
+        value = np.atleast_1d(np.asarray(table[b.joint_name], dtype=float))
+        if b.joint_type == _core.JointType.Continuous and value.size == 1:
+            value = np.array([np.cos(value[0]), np.sin(value[0])])  # the angle, as its (cos, sin)
+        if value.size != b.nq:
+            want = "1" if b.nq == 1 else f"{b.nq}{_ARITY[b.joint_type]}" + (", or an angle" if b.nq == 2 else "")
+            raise ScenarioError(f"{source}: robot.q0.{b.joint_name} has {value.size} entries, expected {want}")
+        q[b.idx_q:b.idx_q + b.nq] = value
+    return q
 
 
 def _check_position_limits(model, q0: np.ndarray, source: str):
@@ -193,7 +222,8 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
         if not model.has_frame(f):
             raise ScenarioError(f"{source}: frame '{f}' (robot.feet / robot.end_effector) is not in the model; "
                                 f"frames are {model.frame_names()}")
-    q0 = np.asarray(robot["q0"], dtype=float)
+    q0 = _q_from_table(model, robot["q0"], source) if isinstance(robot["q0"], dict) else \
+        np.asarray(robot["q0"], dtype=float)
     if q0.size != model.nq:
         raise ScenarioError(f"{source}: robot.q0 has {q0.size} entries, expected nq = {model.nq} "
                             f"({_coordinate_order(model)})")

@@ -68,7 +68,9 @@ class Robot(_Section):
     floating_base: Optional[Literal["spatial", "planar", "fixed"]] = key("'spatial', 'planar' or 'fixed'")
     feet: Annotated[List[StrictStr], Field(min_length=1)] = required("a list of strings")
     end_effector: StrictStr = required("a string")
-    q0: Vector = required("a list of numbers")
+    q0: Union[Vector, Dict[StrictStr, Union[Number, Vector]]] = required(
+        "a list of numbers (q in the model's order), or a table of joint name = position (a number; the floating "
+        "base's, a list; a continuous joint's, its angle or (cos, sin))")
     unbounded_zero_effort: Optional[StrictBool] = key(
         "true or false: read a URDF effort=\"0\" as unbounded (noted), else an error")
     torque_limits: Optional[Dict[StrictStr, NonNegative]] = key("a table of joint name = limit (N m)")

@@ -17,7 +17,7 @@ A field is any `section.key` of the scenario file (checked by the same schema), 
 - `plane.tilt_deg`: the wall's normal (and the slide with it) rotated about `axis` (default: perpendicular to the
   normal and the vertical; z for a planar model), in degrees;
 - `task.slide_deg`: the slide direction rotated in the plane about the normal, in degrees;
-- `robot.q0[i]`: one entry of q0;
+- `robot.q0[i]`: one entry of q0 given as a list; `robot.q0.<joint>`, one joint's position in q0 given as a table;
 - `robot.urdf`: the robot itself, as a list of `values`.
 
 A cell is sent to a worker as data (the scenario document and the text of any URDF that is not from a package), so
@@ -72,8 +72,11 @@ class Study:
 
 def _get(doc, path):
     section, _, key = path.partition(".")
-    if key.startswith("q0["):
-        return doc.get(section, {}).get("q0", [None])[int(key[3:-1])]
+    q0 = doc.get(section, {}).get("q0")
+    if key.startswith("q0[") and isinstance(q0, list):
+        return q0[int(key[3:-1])]
+    if key.startswith("q0.") and isinstance(q0, dict):
+        return q0.get(key[3:])
     if section == "task" and key == "press_force" and "press_force" not in doc.get("task", {}):
         return None
     return doc.get(section, {}).get(key)
@@ -191,6 +194,12 @@ def apply(base: Dict[str, Any], cell: Dict[str, Any], axes: Dict[str, Axis], sou
             s = np.asarray(doc["task"]["slide"], float)
             rs = _rotate(np.r_[s, 0.0] if s.size == 2 else s, n3, value)
             doc["task"]["slide"] = [float(x) for x in (rs[:s.size])]
+        elif key.startswith(("q0[", "q0.")) and section == "robot" and \
+                isinstance(doc["robot"]["q0"], dict) != key.startswith("q0."):
+            form = "a table: sweep robot.q0.<joint>" if key.startswith("q0[") else "a list: sweep robot.q0[i]"
+            raise ScenarioError(f"{source}: {name}: the base scenario gives robot.q0 as {form}")
+        elif key.startswith("q0.") and section == "robot":
+            doc["robot"]["q0"][key[3:]] = float(value)  # an unknown joint is the scenario's to name
         elif key.startswith("q0[") and key.endswith("]") and section == "robot":
             i = int(key[3:-1])
             if not 0 <= i < len(doc["robot"]["q0"]):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import legstiff
-from legstiff import cli, scenario
+from legstiff import _core, cli, scenario
 from helpers import run_untuned
 
 EXAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples")
@@ -174,23 +174,80 @@ def test_hyq_with_a_panda_untuned_passes_every_claim(engine):
     run_untuned(sc, engine, 25.0)
 
 
-def test_q0_in_another_joint_order_is_rejected_naming_the_joint_and_the_order(tmp_path):
-    """The arm mounted on HyQ's trunk comes between the left and the right legs in q. A q0 written legs first puts
-    the arm's angles on the fingers and the right legs: rejected at load, naming the first joint out of its limits
-    and the order q0 must follow, rather than failing in the planner on an empty joint box."""
+HYQ_LEGS_FIRST = [0.0, 0.0, 0.5775, 0.0, 0.0, 0.0, 1.0] + [-0.2, 0.75, -1.5, -0.2, -0.75, 1.5] * 2 + \
+    [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785, 0.001, 0.001]
+
+
+def hyq_with_list_q0(q0):
+    """hyq_panda_wall.toml with its [robot.q0] table replaced by the list q0."""
     text = open(os.path.join(EXAMPLES, "hyq_panda_wall.toml")).read()
-    legs_first = text.replace(
-        "      -0.2, 0.75, -1.5, -0.2, -0.75, 1.5,\n      0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785, 0.001, 0.001,\n"
-        "      -0.2, 0.75, -1.5, -0.2, -0.75, 1.5]",
-        "      -0.2, 0.75, -1.5, -0.2, -0.75, 1.5, -0.2, 0.75, -1.5, -0.2, -0.75, 1.5,\n"
-        "      0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785, 0.001, 0.001]")
-    assert legs_first != text
+    start, end = text.index("[robot.q0]\n"), text.index("\n[robot.arm]\n")
+    return text[:start].replace('end_effector = "panda_hand_tcp"\n',
+                                f'end_effector = "panda_hand_tcp"\nq0 = {[float(x) for x in q0]!r}\n') + text[end + 1:]
+
+
+def test_q0_by_joint_name_is_q_in_the_model_order(tmp_path):
+    """The table gives the q that the list in the model's order gives, whose arm entries sit between the legs'."""
+    sc = scenario.load(os.path.join(EXAMPLES, "hyq_panda_wall.toml"))
+    m = sc.model
+    order = [b.joint_name for b in m.bodies if b.nq]
+    assert order.index("panda_joint1") < order.index("rf_haa_joint")  # the case the table spares the user
+    knee = next(b for b in m.bodies if b.joint_name == "rf_kfe_joint")
+    assert sc.q0[knee.idx_q] == -1.5 and (sc.q0[:7] == [0.0, 0.0, 0.5775, 0.0, 0.0, 0.0, 1.0]).all()
+    listed = scenario.load(write(tmp_path, hyq_with_list_q0(sc.q0)))
+    assert (listed.q0 == sc.q0).all()
+
+
+def test_q0_in_another_joint_order_is_rejected_naming_the_joint_and_the_order(tmp_path):
+    """A list q0 written legs first puts the arm's angles on the fingers and the right legs: rejected at load,
+    naming the first joint out of its limits and the order q0 must follow, rather than failing in the planner on
+    an empty joint box."""
     with pytest.raises(scenario.ScenarioError,
                        match=r"robot\.q0\[20\] = -0\.785 is outside the limits \[0, 0\.04\] of joint "
                              r"'panda_finger_joint1'; q0 lists the coordinates in the model's order: root_joint "
                              r"\(x y z, quaternion x y z w\), lf_haa_joint, .*lh_kfe_joint, panda_joint1, .*"
                              r"panda_finger_joint2, rf_haa_joint, .*rh_kfe_joint$"):
-        scenario.load(write(tmp_path, legs_first))
+        scenario.load(write(tmp_path, hyq_with_list_q0(HYQ_LEGS_FIRST)))
+
+
+@pytest.mark.parametrize("edit, message", [
+    (("lf_haa_joint = -0.2\n", ""), r"robot\.q0 leaves out lf_haa_joint; a table names every joint with "
+                                     r"coordinates: root_joint \(x y z, quaternion x y z w\), lf_haa_joint"),
+    (("lf_haa_joint =", "lf_hip ="), r"robot\.q0 names 'lf_hip', not a joint with coordinates; they are root_joint"),
+    (("lf_haa_joint = -0.2", "lf_haa_joint = [-0.2, 0.0]"), r"robot\.q0\.lf_haa_joint has 2 entries, expected 1$"),
+    (("root_joint = [0.0, 0.0, 0.5775, 0.0, 0.0, 0.0, 1.0]", "root_joint = [0.0, 0.0, 0.5775]"),
+     r"robot\.q0\.root_joint has 3 entries, expected 7 \(x y z, quaternion x y z w\)$"),
+    (("lf_haa_joint = -0.2", 'lf_haa_joint = "low"'),
+     r"robot\.q0 must be a list of numbers .*, or a table of joint name = position .*'lf_haa_joint': 'low'"),
+])
+def test_q0_table_errors_name_the_joint(tmp_path, edit, message):
+    text = open(os.path.join(EXAMPLES, "hyq_panda_wall.toml")).read()
+    assert edit[0] in text
+    with pytest.raises(scenario.ScenarioError, match=message):
+        scenario.load(write(tmp_path, text.replace(*edit, 1)))
+
+
+def test_q0_table_takes_a_continuous_joints_angle(tmp_path):
+    """A continuous joint's entry in the table is its angle or its (cos, sin); both give the list's q."""
+    text = open(os.path.join(EXAMPLES, "anymal_kinova_wall.toml")).read()
+    sc = scenario.load(os.path.join(EXAMPLES, "anymal_kinova_wall.toml"))
+    m = sc.model
+    lines, continuous = [], 0
+    for b in m.bodies:
+        if not b.nq:
+            continue
+        value = sc.q0[b.idx_q:b.idx_q + b.nq]
+        if b.joint_type == _core.JointType.Continuous:
+            continuous += 1  # alternately by angle and by (cos, sin)
+            value = [float(np.arctan2(value[1], value[0]))] if continuous % 2 else list(value)
+        lines.append(f"{b.joint_name} = {float(value[0]) if len(value) == 1 else [float(x) for x in value]!r}")
+    assert continuous == 3
+    start = text.index("q0 = [")
+    end = text.index("]", start) + 1
+    tabled = text[:start] + text[end:].replace("\n[robot.arm]\n", "\n[robot.q0]\n" + "\n".join(lines) +
+                                                "\n\n[robot.arm]\n", 1)
+    assert "[robot.q0]" in tabled
+    assert np.abs(scenario.load(write(tmp_path, tabled)).q0 - sc.q0).max() < 1e-15
 
 
 def test_scenario_arm_errors_name_the_field_once(tmp_path):

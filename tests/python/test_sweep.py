@@ -127,6 +127,26 @@ def test_bad_study_files_name_the_field(tmp_path, body, field):
         study_mod.load(write_study(tmp_path, body))
 
 
+def test_a_grid_over_one_joint_of_a_q0_table(tmp_path):
+    """robot.q0.<joint> sweeps one joint of a q0 given by name; robot.q0[i] on it is refused, naming the form."""
+    from legstiff import scenario
+
+    base = os.path.join(EXAMPLES, "hyq_panda_wall.toml")
+    path = tmp_path / "q.toml"
+    path.write_text(f'[study]\nscenario = "{base}"\nstage = "path_check"\n'
+                    '[grid]\n"robot.q0.panda_joint1" = {values = [-0.1, 0.2]}\n')
+    st = study_mod.load(str(path))
+    assert len(st.cells) == 2
+    joint = next(b for b in scenario.load(base).model.bodies if b.joint_name == "panda_joint1")
+    for cell, want in zip(st.cells, [-0.1, 0.2]):
+        doc = study_mod.apply(st.base, cell, {a.field: a for a in st.axes}, str(path))
+        assert scenario.from_dict(doc, source="cell").q0[joint.idx_q] == want
+    path.write_text(f'[study]\nscenario = "{base}"\n[grid]\n"robot.q0[3]" = {{values = [0.1]}}\n')
+    with pytest.raises(ScenarioError, match=r"robot\.q0\[3\]: the base scenario gives robot\.q0 as a table: "
+                                            r"sweep robot\.q0\.<joint>"):
+        study_mod.load(str(path))
+
+
 def test_makespan_schedules_longest_first_with_the_overhead():
     # 4 cells on 2 workers: {5, 1} and {3, 2} + 0.5 overhead each: 7.0 on the busier worker.
     assert sweep.makespan([1.0, 2.0, 3.0, 5.0], 2, 0.5) == pytest.approx(7.0)
