@@ -184,7 +184,7 @@ def _q_from_table(model, table: dict, source: str) -> np.ndarray:
     return q
 
 
-def _check_position_limits(model, q0: np.ndarray, source: str):
+def _check_position_limits(model, q0: np.ndarray, source: str, by_name: bool):
     """q0 inside every revolute and prismatic joint's URDF limits. The planner keeps q_f inside them, and a q0
     outside is mostly a q0 written in another joint order (an arm mounted mid-tree puts its joints between the
     legs'), which the planner would otherwise report only as an empty joint box."""
@@ -193,10 +193,14 @@ def _check_position_limits(model, q0: np.ndarray, source: str):
         if b.joint_type not in (_core.JointType.Revolute, _core.JointType.Prismatic):
             continue
         i = b.idx_q
-        if not lo[i] <= q0[i] <= hi[i]:
-            raise ScenarioError(f"{source}: robot.q0[{i}] = {q0[i]:g} is outside the limits [{lo[i]:g}, {hi[i]:g}] "
-                                f"of joint '{b.joint_name}'; q0 lists the coordinates in the model's order: "
-                                f"{_coordinate_order(model)}")
+        if lo[i] <= q0[i] <= hi[i]:
+            continue
+        if by_name:
+            raise ScenarioError(f"{source}: robot.q0.{b.joint_name} = {q0[i]:g} is outside its limits "
+                                f"[{lo[i]:g}, {hi[i]:g}]")
+        raise ScenarioError(f"{source}: robot.q0[{i}] = {q0[i]:g} is outside the limits [{lo[i]:g}, {hi[i]:g}] "
+                            f"of joint '{b.joint_name}'; q0 lists the coordinates in the model's order: "
+                            f"{_coordinate_order(model)}")
 
 
 def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: str = "scenario") -> Scenario:
@@ -231,7 +235,7 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
         model.check_configuration(q0, "robot.q0")
     except ValueError as e:
         raise ScenarioError(f"{source}: {e}") from None
-    _check_position_limits(model, q0, source)
+    _check_position_limits(model, q0, source, isinstance(robot["q0"], dict))
     planar = model.floating_base == _core.FloatingBase.Planar
     dim = 2 if planar else 3
 

@@ -217,6 +217,8 @@ def test_q0_in_another_joint_order_is_rejected_naming_the_joint_and_the_order(tm
     (("lf_haa_joint = -0.2", "lf_haa_joint = [-0.2, 0.0]"), r"robot\.q0\.lf_haa_joint has 2 entries, expected 1$"),
     (("root_joint = [0.0, 0.0, 0.5775, 0.0, 0.0, 0.0, 1.0]", "root_joint = [0.0, 0.0, 0.5775]"),
      r"robot\.q0\.root_joint has 3 entries, expected 7 \(x y z, quaternion x y z w\)$"),
+    (("panda_finger_joint1 = 0.001", "panda_finger_joint1 = -0.785"),
+     r"robot\.q0\.panda_finger_joint1 = -0\.785 is outside its limits \[0, 0\.04\]$"),
     (("lf_haa_joint = -0.2", 'lf_haa_joint = "low"'),
      r"robot\.q0 must be a list of numbers .*, or a table of joint name = position .*'lf_haa_joint': 'low'"),
 ])
