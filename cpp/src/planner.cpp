@@ -25,12 +25,11 @@ using namespace planning_detail;
 
 namespace {
 
-// The joint whose coordinate q[i] is, for messages: "joint 'name'", or "the floating base".
+// The joint whose coordinate q[i] is, for messages: "joint 'name'", or "the floating base" (its coordinates lead q).
 std::string coordinate_owner(const Model& model, int i) {
+  if (i < model.root_nq()) return "the floating base";
   for (const Body& b : model.bodies())
-    if (b.nq > 0 && i >= b.idx_q && i < b.idx_q + b.nq)
-      return b.joint_type == JointType::Planar || b.joint_type == JointType::FreeFlyer ? "the floating base"
-                                                                                        : "joint '" + b.joint_name + "'";
+    if (b.nq > 0 && i >= b.idx_q && i < b.idx_q + b.nq) return "joint '" + b.joint_name + "'";
   return "no joint";
 }
 

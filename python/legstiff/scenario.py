@@ -226,8 +226,8 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
         if not model.has_frame(f):
             raise ScenarioError(f"{source}: frame '{f}' (robot.feet / robot.end_effector) is not in the model; "
                                 f"frames are {model.frame_names()}")
-    q0 = _q_from_table(model, robot["q0"], source) if isinstance(robot["q0"], dict) else \
-        np.asarray(robot["q0"], dtype=float)
+    by_name = isinstance(robot["q0"], dict)
+    q0 = _q_from_table(model, robot["q0"], source) if by_name else np.asarray(robot["q0"], dtype=float)
     if q0.size != model.nq:
         raise ScenarioError(f"{source}: robot.q0 has {q0.size} entries, expected nq = {model.nq} "
                             f"({_coordinate_order(model)})")
@@ -235,7 +235,7 @@ def from_dict(doc: dict, base_dir: str = ".", source: str = "<scenario>", name: 
         model.check_configuration(q0, "robot.q0")
     except ValueError as e:
         raise ScenarioError(f"{source}: {e}") from None
-    _check_position_limits(model, q0, source, isinstance(robot["q0"], dict))
+    _check_position_limits(model, q0, source, by_name)
     planar = model.floating_base == _core.FloatingBase.Planar
     dim = 2 if planar else 3
 

@@ -106,4 +106,3 @@ def run_untuned(sc, engine, press_force):
     assert r.metrics["controller"]["plane_force_max_N" if engine == "legstiff" else "plate_force_max_N"] <= \
         1.05 * press_force
     return r
-
