@@ -159,8 +159,11 @@ void bind_controller(py::module_& m) {
       .def_readwrite("warm_start", &ControllerSettings::warm_start,
                      "try the last tick's active set first (the same answer, found faster)")
       .def_readwrite("reuse_certificate", &ControllerSettings::reuse_certificate,
-                     "after a RELAXED tick, check its multipliers on the next tick's rows first: a Farkas "
-                     "certificate that (26) is still infeasible skips the solves that would find it so");
+                     "after a RELAXED tick, check its multipliers on the next ticks' rows before the solvers: a "
+                     "Farkas certificate that (26) is still infeasible skips the solves that would find it so")
+      .def_readwrite("certificate_memory", &ControllerSettings::certificate_memory,
+                     "ticks after a RELAXED one that its multipliers are checked (>= 1): on the next tick first, "
+                     "on later ones when the least-effort torque fails a row");
 
   py::class_<PlaneEstimatorSettings>(m, "PlaneEstimatorSettings", "See plane_estimator.hpp.")
       .def(py::init<>())

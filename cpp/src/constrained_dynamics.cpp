@@ -104,6 +104,16 @@ bool compute_contact_maps(const Model& model, const Data& data, const Stance& st
   return true;
 }
 
+double reaction_map_adjoint(const Model& model, ContactData& cd, const VectorX& w, VectorX& B1t_w) {
+  // s = (A M^-1 A^T)^-1 w and t = M^-1 A^T s = L^-1 Y s; then B1^T w = -(B^T t) and w^T B2 = t^T h_k - s^T dA v.
+  cd.rhs = w;
+  cholesky_solve_vector(cd.AMinvAt_llt.matrixLLT(), cd.rhs);
+  cd.rhs_v.noalias() = cd.Y * cd.rhs;
+  cd.M_factor.solve_l(cd.rhs_v);
+  B1t_w = -cd.rhs_v.tail(model.na());
+  return cd.rhs_v.dot(cd.bias_with_plane) - cd.rhs.dot(cd.contact_bias_acceleration);
+}
+
 namespace {
 
 // lambda from cd.rhs_v = B tau - h_k: (A M^-1 A^T) lambda = rhs - A M^-1 rhs_v, with A M^-1 x = Y^T L^-T x.

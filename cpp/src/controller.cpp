@@ -105,6 +105,8 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
   zeta_qp_ = (1.0 - settings.bound_margin) * zeta_;
   if (!(settings.slack_weight > 0.0) || !std::isfinite(settings.slack_weight))
     throw Error("slack_weight must be finite and > 0");
+  if (settings.certificate_memory < 1)
+    throw Error("certificate_memory must be >= 1 (ticks), got " + std::to_string(settings.certificate_memory));
   if (d == 3 && settings.friction_facets < 3)
     throw Error("friction_facets must be >= 3, got " + std::to_string(settings.friction_facets));
   const VectorX effort = model_->effort_limit().tail(na);
@@ -184,6 +186,8 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
   x_.setZero(na);
   x_relaxed_.setZero(na + dof_);
   certificate_.resize(dof_, n_normal_ + n_friction_, na);
+  certificate_w_.setZero(m_);
+  certificate_Ct_u_.setZero(na);
 
   const int np = model_->root_nv();
   passive_jacobian_.setZero(m_, np);

@@ -203,10 +203,11 @@ Status Controller::solve_relaxed(ControllerOutput& out, bool exact_solved) noexc
   out.tau = x_relaxed_.head(model_->na());
   // Kept for the next tick: y = K^-1 (rhs - B^ tau), the slack's dual on the rows of B^, and the contact rows'
   // multipliers (the relaxed QP's equalities are its nv - m rows).
-  certificate_from_last_tick_ = settings_.reuse_certificate &&
-                                certificate_.set_from_relaxed(projection_.actuation(), projection_.rhs(), out.tau,
-                                                              *solver_relaxed_, dof_, settings_.slack_weight,
-                                                              &null_space_inertia_llt_);
+  const bool kept = settings_.reuse_certificate &&
+                    certificate_.set_from_relaxed(projection_.actuation(), projection_.rhs(), out.tau,
+                                                  *solver_relaxed_, dof_, settings_.slack_weight,
+                                                  &null_space_inertia_llt_);
+  certificate_age_ = kept ? 1 : 0;
   dg.slack_norm = relaxed_.slack_norm;
   dg.active_families = relaxed_.active_families;
   dg.binding_family = relaxed_.binding_family;
@@ -263,10 +264,34 @@ bool Controller::tracking_unreachable() noexcept {
 }
 
 bool Controller::last_tick_certificate_proves_empty() noexcept {
-  pose_qp();  // the relaxed QP needs (26)'s rows whatever the answer
+  // The contact rows of (26) are P lambda(tau) - N_L on the reactions lambda = B1 tau + B2 of (15), P each foot's
+  // n_i^T and friction rows. So C^T u = B1^T w and u^T c = w^T B2 - u^T N_L with w = P^T u: two solves, where
+  // posing the rows forms B1. V >= 0 fails the check whatever its threshold, and so the tick that follows a
+  // RELAXED one back into the feasible set poses nothing; the threshold needs the rows' entries.
+  if (!factors_valid_) return false;
+  const int d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
+  const Eigen::Index ld = friction_G_.rows();  // column-major: a row's d entries are ld apart
+  const VectorX& u = certificate_.inequality_weights();
+  double u_dot_c = 0.0;
+  for (int i = 0; i < stance_.size(); ++i) {
+    double* w = certificate_w_.data() + d * i;
+    const double* n = stance_.feet()[i].normal.data();
+    for (int c = 0; c < d; ++c) w[c] = u[i] * n[c];
+    for (int k = 0; k < per; ++k) {
+      const double uk = u[n_normal_ + per * i + k];
+      const double* g = friction_G_.data() + per * i + k;
+      for (int c = 0; c < d; ++c) w[c] += uk * g[c * ld];
+    }
+    u_dot_c -= u[i] * n_min_qp_[i];
+  }
+  u_dot_c += reaction_map_adjoint(*model_, cd_, certificate_w_, certificate_Ct_u_);
+  const MatrixX& B = projection_.actuation();
+  const VectorX& r = projection_.rhs();
+  if (!(certificate_.value_from_combined(B, r, certificate_Ct_u_, u_dot_c, tau_min_, tau_max_) < 0.0)) return false;
+  pose_qp();  // the relaxed QP needs (26)'s rows whatever the threshold says
   const int rows = n_normal_ + n_friction_;
-  return qp_posed_ && certificate_.proves_empty(projection_.actuation(), projection_.rhs(), qp_.CI.topRows(rows),
-                                                qp_.ci0.head(rows), tau_min_, tau_max_, 1e-6);
+  return qp_posed_ &&
+         certificate_.value_clears_threshold(B, r, qp_.CI.topRows(rows), qp_.ci0.head(rows), tau_min_, tau_max_, 1e-6);
 }
 
 bool Controller::solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexcept {
@@ -314,8 +339,11 @@ bool Controller::solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexc
 Status Controller::stage_qp(ControllerOutput& out) noexcept {
   ControllerDiagnostics& dg = out.diagnostics;
   last_relaxed_ = false;
-  const bool from_last_tick = certificate_from_last_tick_;
-  certificate_from_last_tick_ = false;  // set again by a RELAXED answer
+  // The certificate of the RELAXED tick just before is checked first; one from a few ticks back only once the
+  // least-effort torque fails a row, so that a loop back inside the feasible set pays nothing for it.
+  const bool from_last_tick = certificate_age_ == 1;
+  const bool recent_certificate = certificate_age_ > 1 && certificate_age_ <= settings_.certificate_memory;
+  if (certificate_age_ > 0) certificate_age_ = certificate_age_ < settings_.certificate_memory ? certificate_age_ + 1 : 0;
   if (settings_.mode == ControllerMode::Baseline) {
     last_failed_ = false;
     if (!projection_.min_norm(ones_na_, out.tau)) return Status::Failed;
@@ -352,6 +380,12 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
       out.tangential_force = cd_.tangential_force;
       return Status::Optimal;
     }
+  }
+  if (recent_certificate && last_tick_certificate_proves_empty()) {
+    // A loop at the edge of the feasible set goes in and out of it: the certificate's two solves stand in for the
+    // reduced QP's failing ones, the cold one among them.
+    dg.certified_by_last_multipliers = true;
+    return solve_relaxed(out, exact_relaxed_solved);
   }
   QPStatus st = QPStatus::Error;
   bool checked = false;

@@ -79,6 +79,13 @@ void MassFactorization::l_kernel(double* X, Eigen::Index k_run, Eigen::Index str
   const Eigen::Index k = Cols > 0 ? Cols : k_run;
   for (int i = 0; i < n_; ++i) {
     double* xi = X + i * stride;
+    if constexpr (Cols == 1) {  // a dot product: through xi itself each step would store and reload it
+      const double* Li = L_.data() + static_cast<Eigen::Index>(i) * n_;
+      double s = xi[0];
+      for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) s -= Li[*a] * X[*a * stride];
+      xi[0] = s / Li[i];
+      continue;
+    }
     for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) {
       const double* xj = X + *a * stride;
       const double l = L_(i, *a);

@@ -37,3 +37,24 @@ TEST(CholeskyRows, SolvesLikeEigensLltOnWholeMatricesAndColumnBlocksWithoutAlloc
     }
   }
 }
+
+TEST(CholeskyRows, SolvesOneVectorLikeEigensLltWithoutAllocating) {
+  std::mt19937 rng(6);
+  std::normal_distribution<double> normal;
+  for (int n : {1, 2, 5, 12, 25}) {
+    MatrixX A(n, n + 3);
+    for (Eigen::Index i = 0; i < A.size(); ++i) A.data()[i] = normal(rng);
+    const MatrixX S = A * A.transpose() + 1e-3 * MatrixX::Identity(n, n);
+    const Eigen::LLT<MatrixX> llt(S);
+    VectorX x(n);
+    for (Eigen::Index i = 0; i < n; ++i) x[i] = normal(rng);
+    const VectorX ref = llt.solve(x);
+    {
+      AllocationGuard guard;
+      cholesky_solve_vector(llt.matrixLLT(), x);
+      EXPECT_EQ(guard.count(), 0u);
+    }
+    const double tol = 1e-10 * (1.0 + ref.norm()) * (1.0 + S.norm() * llt.solve(MatrixX::Identity(n, n)).norm());
+    EXPECT_LT((x - ref).norm(), tol) << n;
+  }
+}

@@ -90,3 +90,35 @@ TEST(ConstrainedDynamics, ForwardDynamicsMakesNoHeapAllocation) {
   compute_contact_maps(s.model, d, s.stance, cd);
   EXPECT_EQ(guard.count(), 0u);
 }
+
+// B1^T w and w^T B2 from the factors alone are the formed maps' (compute_contact_maps) products, on both robots at
+// random states and weights, and allocate nothing.
+TEST(ConstrainedDynamics, ReactionMapAdjointIsTheFormedMapsTransposeProduct) {
+  std::mt19937 rng(8);
+  std::normal_distribution<double> normal;
+  int checked = 0;
+  for (const ControllerCase& c : controller_cases()) {
+    Data d(c.model);
+    ContactData cd(c.model, c.stance);
+    VectorX q, v, w(c.stance.rows()), B1t_w(c.model.na());
+    for (int trial = 0; trial < 5; ++trial) {
+      random_state(c.model, rng, c.q0, q, v, 0.1);
+      for (Eigen::Index i = 0; i < w.size(); ++i) w[i] = normal(rng);
+      compute_all_terms(c.model, d, q, v);
+      compute_constraint_terms(c.model, d, c.stance, &c.plane, cd);
+      ASSERT_TRUE(compute_contact_maps(c.model, d, c.stance, cd));
+      double w_B2 = 0.0;
+      {
+        AllocationGuard guard;
+        w_B2 = reaction_map_adjoint(c.model, cd, w, B1t_w);
+        EXPECT_EQ(guard.count(), 0u);
+      }
+      const VectorX ref = cd.force_from_torque.transpose() * w;
+      const double ref_B2 = w.dot(cd.force_bias);
+      EXPECT_LT((B1t_w - ref).norm(), 1e-9 * (1.0 + ref.norm())) << c.model.name() << " " << trial;
+      EXPECT_NEAR(w_B2, ref_B2, 1e-9 * (1.0 + std::abs(ref_B2))) << c.model.name() << " " << trial;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 10);
+}

@@ -63,6 +63,36 @@ TEST(Controller, UpdateMakesNoHeapAllocationOnEveryPath) {
   }
 }
 
+// In and out of the feasible set, as a loop at its edge goes: RELAXED by the solvers, OPTIMAL with the certificate
+// refused before (26) is posed, RELAXED certified by the multipliers of two ticks back. Warmed up once, then under
+// the malloc guard; the route of the last tick is asserted.
+TEST(Controller, NoHeapAllocationAtTheEdgeOfTheFeasibleSet) {
+  for (const Case& c : cases()) {
+    const double edge = contact_limited_acceleration(c.model, c.q0, c.stance, c.plane);
+    ASSERT_GT(edge, 0.0) << c.model.name();
+    Controller ctrl(c.model, c.stance, c.plane);
+    ControllerInput in(c.model);
+    ControllerOutput out(c.model, c.stance);
+    in.q = c.q0;
+    in.q_des = c.q0;
+    std::vector<Status> got;
+    got.reserve(8);
+    auto run = [&] {
+      for (int k = 0; k < 4; ++k) {
+        in.a_des.tail(c.model.na()).setConstant(k % 2 ? edge : 0.0);
+        got.push_back(ctrl.update(in, out));
+      }
+    };
+    run();
+    AllocationGuard guard;
+    run();
+    EXPECT_EQ(guard.count(), 0u) << c.model.name();
+    const std::vector<Status> want{Status::Optimal, Status::Relaxed, Status::Optimal, Status::Relaxed};
+    EXPECT_EQ(std::vector<Status>(got.begin() + 4, got.end()), want) << c.model.name();
+    EXPECT_TRUE(out.diagnostics.certified_by_last_multipliers) << c.model.name();
+  }
+}
+
 // Every other status path and mode, each warmed up once, then run under the malloc guard.
 TEST(Controller, NoHeapAllocationOnFailedBaselineSingularAndReferencePaths) {
   for (const Case& c : cases()) {

@@ -67,8 +67,14 @@ void every_path(const Model& model, const VectorX& q0, const Stance& stance, con
   in.q_des = q0;
   VectorX tau(model.na());
   const VectorX v = VectorX::Zero(model.nv());
-  std::vector<Status> seen;
+  // A loop at the edge of the feasible set: an acceleration that only the contact rows refuse, and none.
+  const double edge = contact_limited_acceleration(model, q0, stance, plane);
+  ASSERT_GT(edge, 0.0) << model.name() << ": no acceleration that only the contact rows refuse";
+  Controller at_edge(model, stance, plane);
+  std::vector<Status> seen, seen_edge;
   seen.reserve(10);
+  seen_edge.reserve(4);
+  bool back_certified = false;
   bool warm_relaxed = false, certified_relaxed = false, solver_relaxed = false, multiplier_relaxed = false;
   {
     Forbid forbid;
@@ -83,6 +89,14 @@ void every_path(const Model& model, const VectorX& q0, const Stance& stance, con
     solver_relaxed = !out.diagnostics.certified_infeasible && !out.diagnostics.certified_by_last_multipliers;
     seen.push_back(heavy.update(in, out));  // again: the last tick's multipliers certify, then the relaxed QP
     multiplier_relaxed = out.diagnostics.certified_by_last_multipliers;
+    // In and out of the feasible set: RELAXED by the solvers, OPTIMAL with the certificate refused unposed, then
+    // RELAXED certified by the multipliers of two ticks back.
+    for (int k = 0; k < 4; ++k) {
+      in.a_des.tail(model.na()).setConstant(k % 2 ? edge : 0.0);
+      seen_edge.push_back(at_edge.update(in, out));
+    }
+    back_certified = out.diagnostics.certified_by_last_multipliers;
+    in.a_des.setZero();
     seen.push_back(failed.update(in, out));
     seen.push_back(failed.update(in, out));  // again: the exact rows first, and FAILED after one solve
     seen.push_back(base.update(in, out));
@@ -99,6 +113,9 @@ void every_path(const Model& model, const VectorX& q0, const Stance& stance, con
   EXPECT_TRUE(certified_relaxed) << model.name() << ": the tracking rows out of the limits, certified";
   EXPECT_TRUE(solver_relaxed) << model.name() << ": RELAXED found by the solvers";
   EXPECT_TRUE(multiplier_relaxed) << model.name() << ": RELAXED certified by the last tick's multipliers";
+  const std::vector<Status> edge_expected{Status::Optimal, Status::Relaxed, Status::Optimal, Status::Relaxed};
+  EXPECT_EQ(seen_edge, edge_expected) << model.name();
+  EXPECT_TRUE(back_certified) << model.name() << ": RELAXED after OPTIMAL, certified by a recent RELAXED tick";
   if (plane) corrections_and_estimate(model, q0, stance, *plane);
 }
 

@@ -151,18 +151,54 @@ TEST(InfeasibilityCertificate, ClosedFormCasesAndBadSizes) {
   EXPECT_FALSE(cert.proves_empty(B, VectorX::Constant(1, 2.0), C, c, lo, hi, 1e-6)) << "invalid after a failed set";
 }
 
+// The check in two steps (V from C^T u and u^T c, then the threshold from C) gives the one-step check's V, threshold
+// and verdict, on random feasible and infeasible problems; and a V >= 0 from the first step is never proven.
+TEST(InfeasibilityCertificate, TheTwoStepCheckIsTheOneStepCheck) {
+  std::mt19937 rng(63);
+  InfeasibilityCertificate cert, other;
+  const int n = 6, m = 3, p = 5;
+  cert.resize(m, p, n);
+  other.resize(m, p, n);
+  int proven = 0, refused = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const Problem pr = random_problem(rng, n, m, p, trial % 2 ? 3.0 : 0.1);
+    if (!certificate_from_relaxed(pr, 1e6, cert)) continue;
+    for (InfeasibilityCertificate* c : {&cert, &other}) {
+      if (!c->valid()) continue;
+      const bool one_step = c->proves_empty(pr.B, pr.r, pr.C, pr.c, pr.lo, pr.hi, 1e-6);
+      const double value = c->last_value(), threshold = c->last_threshold();
+      const VectorX Ct_u = pr.C.transpose() * c->inequality_weights();
+      const double first = c->value_from_combined(pr.B, pr.r, Ct_u, c->inequality_weights().dot(pr.c), pr.lo, pr.hi);
+      EXPECT_NEAR(first, value, 1e-12 * (1.0 + threshold / 1e-6)) << trial;
+      const bool two_step = c->value_clears_threshold(pr.B, pr.r, pr.C, pr.c, pr.lo, pr.hi, 1e-6);
+      EXPECT_EQ(two_step, one_step) << trial;
+      EXPECT_DOUBLE_EQ(c->last_threshold(), threshold) << trial;
+      if (first >= 0.0) EXPECT_FALSE(two_step) << trial;
+      proven += two_step;
+      refused += first >= 0.0;
+    }
+    other = cert;
+  }
+  EXPECT_GE(proven, 20);
+  EXPECT_GE(refused, 20);
+}
+
 // Along a sweep of desired accelerations that crosses the contact rows' limit both ways, a controller that reuses
-// the last RELAXED tick's multipliers and one that does not see the same inputs: every tick gives both the same
-// status and torques; each tick the multipliers certify, a cold eiquadprog finds (26) infeasible; and a tick whose
-// (26) has a point again right after a RELAXED one is not certified. Each kind of tick is reached.
+// a recent RELAXED tick's multipliers and one that does not see the same inputs: every tick gives both the same
+// status and torques; each tick the multipliers certify, a cold eiquadprog finds (26) infeasible, and it is within
+// certificate_memory ticks of a RELAXED one (right after one, with a memory of 1); and a tick whose (26) has a point
+// again right after a RELAXED one is not certified. Each kind of tick is reached, a certified one after an OPTIMAL
+// tick among them.
 TEST(InfeasibilityCertificate, TheLastTicksMultipliersChangeNoAnswerAndCertifyOnlyInfeasibleTicks) {
   std::mt19937 rng(62);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   for (const ControllerCase& c : controller_cases()) {
+   for (const int memory : {1, 10}) {
     ControllerSettings s;
     s.friction_ratio = 0.5;
     s.bound_margin = 0.0;  // (26)'s rows are then the relaxed QP's, whatever its route
     s.min_normal_force = 0.7 * c.model.total_mass() * 9.81 / c.stance.size();
+    s.certificate_memory = memory;
     Controller reusing(c.model, c.stance, c.plane, s);
     s.reuse_certificate = false;
     Controller solving(c.model, c.stance, c.plane, s);
@@ -172,7 +208,8 @@ TEST(InfeasibilityCertificate, TheLastTicksMultipliersChangeNoAnswerAndCertifyOn
     in.q_des = c.q0;
     VectorX direction(c.model.nv());
     for (int j = 0; j < c.model.nv(); ++j) direction[j] = unit(rng);
-    int certified = 0, relaxed_by_solver = 0, feasible_after_relaxed = 0;
+    int certified = 0, certified_after_optimal = 0, relaxed_by_solver = 0, feasible_after_relaxed = 0;
+    int since_relaxed = 1 << 20;  // ticks since the last RELAXED one
     Status last = Status::Optimal;
     std::string route;
     for (int k = 0; k < 80; ++k) {
@@ -184,9 +221,11 @@ TEST(InfeasibilityCertificate, TheLastTicksMultipliersChangeNoAnswerAndCertifyOn
       const bool by_multipliers = out.diagnostics.certified_by_last_multipliers;
       route += st == Status::Optimal ? 'o' : by_multipliers ? 'm' : out.diagnostics.certified_infeasible ? 't'
                                                                    : st == Status::Relaxed ? 'r' : 'f';
+      ++since_relaxed;
       if (by_multipliers) {
         ++certified;
-        EXPECT_EQ(last, Status::Relaxed);
+        certified_after_optimal += last == Status::Optimal;
+        EXPECT_LE(since_relaxed, memory) << c.model.name() << " " << k;
         EXPECT_FALSE(exact_qp_feasible(reusing)) << c.model.name() << " " << k;
       } else if (st == Status::Relaxed && !out.diagnostics.certified_infeasible) {
         ++relaxed_by_solver;
@@ -196,12 +235,15 @@ TEST(InfeasibilityCertificate, TheLastTicksMultipliersChangeNoAnswerAndCertifyOn
         EXPECT_FALSE(by_multipliers) << c.model.name() << " " << k;
       }
       last = st;
+      if (st == Status::Relaxed) since_relaxed = 0;
     }
-    std::printf("%s: %s\n  %d certified by the last multipliers, %d RELAXED by the solvers, %d feasible after "
-                "RELAXED\n", c.model.name().c_str(), route.c_str(), certified, relaxed_by_solver,
-                feasible_after_relaxed);
+    std::printf("%s, memory %d: %s\n  %d certified by recent multipliers (%d after an OPTIMAL tick), %d RELAXED by "
+                "the solvers, %d feasible after RELAXED\n", c.model.name().c_str(), memory, route.c_str(), certified,
+                certified_after_optimal, relaxed_by_solver, feasible_after_relaxed);
     EXPECT_GE(certified, 10) << c.model.name();
     EXPECT_GE(relaxed_by_solver, 2) << c.model.name();
     EXPECT_GE(feasible_after_relaxed, 2) << c.model.name();
+    if (memory > 1) EXPECT_GE(certified_after_optimal, 1) << c.model.name();
+   }
   }
 }

@@ -168,6 +168,21 @@ VectorX continuous_q(const Model& revolute, const Model& continuous, const Vecto
 
 namespace legstiff_test {
 
+double contact_limited_acceleration(const Model& model, const VectorX& q0, const legstiff::Stance& stance,
+                                    const std::optional<legstiff::CompliantPlane>& plane) {
+  using namespace legstiff;
+  Controller probe(model, stance, plane);
+  ControllerInput in(model);
+  ControllerOutput out(model, stance);
+  in.q = q0;
+  in.q_des = q0;
+  for (double a = 1.0; a < 1e4; a *= 2.0) {
+    in.a_des.tail(model.na()).setConstant(a);
+    if (probe.update(in, out) == Status::Relaxed && !out.diagnostics.certified_infeasible) return a;
+  }
+  return 0.0;
+}
+
 bool exact_qp_feasible(const legstiff::Controller& ctrl) {
   using namespace legstiff;
   const int na = ctrl.model().na();

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -84,5 +85,9 @@ VectorX continuous_q(const Model& revolute, const Model& continuous, const Vecto
 // Whether (26) as posed on the controller's last update (its tracking equality, contact and torque rows) has a
 // point, asked of a cold eiquadprog with an effort-free objective.
 bool exact_qp_feasible(const legstiff::Controller& ctrl);
+// The first of 1, 2, 4, ... rad/s^2 on every actuated joint at rest at q0 that a default controller answers RELAXED
+// with the torque box not certifying it (only the contact rows refuse it); 0 if none below 1e4.
+double contact_limited_acceleration(const Model& model, const VectorX& q0, const legstiff::Stance& stance,
+                                    const std::optional<legstiff::CompliantPlane>& plane);
 
 }  // namespace legstiff_test

@@ -287,6 +287,7 @@ class TestBadSettings:
         ("min_normal_force", -1.0, "min_normal_force"),
         ("friction_ratio", 0.0, r"friction_ratio\[0\] = 0.0+ must be finite and > 0"),
         ("tau_min", np.full(6, 20.0), "tau_min > tau_max for joint 'rear_hip'"),
+        ("certificate_memory", 0, r"certificate_memory must be >= 1 \(ticks\), got 0"),
         ("friction_facets", 2, None),
     ])
     def test_rejected(self, field, value, msg, b1_z1_path):

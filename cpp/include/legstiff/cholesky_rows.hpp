@@ -11,4 +11,8 @@ namespace legstiff {
 // contact terms' sizes (12 x 19 on a quadruped) this runs about 1.3x faster than either, allocation-free.
 void cholesky_solve_rows(const MatrixX& llt, Eigen::Ref<RowMatrixX> X) noexcept;
 
+// x <- (L L^T)^-1 x for one right-hand side (n), by columns of L: each step a contiguous update or dot product,
+// where Eigen's triangular solve sets up panels for a dozen entries.
+void cholesky_solve_vector(const MatrixX& llt, VectorX& x) noexcept;
+
 }  // namespace legstiff

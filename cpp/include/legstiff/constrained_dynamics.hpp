@@ -70,6 +70,11 @@ bool compute_contact_maps(const Model& model, const Data& data, const Stance& st
 // give, eq. (14), at the cost of one solve with M instead of the na columns of B1.
 void contact_reactions(const Model& model, const Stance& stance, ContactData& cd, const VectorX& tau);
 
+// After factorize_contact_constraints: B1^T w (na, into B1t_w) and, returned, w^T B2 for weights w (d*s) on the
+// reactions, without forming the maps of (15): with B1 = -(A M^-1 A^T)^-1 A M^-1 B, one solve with A M^-1 A^T and
+// one with M's factor, where forming B1 takes na. Uses cd.rhs and cd.rhs_v as scratch, as contact_reactions does.
+double reaction_map_adjoint(const Model& model, ContactData& cd, const VectorX& w, VectorX& B1t_w);
+
 // Splits stacked reactions into normal forces N and tangential forces f per foot.
 void split_contact_forces(const Stance& stance, const VectorX& lambda, VectorX& N, VectorX& f);
 

@@ -79,8 +79,11 @@ struct ControllerSettings {
   ControllerMode mode = ControllerMode::Qp;  // QP (26) or the unconstrained baseline (24)
   Fallback fallback = Fallback::StaticHold;  // safe output on FAILED or INVALID_INPUT
   bool warm_start = true;            // try the last tick's active set first, verified by its KKT conditions
-  bool reuse_certificate = true;     // after a RELAXED tick, check its multipliers on the next tick's rows first
                                      // (warm_start_qp.hpp); the answer is the same, found faster
+  bool reuse_certificate = true;     // after a RELAXED tick, check its multipliers on the next ticks' rows before
+                                     // the solvers (a Farkas certificate); the answer is the same, found faster
+  int certificate_memory = 10;       // ticks after a RELAXED one that its multipliers are checked (>= 1): on the
+                                     // next tick first, on later ones when the least-effort torque fails a row
 };
 
 struct ControllerInput {
@@ -107,8 +110,9 @@ struct ControllerDiagnostics {
   bool certified_infeasible = false;  // bound propagation over the torque box showed, with no solver, (26)
                                       // infeasible (a row of B^ tau = rhs out of reach) or the relaxed QP
                                       // (a contact row)
-  bool certified_by_last_multipliers = false;  // the last tick's relaxed-QP multipliers, checked on this tick's
-                                               // rows, showed (26) infeasible (a Farkas certificate), no solver
+  bool certified_by_last_multipliers = false;  // a recent RELAXED tick's relaxed-QP multipliers, checked on this
+                                               // tick's rows, showed (26) infeasible (a Farkas certificate), no
+                                               // solver (ControllerSettings::certificate_memory)
   Vector3 ee_offset = Vector3::Zero();  // the end-effector offset of the integral loops (m, world)
   double plane_stiffness = 0.0;     // k of the plane model in use (the estimate when estimating), N/m
   Vector3 plane_normal = Vector3::Zero();  // its normal
@@ -222,7 +226,8 @@ class Controller : public TorqueController {
   bool tracking_unreachable() noexcept;
   // Each row of A tau over the torque box, [box_min_, box_max_], and the row's scale, box_scale_ (A: na columns).
   void ranges_over_torque_box(const Eigen::Ref<const MatrixX>& A) noexcept;
-  // Whether the certificate kept from the last RELAXED tick shows this tick's (26) infeasible; poses (26).
+  // Whether the certificate kept from the last RELAXED tick shows this tick's (26) infeasible. Poses (26) only
+  // when the certificate's value, found without the rows, does not already rule it out.
   bool last_tick_certificate_proves_empty() noexcept;
   // After a FAILED tick: whether the relaxed rows without margins still cannot be met (then FAILED is the answer).
   // exact_solved: that solve is the relaxed QP the update would pose last (bound_margin is 0), kept in x_relaxed_.
@@ -277,7 +282,8 @@ class Controller : public TorqueController {
   bool last_failed_ = false;  // the last tick was FAILED even without the margins: try those rows first
   // From the last RELAXED tick's relaxed QP, for (26) on the next tick: B^ tau = rhs, the contact rows, the box.
   InfeasibilityCertificate certificate_;
-  bool certificate_from_last_tick_ = false;  // the last tick was RELAXED and left a finite certificate
+  int certificate_age_ = 0;  // ticks since a RELAXED tick left a finite certificate; 0: none is held
+  VectorX certificate_w_, certificate_Ct_u_;  // its weights on the reactions (d*s), and C^T u (na)
   struct RelaxedAnswer {  // the figures of the last relaxed QP solved, read from its solver right after the solve
     double slack_norm = 0.0;
     int active_families = kNoFamily, binding_family = kNoFamily, active_set_size = 0;

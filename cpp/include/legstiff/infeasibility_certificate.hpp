@@ -34,6 +34,17 @@ class InfeasibilityCertificate {
   bool proves_empty(const MatrixX& B, const VectorX& r, Eigen::Ref<const MatrixX> C, Eigen::Ref<const VectorX> c,
                     const VectorX& lo, const VectorX& hi, double rel_tol) noexcept;
 
+  // The same check in two steps, for a caller that can combine the rows of C by u without forming them (C^T u and
+  // u^T c by adjoint products): V first, which alone can rule the certificate out (the check asks V < -threshold
+  // <= 0), then the threshold, which needs C's entries. +inf on a size mismatch or an invalid certificate, and
+  // where an infinite bound meets a nonzero g.
+  double value_from_combined(const MatrixX& B, const VectorX& r, const VectorX& Ct_u, double u_dot_c,
+                             const VectorX& lo, const VectorX& hi) noexcept;
+  // After value_from_combined on these rows: whether its V clears the threshold that proves_empty would set.
+  bool value_clears_threshold(const MatrixX& B, const VectorX& r, Eigen::Ref<const MatrixX> C,
+                              Eigen::Ref<const VectorX> c, const VectorX& lo, const VectorX& hi,
+                              double rel_tol) noexcept;
+
   bool valid() const noexcept { return valid_; }
   const VectorX& equation_weights() const { return y_; }    // y (equations)
   const VectorX& inequality_weights() const { return u_; }  // u >= 0 (inequalities)
@@ -41,6 +52,10 @@ class InfeasibilityCertificate {
   double last_threshold() const { return threshold_; }       // the margin V had to clear, >= 0
 
  private:
+  // V = u^T c - y^T r + the box's term, from g (B^T y + C^T u, in g_); +inf where an infinite bound meets g.
+  double value_of_g(double u_dot_c, const VectorX& r, const VectorX& lo, const VectorX& hi) const noexcept;
+  bool sizes_match(const MatrixX& B, const VectorX& r, const VectorX& lo, const VectorX& hi) const noexcept;
+
   VectorX y_, u_, g_;  // g = B^T y + C^T u of the last check
   double value_ = 0.0, threshold_ = 0.0;
   bool valid_ = false;
