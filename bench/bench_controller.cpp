@@ -50,7 +50,11 @@ Robot b1() {
 // that certificate: what the first such tick costs (the least-effort candidate, then the reduced QP, fail
 // before the relaxed QP answers). Sweep moves the arm's desired acceleration in and out of the torque limits, one
 // step per call over a cycle of kSweepTicks, so that the active sets change along the run as a real loop's do.
-enum class Path { Optimal, Relaxed, RelaxedContacts, RelaxedBySolvers, Failed, Baseline, Sweep };
+// EdgeOptimal and EdgeRelaxed are a loop at the edge of the feasible set: the actuated joints' desired acceleration
+// toggles each call between 0 and the least power of two that only the contact rows refuse, and only one kind of
+// call is timed, the OPTIMAL one right after a RELAXED one or the RELAXED one right after an OPTIMAL one.
+enum class Path { Optimal, Relaxed, RelaxedContacts, RelaxedBySolvers, Failed, Baseline, Sweep, EdgeOptimal,
+                  EdgeRelaxed };
 constexpr int kSweepTicks = 2000;
 const char* path_name(Path p) {
   switch (p) {
@@ -61,6 +65,8 @@ const char* path_name(Path p) {
     case Path::Failed: return "FAILED";
     case Path::Baseline: return "BASELINE";
     case Path::Sweep: return "SWEEP";
+    case Path::EdgeOptimal: return "EDGE-OPTIMAL";
+    case Path::EdgeRelaxed: return "EDGE-RELAXED";
   }
   return "?";
 }
@@ -79,10 +85,13 @@ struct Case {
   Status status = Status::Failed;
   MatrixX sweep_v, sweep_a;  // Sweep: per call k, v and a_des (nv x kSweepTicks), copied in before the update
   long calls = 0, cold_solves = 0;  // Sweep: updates, and those that ran the cold solver (qp_iterations > 0)
+  VectorX timed_a, other_a;         // Edge cases: a_des of the timed call, and of the untimed one before it
 };
 
+bool is_edge(Path p) { return p == Path::EdgeOptimal || p == Path::EdgeRelaxed; }
+
 Case make_case(const std::string& name, const Robot& r, Path path, bool warm = true) {
-  Case c{name, path, warm, nullptr, nullptr, nullptr, nullptr, {}, {}, {}, Status::Failed, {}, {}, 0, 0};
+  Case c{name, path, warm, nullptr, nullptr, nullptr, nullptr, {}, {}, {}, Status::Failed, {}, {}, 0, 0, {}, {}};
   c.stance = std::make_unique<Stance>(Stance::at_configuration(r.model, r.q0, r.feet));
   Data d(r.model);
   forward_kinematics(r.model, d, r.q0);
@@ -120,6 +129,23 @@ Case make_case(const std::string& name, const Robot& r, Path path, bool warm = t
         c.sweep_a(np + j, k) = 200.0 * (0.5 - 0.5 * std::cos(phase)) * std::cos(1.7 * j + 0.5 * phase);
     }
   }
+  if (is_edge(path)) {
+    VectorX refused = VectorX::Zero(r.model.nv());
+    for (double a = 1.0; a < 1e4; a *= 2.0) {
+      c.in->a_des.tail(r.model.na()).setConstant(a);
+      Controller probe(r.model, *c.stance, plane, s);
+      if (probe.update(*c.in, *c.out) == Status::Relaxed && !c.out->diagnostics.certified_infeasible) {
+        refused = c.in->a_des;
+        break;
+      }
+    }
+    const VectorX none = VectorX::Zero(r.model.nv());
+    c.timed_a = path == Path::EdgeRelaxed ? refused : none;
+    c.other_a = path == Path::EdgeRelaxed ? none : refused;
+    c.in->a_des = c.other_a;
+    c.ctrl->update(*c.in, *c.out);
+    c.in->a_des = c.timed_a;
+  }
   c.status = c.ctrl->update(*c.in, *c.out);
   c.us.reserve(1 << 21);
   return c;
@@ -152,7 +178,7 @@ int main(int argc, char** argv) {
   for (const auto& [name, robot] : {std::pair<std::string, const Robot*>{"paper", &rp}, {"b1_z1", &rb}})
   {
     for (Path p : {Path::Optimal, Path::Relaxed, Path::RelaxedContacts, Path::RelaxedBySolvers, Path::Failed,
-                   Path::Baseline})
+                   Path::Baseline, Path::EdgeOptimal, Path::EdgeRelaxed})
       cases.push_back(make_case(name, *robot, p));
     cases.push_back(make_case(name, *robot, Path::Sweep));
     // The same paths cold: what a tick costs when the last tick's active set is not this one's.
@@ -190,6 +216,13 @@ int main(int argc, char** argv) {
           c.ctrl->update(*c.in, *c.out);
           c.cold_solves += c.out->diagnostics.qp_iterations > 0;
         });
+      } else if (is_edge(c.path)) {
+        for (int i = 0; i < batch; ++i) {
+          c.in->a_des = c.other_a;
+          c.ctrl->update(*c.in, *c.out);
+          c.in->a_des = c.timed_a;
+          time_batch(1, c.us, [&] { c.ctrl->update(*c.in, *c.out); });
+        }
       } else {
         time_batch(batch, c.us, [&] { c.ctrl->update(*c.in, *c.out); });
       }
@@ -223,9 +256,9 @@ int main(int argc, char** argv) {
   bool ok = true;
   for (const Case& c : cases) {
     if (c.path == Path::Sweep) continue;  // its statuses move by design
-    const Status want = c.path == Path::Optimal ? Status::Optimal
+    const Status want = c.path == Path::Optimal || c.path == Path::EdgeOptimal ? Status::Optimal
                         : c.path == Path::Relaxed || c.path == Path::RelaxedContacts ||
-                                  c.path == Path::RelaxedBySolvers
+                                  c.path == Path::RelaxedBySolvers || c.path == Path::EdgeRelaxed
                             ? Status::Relaxed
                         : c.path == Path::Failed ? Status::Failed : Status::Unconstrained;
     if (c.status != want) {
@@ -234,8 +267,9 @@ int main(int argc, char** argv) {
     }
     // Each RELAXED-feet case on the route it names, on its last tick (the torque box must not answer).
     const ControllerDiagnostics& dg = c.out->diagnostics;
-    const bool feet = c.path == Path::RelaxedContacts || c.path == Path::RelaxedBySolvers;
-    if (feet && (dg.certified_infeasible || dg.certified_by_last_multipliers != (c.path == Path::RelaxedContacts))) {
+    const bool feet = c.path == Path::RelaxedContacts || c.path == Path::RelaxedBySolvers || c.path == Path::EdgeRelaxed;
+    const bool by_multipliers = c.path == Path::RelaxedContacts || c.path == Path::EdgeRelaxed;
+    if (feet && (dg.certified_infeasible || dg.certified_by_last_multipliers != by_multipliers)) {
       std::fprintf(stderr, "bench_controller: %s %s took the wrong route (torque box %d, last multipliers %d)\n",
                    c.robot.c_str(), path_name(c.path), dg.certified_infeasible, dg.certified_by_last_multipliers);
       ok = false;
