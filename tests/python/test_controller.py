@@ -209,10 +209,11 @@ def _qp26_has_a_point(c):
 
 
 def test_the_last_ticks_multipliers_certify_only_what_highs_finds_infeasible():
-    """After a RELAXED tick, its multipliers are checked on the next tick's rows as a Farkas certificate, and
+    """After a RELAXED tick, its multipliers are checked on the next ticks' rows as a Farkas certificate, and
     (26) is then not given to a solver. Along a sweep of desired accelerations across the contact rows' limit:
-    each certified tick HiGHS finds infeasible, a tick that has a point again right after a RELAXED one is not
-    certified, and a controller without the certificate gives the same status and torques."""
+    each certified tick HiGHS finds infeasible and is within certificate_memory ticks of a RELAXED one, a tick
+    that has a point again right after a RELAXED one is not certified, and a controller without the certificate
+    gives the same status and torques."""
     scene = paper_scene(0.01)
     weight_share = 0.7 * scene.model.total_mass * 9.81 / scene.stance.size
     settings = dict(friction_ratio=0.5, bound_margin=0.0, min_normal_force=weight_share)
@@ -221,8 +222,10 @@ def test_the_last_ticks_multipliers_certify_only_what_highs_finds_infeasible():
     rng = np.random.default_rng(62)
     direction = rng.uniform(-1.0, 1.0, 9)
     certified = feasible_after_relaxed = 0
+    since_relaxed = 10**6
     last = legstiff.Status.OPTIMAL
     for k in range(80):
+        since_relaxed += 1
         a_des = 8.0 * np.sin(2.0 * np.pi * k / 40.0) * direction
         v = 0.01 * rng.uniform(-1.0, 1.0, 9)
         out = c.solve(sc.q0, v, sc.q0, np.zeros(9), a_des)
@@ -233,12 +236,14 @@ def test_the_last_ticks_multipliers_certify_only_what_highs_finds_infeasible():
         has_point = _qp26_has_a_point(c)
         if by_multipliers:
             certified += 1
-            assert last == legstiff.Status.RELAXED
+            assert since_relaxed <= c.settings().certificate_memory, k
             assert not has_point, k
         if last == legstiff.Status.RELAXED and has_point:
             feasible_after_relaxed += 1
             assert not by_multipliers, k
         last = out.status
+        if last == legstiff.Status.RELAXED:
+            since_relaxed = 0
     assert certified >= 5
     assert feasible_after_relaxed >= 2
 
