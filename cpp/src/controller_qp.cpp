@@ -208,6 +208,7 @@ Status Controller::solve_relaxed(ControllerOutput& out, bool exact_solved) noexc
                                                   *solver_relaxed_, dof_, settings_.slack_weight,
                                                   &null_space_inertia_llt_);
   certificate_age_ = kept ? 1 : 0;
+  last_binding_contact_ = !dg.certified_infeasible && (relaxed_.binding_family & (kNormalForce | kFriction)) != 0;
   dg.slack_norm = relaxed_.slack_norm;
   dg.active_families = relaxed_.active_families;
   dg.binding_family = relaxed_.binding_family;
@@ -357,15 +358,23 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
   // (strictly convex, every multiplier zero). After a RELAXED tick the next is likely infeasible too, and the
   // certificates below answer without it; otherwise it comes first, because within the torque box it is itself a
   // point of the tracking rows there, and the box check over them (a pass over B^) cannot answer.
+  // Of the two certificates, the one less likely to answer comes second: the torque box's pass over B^ is the
+  // cheaper, and it is first unless the last tick's rows that bound hardest were contact rows, which it cannot
+  // refuse (then the multipliers, which carry those rows, come first).
   bool have_tau_p = !from_last_tick && least_effort_candidate();
+  const bool multipliers_first = from_last_tick && last_binding_contact_;
+  if (multipliers_first && last_tick_certificate_proves_empty()) {
+    // The last tick's multipliers show (26) infeasible on this tick's rows too: straight to the relaxed QP.
+    dg.certified_by_last_multipliers = true;
+    return solve_relaxed(out, exact_relaxed_solved);
+  }
   if (!(have_tau_p && within_torque_box(x_)) && tracking_unreachable()) {
     // (26) is infeasible whatever the contacts, so the relaxed QP answers with no candidate and no reduced QP.
     dg.certified_infeasible = true;
     pose_qp();
     return solve_relaxed(out, exact_relaxed_solved);
   }
-  if (from_last_tick && last_tick_certificate_proves_empty()) {
-    // The last tick's multipliers show (26) infeasible on this tick's rows too: likewise straight to the relaxed QP.
+  if (from_last_tick && !multipliers_first && last_tick_certificate_proves_empty()) {
     dg.certified_by_last_multipliers = true;
     return solve_relaxed(out, exact_relaxed_solved);
   }

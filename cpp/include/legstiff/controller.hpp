@@ -283,6 +283,7 @@ class Controller : public TorqueController {
   // From the last RELAXED tick's relaxed QP, for (26) on the next tick: B^ tau = rhs, the contact rows, the box.
   InfeasibilityCertificate certificate_;
   int certificate_age_ = 0;  // ticks since a RELAXED tick left a finite certificate; 0: none is held
+  bool last_binding_contact_ = false;  // that tick's relaxed QP bound hardest on contact rows (not the box's pick)
   VectorX certificate_w_, certificate_Ct_u_;  // its weights on the reactions (d*s), and C^T u (na)
   struct RelaxedAnswer {  // the figures of the last relaxed QP solved, read from its solver right after the solve
     double slack_norm = 0.0;
