@@ -208,8 +208,8 @@ void bind_controller(py::module_& m) {
                     "bound propagation over the torque box showed, with no solver, (26) infeasible (a row of "
                     "B^ tau = rhs out of reach) or the relaxed QP (a contact row)")
       .def_readonly("certified_by_last_multipliers", &ControllerDiagnostics::certified_by_last_multipliers,
-                    "the last tick's relaxed-QP multipliers, checked on this tick's rows, showed (26) infeasible "
-                    "(a Farkas certificate), with no solver")
+                    "a recent RELAXED tick's relaxed-QP multipliers (within certificate_memory ticks), checked on "
+                    "this tick's rows, showed (26) infeasible (a Farkas certificate), with no solver")
       .def_readonly("ee_offset", &ControllerDiagnostics::ee_offset, "(3,) m: the integral loops' target offset")
       .def_readonly("plane_stiffness", &ControllerDiagnostics::plane_stiffness, "N/m: k of the plane model in use")
       .def_readonly("plane_normal", &ControllerDiagnostics::plane_normal, "(3,) its normal")
