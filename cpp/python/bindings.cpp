@@ -149,6 +149,8 @@ void bind_all(py::module_& m) {
       .def_property_readonly("floating_base", &Model::floating_base)
       .def_property_readonly("gravity", &Model::gravity, "(3,), m/s^2")
       .def_property_readonly("total_mass", &Model::total_mass, "kg")
+      .def_property_readonly("xy_planar", &Model::xy_planar,
+                             "bool: every body stays in the world xy plane, so compute_all_terms runs 2-D passes")
       .def_property_readonly("bodies", &Model::bodies)
       .def_property_readonly("frames", &Model::frames)
       .def_property_readonly("lower_position_limit", &Model::lower_position_limit, "(nq,)")

@@ -1,6 +1,7 @@
 #include "legstiff/dynamics.hpp"
 
 #include "legstiff/center_of_mass.hpp"
+#include "legstiff/planar_dynamics.hpp"
 
 namespace legstiff {
 
@@ -76,6 +77,7 @@ void com_pass(const Model& model, Data& data) {
 }
 
 void compute_all_terms_unchecked(const Model& model, Data& data, const double* q, const double* v, bool with_com) {
+  if (model.xy_planar()) return planar_all_terms(model, data, q, v, with_com);
   kinematics_pass(model, data, q, v, nullptr);
   joint_jacobians_pass(model, data);
   crba_pass(model, data);

@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "legstiff/error.hpp"
+#include "legstiff/planar_dynamics.hpp"
 
 namespace legstiff {
 
@@ -309,6 +310,7 @@ Model ModelBuilder::build() const {
     if (b.joint_type == JointType::Continuous) m.unit_norm_blocks_.push_back({b.idx_q, 2, i, UnitNormKind::CosSin});
   }
   m.total_mass_ = sub_mass[0];
+  m.xy_planar_ = detect_xy_planar(m);
   m.signature_ = model_signature(m);
   return m;
 }

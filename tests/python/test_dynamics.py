@@ -89,6 +89,23 @@ def test_against_pinocchio(pair, rng):
     assert not bad, f"relative errors above {TOL}: {bad}"
 
 
+def test_compute_all_terms_against_pinocchio(pair, rng):
+    """The loop's bundle: on the paper's robot the 2-D passes (xy_planar), on B1+Z1 the 3-D ones."""
+    m, pm, pd = pair.ours, pair.pm, pair.pd
+    assert m.xy_planar == (m.name == "paper_quadruped")
+    d = legstiff.Data(m)
+    worst = {}
+    for _ in range(20):
+        q, v = random_state(m, rng, pair.q_ref)
+        legstiff.compute_all_terms(m, d, q, v)
+        pin.computeAllTerms(pm, pd, q, v)
+        checks = {"M": (d.M, full(pd.M)), "nle": (d.nle, pd.nle), "J": (d.J, pd.J)}
+        for k, (a, b) in checks.items():
+            worst[k] = max(worst.get(k, 0.0), rel_err(a, b))
+    bad = {k: e for k, e in worst.items() if not e <= TOL}
+    assert not bad, f"relative errors above {TOL}: {bad}"
+
+
 def test_integrate_difference_match_pinocchio(b1_pair, rng):
     m, pm = b1_pair.ours, b1_pair.pm
     for _ in range(20):

@@ -140,6 +140,8 @@ class Model {
   // What building it assumed that its description left open, one line each, for example a URDF effort limit
   // of 0 read as unbounded. Empty for a model that needed no assumption.
   const std::vector<std::string>& notes() const { return notes_; }
+  // Whether every body stays in the world xy plane (detect_xy_planar): the dynamics then run 2-D passes.
+  bool xy_planar() const { return xy_planar_; }
 
  private:
   friend class ModelBuilder;
@@ -154,6 +156,7 @@ class Model {
   std::uint64_t signature_ = 0;
   std::vector<std::string> notes_;
   std::vector<UnitNormBlock> unit_norm_blocks_;
+  bool xy_planar_ = false;
 };
 
 // One robot shared by everything built on it (Controller, Simulator, the references): it is immutable, so the
