@@ -7,6 +7,17 @@
 
 namespace legstiff {
 
+namespace {
+
+// The last dof on the branch above `frame`'s body (its own, or its nearest moving ancestor's), -1 if none.
+int deepest_dof(const Model& model, int frame) {
+  for (int j = model.frames()[frame].body; j >= 0; j = model.bodies()[j].parent)
+    if (model.bodies()[j].nv > 0) return model.bodies()[j].idx_v + model.bodies()[j].nv - 1;
+  return -1;
+}
+
+}  // namespace
+
 ContactData::ContactData(const Model& model, const Stance& stance)
     : model_tag((check_same_model(model, stance.model_tag(), "the stance"), model)),
       A(MatrixX::Zero(stance.rows(), model.nv())),
@@ -18,6 +29,7 @@ ContactData::ContactData(const Model& model, const Stance& stance)
       Y(RowMatrixX::Zero(model.nv(), stance.rows())),
       Minv_At(RowMatrixX::Zero(model.nv(), stance.rows())),
       AMinvAt(MatrixX::Zero(stance.rows(), stance.rows())),
+      foot_dof(stance.size(), -1),
       AMinvAt_llt(stance.rows()),
       force_from_torque(RowMatrixX::Zero(stance.rows(), model.na())),
       force_bias(VectorX::Zero(stance.rows())),
@@ -33,14 +45,48 @@ ContactData::ContactData(const Model& model, const Stance& stance)
       rhs_v(VectorX::Zero(model.nv())) {
   // Sized by a factorisation: LLT(size) leaves its info unset, which a copy would read.
   AMinvAt_llt.compute(MatrixX::Identity(stance.rows(), stance.rows()));
+  for (int i = 0; i < stance.size(); ++i) foot_dof[i] = deepest_dof(model, stance.feet()[i].frame);
 }
+
+namespace {
+
+// A M^-1 A^T = Y^T Y, block by block of feet (a, b): a foot's columns of Y are zero off its branch (L^-T keeps a
+// column on the ancestors of its last entry), so the sum runs over the dofs both branches share, from where the
+// two chains meet to the root. On B1+Z1 that is 6 of 25 rows for two legs, 9 for one.
+template <int D>  // rows per foot, fixed so that the block's loops unroll
+void gram_on_shared_branches(ContactData& cd, const std::vector<int>& parent) {
+  const int s = static_cast<int>(cd.foot_dof.size());
+  const double* Y = cd.Y.data();
+  const Eigen::Index stride = cd.Y.outerStride();
+  for (int b = 0; b < s; ++b) {
+    for (int a = 0; a <= b; ++a) {
+      int i = cd.foot_dof[a], j = cd.foot_dof[b];
+      while (i != j) {  // a parent's index is below its child's, so the deeper of the two climbs
+        if (i > j) i = parent[i]; else j = parent[j];
+      }
+      Eigen::Matrix<double, D, D> block = Eigen::Matrix<double, D, D>::Zero();
+      for (int k = i; k >= 0; k = parent[k]) {
+        const Eigen::Map<const Eigen::Matrix<double, D, 1>> ya(Y + k * stride + D * a), yb(Y + k * stride + D * b);
+        block.noalias() += ya * yb.transpose();
+      }
+      cd.AMinvAt.template block<D, D>(D * a, D * b) = block;
+      cd.AMinvAt.template block<D, D>(D * b, D * a) = block.transpose();
+    }
+  }
+}
+
+}  // namespace
 
 bool factorize_contact_constraints(const Data& data, ContactData& cd) {
   // With M = L^T L: Y = L^-T A^T keeps each foot's column on that foot's ancestors, and A M^-1 A^T = Y^T Y.
   if (!cd.M_factor.compute(data.M)) return false;
   cd.Y = cd.A.transpose();  // the same memory order: a copy
   cd.M_factor.solve_lt_rows(cd.Y);
-  cd.AMinvAt.noalias() = cd.Y.transpose() * cd.Y;
+  if (cd.A.rows() == 3 * static_cast<Eigen::Index>(cd.foot_dof.size())) {
+    gram_on_shared_branches<3>(cd, cd.M_factor.parents());
+  } else {
+    gram_on_shared_branches<2>(cd, cd.M_factor.parents());  // a planar stance, or none
+  }
   cd.AMinvAt_llt.compute(cd.AMinvAt);
   return cd.AMinvAt_llt.info() == Eigen::Success;
 }
@@ -51,6 +97,7 @@ void compute_constraint_terms(const Model& model, Data& data, const Stance& stan
   for (int i = 0; i < stance.size(); ++i) {
     const StanceFoot& foot = stance.feet()[i];
     detail::frame_translation_rows(model, data, foot.frame, cd.A.middleRows(d * i, d));
+    cd.foot_dof[i] = deepest_dof(model, foot.frame);
     cd.contact_bias_acceleration.segment(d * i, d) = get_frame_bias_acceleration(model, data, foot.frame).head(d);
     cd.closure_residual.segment(d * i, d) = (data.oMf[foot.frame].p - foot.anchor).head(d);
   }

@@ -122,3 +122,33 @@ TEST(ConstrainedDynamics, ReactionMapAdjointIsTheFormedMapsTransposeProduct) {
   }
   EXPECT_EQ(checked, 10);
 }
+
+// A M^-1 A^T summed over the feet's shared dofs only, against the dense product with M's Cholesky factor: on the
+// controller's robots, the 66-dof one, and the paper's robot standing on E, F and its arm's tip D (an arm's chain
+// and a leg's, with different depths, meeting at the root).
+TEST(ConstrainedDynamics, GramOfSharedBranchesIsTheDenseProduct) {
+  std::vector<std::pair<Model, Stance>> cases;
+  for (const ControllerCase& c : controller_cases()) cases.emplace_back(c.model, c.stance);
+  const LargeRobot big = large_legged_manipulator(25);
+  cases.emplace_back(big.model, big.stance);
+  const Model paper = paper_quadruped();
+  const VectorX q0 = paper_quadruped_q0();
+  cases.emplace_back(paper, Stance::at_configuration(paper, q0, {"E", "F", "D"}));
+  std::mt19937 rng(9);
+  int checked = 0;
+  for (const auto& [model, stance] : cases) {
+    Data d(model);
+    ContactData cd(model, stance);
+    const VectorX q_ref = model.name() == "paper_quadruped" ? q0 : VectorX(model.neutral());
+    VectorX q, v;
+    for (int trial = 0; trial < 5; ++trial, ++checked) {
+      random_state(model, rng, q_ref, q, v, 0.3);
+      compute_all_terms(model, d, q, v);
+      compute_constraint_terms(model, d, stance, nullptr, cd);
+      ASSERT_TRUE(factorize_contact_constraints(d, cd)) << model.name();
+      const MatrixX ref = cd.A * d.M.llt().solve(MatrixX(cd.A.transpose()));
+      EXPECT_LT((cd.AMinvAt - ref).norm(), 1e-10 * ref.norm()) << model.name() << " " << trial;
+    }
+  }
+  EXPECT_EQ(checked, 20);
+}

@@ -1,6 +1,8 @@
 // Stance-constrained dynamics, eqs. (11)-(15): M qdd + h_k = B tau + A^T lambda, A qdd + dA v = 0.
 #pragma once
 
+#include <vector>
+
 #include <Eigen/Cholesky>
 
 #include "legstiff/compliant_plane.hpp"
@@ -37,6 +39,7 @@ struct ContactData {
   RowMatrixX Y;                    // L^-T A^T (nv x d*s): A M^-1 A^T = Y^T Y; row-major for the tree solves
   RowMatrixX Minv_At;              // M^-1 A^T (nv x d*s), by contact_maps_from_factors
   MatrixX AMinvAt;                 // A M^-1 A^T (d*s x d*s)
+  std::vector<int> foot_dof;       // each foot's deepest dof, -1 if none: its columns of A and Y end there (s)
   Eigen::LLT<MatrixX> AMinvAt_llt;
   RowMatrixX force_from_torque;    // B1 of lambda = B1 tau + B2, eq. (15) (d*s x na); row-major, a foot's rows together
   VectorX force_bias;              // B2 of eq. (15) (d*s)
@@ -58,7 +61,8 @@ struct ContactData {
 void compute_constraint_terms(const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane,
                               ContactData& cd);
 
-// After compute_constraint_terms: factorises M = L^T L and A M^-1 A^T (M_factor, Y, AMinvAt, AMinvAt_llt).
+// After compute_constraint_terms: factorises M = L^T L and A M^-1 A^T (M_factor, Y, AMinvAt, AMinvAt_llt). A foot's
+// columns of Y are zero off its branch, so each block of Y^T Y sums only over the two feet's shared dofs.
 // Returns false when M or A M^-1 A^T is not positive definite (feet at a kinematic singularity).
 bool factorize_contact_constraints(const Data& data, ContactData& cd);
 // After factorize_contact_constraints: Minv_At, force_from_torque, force_bias and the per-foot maps, eqs. (15) and
