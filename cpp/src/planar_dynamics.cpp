@@ -164,7 +164,7 @@ void backward_sweep(const Model& model, Data& data) {
   }
 }
 
-// crba_pass in the plane: M(r, k) = J_r^T Y_i J_k over the branch above body i, then the lower triangle.
+// crba_pass in the plane: M(r, k) = M(k, r) = J_r^T Y_i J_k over the branch above body i.
 void planar_crba(const Model& model, Data& data) {
   const auto& bodies = model.bodies();
   const Matrix6X& J = data.J;
@@ -176,15 +176,12 @@ void planar_crba(const Model& model, Data& data) {
       const double Fx = m * J(0, k) - hy * J(5, k);
       const double Fy = m * J(1, k) + hx * J(5, k);
       const double Fn = izz * J(5, k) + hx * J(1, k) - hy * J(0, k);
-      auto entry = [&](int r) { data.M(r, k) = J(0, r) * Fx + J(1, r) * Fy + J(5, r) * Fn; };
+      auto entry = [&](int r) { data.M(r, k) = data.M(k, r) = J(0, r) * Fx + J(1, r) * Fy + J(5, r) * Fn; };
       for (int r = b.idx_v; r <= k; ++r) entry(r);
       for (int j = b.parent; j >= 0; j = bodies[j].parent)
         for (int r = bodies[j].idx_v; r < bodies[j].idx_v + bodies[j].nv; ++r) entry(r);
     }
   }
-  const int nv = model.nv();
-  for (int c = 0; c < nv; ++c)
-    for (int r = c + 1; r < nv; ++r) data.M(r, c) = data.M(c, r);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 #include "alloc_counter.hpp"
@@ -107,7 +108,14 @@ TEST(PlanarDynamics, AllTermsMatchTheSpatialPasses) {
       const int tip = m.has_frame("tip") ? m.frame_id("tip") : m.frame_id("D");
       const Matrix6X J_planar = get_frame_jacobian(m, planar, tip, ReferenceFrame::LocalWorldAligned);
       compute_joint_jacobians(m, spatial, q);
-      EXPECT_LT(rel_err(J_planar, get_frame_jacobian(m, spatial, tip, ReferenceFrame::LocalWorldAligned)), 1e-12);
+      const Matrix6X J_spatial = get_frame_jacobian(m, spatial, tip, ReferenceFrame::LocalWorldAligned);
+      EXPECT_LT(rel_err(J_planar, J_spatial), 1e-12);
+      // The contact rows' own 2-D path, over a buffer that held NaN: every entry is written.
+      for (int rows : {2, 3}) {
+        MatrixX translation = MatrixX::Constant(rows, m.nv(), std::numeric_limits<double>::quiet_NaN());
+        detail::frame_translation_rows(m, planar, tip, translation);
+        EXPECT_LT(rel_err(translation, J_spatial.topRows(rows)), 1e-12) << rows << " rows";
+      }
       const Vector6 bias_planar = get_frame_bias_acceleration(m, planar, tip, ReferenceFrame::LocalWorldAligned);
       forward_kinematics(m, spatial, q, v);
       EXPECT_LT(rel_err(bias_planar, get_frame_bias_acceleration(m, spatial, tip, ReferenceFrame::LocalWorldAligned)),
