@@ -116,9 +116,15 @@ void split_contact_forces(const Stance& stance, const VectorX& lambda, VectorX& 
   const int d = stance.dim();
   for (int i = 0; i < stance.size(); ++i) {
     const StanceFoot& foot = stance.feet()[i];
-    const auto li = lambda.segment(d * i, d);
-    N[i] = foot.normal.head(d).dot(li);
-    for (int t = 0; t < d - 1; ++t) f[(d - 1) * i + t] = foot.tangents.col(t).head(d).dot(li);
+    const double* li = lambda.data() + d * i;  // 2 or 3 entries: plain loops, where Eigen sets up a dynamic dot
+    double n = 0.0;
+    for (int r = 0; r < d; ++r) n += foot.normal[r] * li[r];
+    N[i] = n;
+    for (int t = 0; t < d - 1; ++t) {
+      double x = 0.0;
+      for (int r = 0; r < d; ++r) x += foot.tangents(r, t) * li[r];
+      f[(d - 1) * i + t] = x;
+    }
   }
 }
 

@@ -6,6 +6,7 @@
 #include "legstiff/configuration.hpp"
 #include "legstiff/dynamics.hpp"
 #include "legstiff/error.hpp"
+#include "legstiff/finite.hpp"
 #include "legstiff/friction_cone.hpp"
 #include "legstiff/warm_start_qp.hpp"
 
@@ -190,7 +191,6 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
   certificate_Ct_u_.setZero(na);
 
   const int np = model_->root_nv();
-  passive_jacobian_.setZero(m_, np);
   passive_gram_.setZero(np, np);
   passive_gram_llt_.compute(MatrixX::Identity(np, np));  // sizes it; LLT(size) would leave its info unset
   rhs_o_.setZero(m_);
@@ -206,8 +206,8 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
   const int na = model_->na(), np = model_->root_nv();
   bool passive_ok = true;
   if (np > 0) {
-    passive_jacobian_ = cd_.A.leftCols(np);
-    passive_gram_.noalias() = passive_jacobian_.transpose() * passive_jacobian_;
+    const auto passive_jacobian = cd_.A.leftCols(np);  // A_o: contiguous in the column-major A, read in place
+    passive_gram_.noalias() = passive_jacobian.transpose() * passive_jacobian;
     passive_gram_llt_.compute(passive_gram_);
     // Too few contacts to fix the base (one or two point feet, one planar foot): A_o is rank-deficient and the
     // passive accelerations are not determined. NaN marks it, and update() reports FAILED with the safe output.
@@ -218,7 +218,7 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
   const VectorX* v_des = &in.v_des;
   if (correction_ && correction_->enabled() && passive_ok) {
     // Only the plane's normal component of the measured force counts (a frictionless plane's is all of it).
-    const double force = in.plane_force.allFinite() ? plane_->normal().dot(in.plane_force) : in.plane_force[0];
+    const double force = all_finite(in.plane_force) ? plane_->normal().dot(in.plane_force) : in.plane_force[0];
     correction_->apply(*model_, cd_, passive_gram_llt_, *goal_plane_, plane_->normal(), in.q_des, in.v_des, in.a_des,
                        force, q_des_corrected_, v_des_corrected_);
     q_des = &q_des_corrected_;
@@ -236,7 +236,7 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
   // Passive accelerations from A u = -dA v, least squares in the passive coordinates.
   rhs_o_ = -cd_.contact_bias_acceleration;
   rhs_o_.noalias() -= cd_.A.rightCols(na) * u.tail(na);
-  u_o_.noalias() = passive_jacobian_.transpose() * rhs_o_;
+  u_o_.noalias() = cd_.A.leftCols(np).transpose() * rhs_o_;
   passive_gram_llt_.solveInPlace(u_o_);
   u.head(np) = u_o_;
 }
@@ -244,7 +244,7 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
 bool Controller::stage_projection(const VectorX& u) noexcept {
   if (!projection_.compute_basis(cd_.A)) return false;  // redundant or singular contacts
   projection_.project(data_.M, u, cd_.bias_with_plane);
-  return projection_.actuation().allFinite() && projection_.rhs().allFinite();
+  return projection_.actuation().allFinite() && all_finite(projection_.rhs());
 }
 
 Status Controller::update(const ControllerInput& in, ControllerOutput& out) noexcept {
@@ -267,14 +267,14 @@ Status Controller::update(const ControllerInput& in, ControllerOutput& out) noex
   };
   const bool sizes_ok = in.q_des.size() == model_->nq() && in.v_des.size() == model_->nv() &&
                         in.a_des.size() == model_->nv();
-  if (!sizes_ok || !is_valid_state(*model_, in.q, in.v) || !in.q_des.allFinite() || !in.v_des.allFinite() ||
-      !in.a_des.allFinite()) {
+  if (!sizes_ok || !is_valid_state(*model_, in.q, in.v) || !all_finite(in.q_des) || !all_finite(in.v_des) ||
+      !all_finite(in.a_des)) {
     safe_output(out, false);
     out.u.setZero();
     return finish(Status::InvalidInput);
   }
   detail::compute_all_terms_unchecked(*model_, data_, in.q.data(), in.v.data(), false);
-  if (estimator_ && in.plane_force.allFinite() &&
+  if (estimator_ && all_finite(in.plane_force) &&
       estimator_->update(data_.oMf[plane_->frame()].p, in.plane_force) && estimator_->ready())
     plane_->set_geometry(estimator_->point(), estimator_->normal(), estimator_->stiffness());
   compute_constraint_terms(*model_, data_, stance_, plane_ ? &*plane_ : nullptr, cd_);
@@ -285,7 +285,7 @@ Status Controller::update(const ControllerInput& in, ControllerOutput& out) noex
   }
   const bool factors_ok = factorize_contact_constraints(data_, cd_);
   stage_desired_accelerations(in, out.u);
-  if (!factors_ok || !out.u.allFinite() || !stage_projection(out.u)) {
+  if (!factors_ok || !all_finite(out.u) || !stage_projection(out.u)) {
     safe_output(out, false);
     return finish(Status::Failed);
   }

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "legstiff/error.hpp"
+#include "legstiff/finite.hpp"
 
 namespace legstiff {
 
@@ -75,7 +76,7 @@ void check_velocity(const Model& model, ConstVectorRef v, const char* name) { ch
 
 bool is_valid_state(const Model& model, ConstVectorRef q, ConstVectorRef v) noexcept {
   if (q.size() != model.nq() || v.size() != model.nv()) return false;
-  if (!q.allFinite() || !v.allFinite()) return false;
+  if (!all_finite(q) || !all_finite(v)) return false;
   double n = 0.0;
   return first_off_unit_norm(model, q.data(), n) == nullptr;
 }

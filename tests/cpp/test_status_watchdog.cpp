@@ -10,6 +10,7 @@
 #include "legstiff/status_watchdog.hpp"
 
 using namespace legstiff;
+using legstiff_test::AllocationGuard;
 
 namespace {
 

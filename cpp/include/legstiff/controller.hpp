@@ -258,7 +258,6 @@ class Controller : public TorqueController {
   std::vector<double> torque_row_sign_;
 
   // Stage workspaces.
-  MatrixX passive_jacobian_;              // A_o: the passive (floating-base) columns of A
   MatrixX passive_gram_;                  // A_o^T A_o
   Eigen::LLT<MatrixX> passive_gram_llt_;  // its factor, for the least-squares passive accelerations of (23)
   VectorX rhs_o_, u_o_;
