@@ -264,7 +264,7 @@ bool Controller::tracking_unreachable() noexcept {
   return false;
 }
 
-bool Controller::last_tick_certificate_proves_empty() noexcept {
+bool Controller::kept_certificate_proves_empty() noexcept {
   // The contact rows of (26) are P lambda(tau) - N_L on the reactions lambda = B1 tau + B2 of (15), P each foot's
   // n_i^T and friction rows. So C^T u = B1^T w and u^T c = w^T B2 - u^T N_L with w = P^T u: two solves, where
   // posing the rows forms B1. V >= 0 fails the check whatever its threshold, and so the tick that follows a
@@ -343,7 +343,7 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
   // The certificate of the RELAXED tick just before is checked first; one from a few ticks back only once the
   // least-effort torque fails a row, so that a loop back inside the feasible set pays nothing for it.
   const bool from_last_tick = certificate_age_ == 1;
-  const bool recent_certificate = certificate_age_ > 1 && certificate_age_ <= settings_.certificate_memory;
+  const bool recent_certificate = certificate_age_ > 1;  // the age never passes certificate_memory
   if (certificate_age_ > 0) certificate_age_ = certificate_age_ < settings_.certificate_memory ? certificate_age_ + 1 : 0;
   if (settings_.mode == ControllerMode::Baseline) {
     last_failed_ = false;
@@ -352,6 +352,11 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     return Status::Unconstrained;
   }
   bool exact_relaxed_solved = false;
+  // The kept multipliers show (26) infeasible on this tick's rows too: straight to the relaxed QP.
+  auto certified_by_multipliers = [&] {
+    dg.certified_by_last_multipliers = true;
+    return solve_relaxed(out, exact_relaxed_solved);
+  };
   if (last_failed_ && still_failed(dg, exact_relaxed_solved)) return Status::Failed;
   last_failed_ = false;
   // The least-effort solution of the tracking equality alone, tau_p: (26)'s answer when no row binds there
@@ -363,21 +368,14 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
   // refuse (then the multipliers, which carry those rows, come first).
   bool have_tau_p = !from_last_tick && least_effort_candidate();
   const bool multipliers_first = from_last_tick && last_binding_contact_;
-  if (multipliers_first && last_tick_certificate_proves_empty()) {
-    // The last tick's multipliers show (26) infeasible on this tick's rows too: straight to the relaxed QP.
-    dg.certified_by_last_multipliers = true;
-    return solve_relaxed(out, exact_relaxed_solved);
-  }
+  if (multipliers_first && kept_certificate_proves_empty()) return certified_by_multipliers();
   if (!(have_tau_p && within_torque_box(x_)) && tracking_unreachable()) {
     // (26) is infeasible whatever the contacts, so the relaxed QP answers with no candidate and no reduced QP.
     dg.certified_infeasible = true;
     pose_qp();
     return solve_relaxed(out, exact_relaxed_solved);
   }
-  if (from_last_tick && !multipliers_first && last_tick_certificate_proves_empty()) {
-    dg.certified_by_last_multipliers = true;
-    return solve_relaxed(out, exact_relaxed_solved);
-  }
+  if (from_last_tick && !multipliers_first && kept_certificate_proves_empty()) return certified_by_multipliers();
   if (from_last_tick) have_tau_p = least_effort_candidate();
   // tau_p's rows are checked on its reactions alone, without the maps.
   if (have_tau_p) {
@@ -390,12 +388,9 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
       return Status::Optimal;
     }
   }
-  if (recent_certificate && last_tick_certificate_proves_empty()) {
-    // A loop at the edge of the feasible set goes in and out of it: the certificate's two solves stand in for the
-    // reduced QP's failing ones, the cold one among them.
-    dg.certified_by_last_multipliers = true;
-    return solve_relaxed(out, exact_relaxed_solved);
-  }
+  // A loop at the edge of the feasible set goes in and out of it: the certificate's two solves stand in for the
+  // reduced QP's failing ones, the cold one among them.
+  if (recent_certificate && kept_certificate_proves_empty()) return certified_by_multipliers();
   QPStatus st = QPStatus::Error;
   bool checked = false;
   if (n_free_torque_ > 0 && have_tau_p) {

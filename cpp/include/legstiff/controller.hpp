@@ -226,9 +226,9 @@ class Controller : public TorqueController {
   bool tracking_unreachable() noexcept;
   // Each row of A tau over the torque box, [box_min_, box_max_], and the row's scale, box_scale_ (A: na columns).
   void ranges_over_torque_box(const Eigen::Ref<const MatrixX>& A) noexcept;
-  // Whether the certificate kept from the last RELAXED tick shows this tick's (26) infeasible. Poses (26) only
-  // when the certificate's value, found without the rows, does not already rule it out.
-  bool last_tick_certificate_proves_empty() noexcept;
+  // Whether the certificate kept from a recent RELAXED tick (certificate_memory) shows this tick's (26) infeasible.
+  // Poses (26) only when the certificate's value, found without the rows, does not already rule it out.
+  bool kept_certificate_proves_empty() noexcept;
   // After a FAILED tick: whether the relaxed rows without margins still cannot be met (then FAILED is the answer).
   // exact_solved: that solve is the relaxed QP the update would pose last (bound_margin is 0), kept in x_relaxed_.
   bool still_failed(ControllerDiagnostics& dg, bool& exact_solved) noexcept;
