@@ -244,7 +244,7 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
 bool Controller::stage_projection(const VectorX& u) noexcept {
   if (!projection_.compute_basis(cd_.A)) return false;  // redundant or singular contacts
   projection_.project(data_.M, u, cd_.bias_with_plane);
-  return projection_.actuation().allFinite() && all_finite(projection_.rhs());
+  return all_finite(projection_.actuation()) && all_finite(projection_.rhs());
 }
 
 Status Controller::update(const ControllerInput& in, ControllerOutput& out) noexcept {

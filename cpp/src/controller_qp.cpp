@@ -6,6 +6,7 @@
 
 #include "legstiff/cholesky_rows.hpp"
 #include "legstiff/controller.hpp"
+#include "legstiff/finite.hpp"
 #include "legstiff/foot_rows.hpp"
 #include "legstiff/friction_cone.hpp"
 #include "legstiff/tolerance.hpp"
@@ -328,7 +329,7 @@ bool Controller::solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexc
   dg.qp_iterations += solver_relaxed_->iterations();
   relaxed_.warm_started = solver_relaxed_->warm_started();
   relaxed_.active_set_size = solver_relaxed_->active_set_size();
-  if (st != QPStatus::Optimal || !x_relaxed_.allFinite() || !satisfies_inequalities(qp_relaxed_, x_relaxed_))
+  if (st != QPStatus::Optimal || !all_finite(x_relaxed_) || !satisfies_inequalities(qp_relaxed_, x_relaxed_))
     return false;
   tracking_residual_.noalias() = projection_.actuation() * x_relaxed_.head(na);
   tracking_residual_ -= projection_.rhs();
@@ -398,20 +399,20 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     tau_p_ = x_;
     projection_.equality_null_space(weight_inv_, Z_);
     reduce_rows();
-    if (qp_reduced_.CI.allFinite() && qp_reduced_.ci0.allFinite()) {
+    if (all_finite(qp_reduced_.CI) && all_finite(qp_reduced_.ci0)) {
       st = solver_->solve(qp_reduced_, z_);
       x_ = tau_p_;
       x_.noalias() += Z_ * z_;
       // The solver's answer is checked, not trusted: with extreme inputs its arithmetic loses the rows.
       cd_.lambda.noalias() += dlambda_ * z_;
       split_contact_forces(stance_, cd_.lambda, cd_.normal_force, cd_.tangential_force);
-      checked = st == QPStatus::Optimal && x_.allFinite() && meets_rows(x_, 1e-7);
+      checked = st == QPStatus::Optimal && all_finite(x_) && meets_rows(x_, 1e-7);
     }
     dg.active_set_size = solver_->active_set_size() + dof_;
   } else if (n_free_torque_ <= 0) {
     pose_qp();
     st = solver_->solve(qp_, x_);
-    checked = st == QPStatus::Optimal && x_.allFinite() && satisfies_inequalities(qp_, x_);
+    checked = st == QPStatus::Optimal && all_finite(x_) && satisfies_inequalities(qp_, x_);
     if (checked) contact_reactions(*model_, stance_, cd_, x_);
     dg.active_set_size = solver_->active_set_size();
   }

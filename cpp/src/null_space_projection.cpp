@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "legstiff/finite.hpp"
 #include "legstiff/householder.hpp"
 
 namespace legstiff {
@@ -66,7 +67,7 @@ bool NullSpaceProjection::compute_basis(const MatrixX& A) noexcept {
     C_(np_ + free_actuated_[j], dk_ + j) = 1.0;
     Bhat_(dk_ + j, free_actuated_[j]) = 1.0;
   }
-  return CK_.allFinite();
+  return all_finite(CK_);
 }
 
 void NullSpaceProjection::null_space_inertia(const MatrixX& M, MatrixX& K) noexcept {
@@ -128,7 +129,7 @@ bool NullSpaceProjection::min_norm(const VectorX& w_inv, VectorX& tau) noexcept 
     BtB_llt_.solveInPlace(t_);
     for (int i = 0; i < ka_; ++i) tau[ka_actuator_[i]] = t_[i];
   }
-  return tau.allFinite();
+  return all_finite(tau);
 }
 
 void NullSpaceProjection::equality_null_space(const VectorX& w_inv, MatrixX& Z) noexcept {

@@ -25,11 +25,18 @@ void turn_back(const Turn& r, double x, double y, double& ox, double& oy) {
   oy = -r.s * x + r.c * y;
 }
 
+// Entry by entry: Eigen's comma initializer checks its count at each entry.
 void write_placement(const Turn& r, double x, double y, SE3& M) {
-  M.R << r.c, -r.s, 0.0, r.s, r.c, 0.0, 0.0, 0.0, 1.0;
-  M.p << x, y, 0.0;
+  double* R = M.R.data();  // column-major
+  R[0] = r.c, R[1] = r.s, R[2] = 0.0;
+  R[3] = -r.s, R[4] = r.c, R[5] = 0.0;
+  R[6] = 0.0, R[7] = 0.0, R[8] = 1.0;
+  M.p = Vector3(x, y, 0.0);
 }
-void write_motion(double x, double y, double w, Vector6& m) { m << x, y, 0.0, 0.0, 0.0, w; }
+// A motion or force (x, y, 0, 0, 0, w) into 6 contiguous entries.
+void write_planar(double x, double y, double w, double* m) {
+  m[0] = x, m[1] = y, m[2] = 0.0, m[3] = 0.0, m[4] = 0.0, m[5] = w;
+}
 
 // A turn about z only, with no offset along z: the placements a planar tree's 2-D passes can carry. To round-off
 // (1e-12), which a rotation built from an angle about z, or composed with one, carries in its z entries.
@@ -109,14 +116,14 @@ void forward_sweep(const Model& model, Data& data, const double* q, const double
       ay -= vx * jw;
     }
     write_placement(world, ox, oy, data.oMi[i]);
-    write_motion(vx, vy, w, data.v[i]);
-    write_motion(ax, ay, aw, data.a[i]);
+    write_planar(vx, vy, w, data.v[i].data());
+    write_planar(ax, ay, aw, data.a[i].data());
 
     for (int k = b.idx_v; k < b.idx_v + b.nv; ++k) {
       const double sw = data.S(5, k);
       double lx, ly;
       turn(world, data.S(0, k), data.S(1, k), lx, ly);
-      data.J.col(k) << lx + oy * sw, ly - ox * sw, 0.0, 0.0, 0.0, sw;
+      write_planar(lx + oy * sw, ly - ox * sw, sw, data.J.col(k).data());
     }
 
     const Inertia& I = b.inertia;
@@ -125,7 +132,7 @@ void forward_sweep(const Model& model, Data& data, const double* q, const double
     turn_back(world, up.x(), up.y(), gx, gy);
     body.apply(ax + gx, ay + gy, aw, fx, fy, fn);
     body.apply(vx, vy, w, hx, hy, hn);
-    data.f[i] << fx - w * hy, fy + w * hx, 0.0, 0.0, 0.0, fn + vx * hy - vy * hx;
+    write_planar(fx - w * hy, fy + w * hx, fn + vx * hy - vy * hx, data.f[i].data());
 
     double cx, cy;
     turn(world, I.com.x(), I.com.y(), cx, cy);
@@ -133,7 +140,7 @@ void forward_sweep(const Model& model, Data& data, const double* q, const double
     cy += oy;
     CompositeInertia& Y = data.oYcrb[i];
     Y.mass = I.mass;
-    Y.first_moment << I.mass * cx, I.mass * cy, I.mass * I.com.z();
+    Y.first_moment = Vector3(I.mass * cx, I.mass * cy, I.mass * I.com.z());
     Y.rotational.setZero();
     Y.rotational(2, 2) = I.rotational(2, 2) + I.mass * (cx * cx + cy * cy);
   }

@@ -1,5 +1,6 @@
 #include "legstiff/warm_start_qp.hpp"
 
+#include "legstiff/finite.hpp"
 #include "legstiff/householder.hpp"
 #include "legstiff/tolerance.hpp"
 
@@ -95,7 +96,7 @@ bool WarmStartQPSolver::solve_guess(const DenseQP& qp, VectorX& x) noexcept {
   } else if (!solve_range_space(qp, x, mu)) {
     return false;
   }
-  return x.allFinite();
+  return all_finite(x);
 }
 
 bool WarmStartQPSolver::correct_guess(const DenseQP& qp) noexcept {

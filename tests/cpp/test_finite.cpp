@@ -31,4 +31,8 @@ TEST(Finite, AgreesWithEigensAllFinite) {
     }
   }
   EXPECT_EQ(not_finite, 3 * (1 + 5 + 9 + 31));  // the cases reached: inf, -inf and NaN at every place
+  Eigen::MatrixXd M = Eigen::MatrixXd::Constant(4, 7, 0.5);
+  EXPECT_TRUE(all_finite(M));
+  M(3, 6) = std::numeric_limits<double>::quiet_NaN();  // the last entry of a matrix, read by one index
+  EXPECT_FALSE(all_finite(M));
 }
