@@ -85,7 +85,7 @@ bool factorize_contact_constraints(const Data& data, ContactData& cd) {
   if (cd.A.rows() == 3 * static_cast<Eigen::Index>(cd.foot_dof.size())) {
     gram_on_shared_branches<3>(cd, cd.M_factor.parents());
   } else {
-    gram_on_shared_branches<2>(cd, cd.M_factor.parents());  // a planar stance, or none
+    gram_on_shared_branches<2>(cd, cd.M_factor.parents());  // a planar stance
   }
   cd.AMinvAt_llt.compute(cd.AMinvAt);
   return cd.AMinvAt_llt.info() == Eigen::Success;
