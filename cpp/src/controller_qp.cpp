@@ -100,12 +100,20 @@ bool Controller::within_torque_box(const VectorX& tau) const noexcept {
 }
 
 bool Controller::meets_rows(const VectorX& tau, double rel_tol) const noexcept {
-  // The rows of (26) on tau and on the reactions cd_.lambda it gives, each to rel_tol of its own magnitude.
+  return meets_torque_rows(tau, rel_tol) && meets_contact_rows(rel_tol);
+}
+
+bool Controller::meets_torque_rows(const VectorX& tau, double rel_tol) const noexcept {
+  // Each to rel_tol of its own magnitude.
   for (int r = 0; r < n_torque_; ++r) {
     const int j = torque_row_index_[r];
     const double bound = qp_.ci0[n_normal_ + n_friction_ + r];  // -tau_min or tau_max, constant
     if (!(torque_row_sign_[r] * tau[j] + bound >= -rel_tol * (1.0 + std::abs(bound) + std::abs(tau[j])))) return false;
   }
+  return true;
+}
+
+bool Controller::meets_contact_rows(double rel_tol) const noexcept {
   // On raw entries: with d = 2 or 3, Eigen's dynamic-size blocks and dots cost more than the arithmetic.
   const int d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
   const Eigen::Index ld = friction_G_.rows();  // friction_G_ is column-major: row r's entries are ld apart
@@ -368,20 +376,31 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
   // cheaper, and it is first unless the last tick's rows that bound hardest were contact rows, which it cannot
   // refuse (then the multipliers, which carry those rows, come first).
   bool have_tau_p = !from_last_tick && least_effort_candidate();
-  const bool multipliers_first = from_last_tick && last_binding_contact_;
-  if (multipliers_first && kept_certificate_proves_empty()) return certified_by_multipliers();
-  if (!(have_tau_p && within_torque_box(x_)) && tracking_unreachable()) {
+  const bool tau_p_in_box = have_tau_p && within_torque_box(x_);
+  // A certificate from a few ticks back is tried before the box pass too once tau_p is outside the box (then tau_p
+  // cannot be the answer), when contact rows bound that tick hardest: a loop at the edge of the feasible set.
+  const bool multipliers_first =
+      last_binding_contact_ && (from_last_tick || (recent_certificate && have_tau_p && !tau_p_in_box));
+  bool certificate_tried = false;
+  auto certificate_proves_empty = [&] {
+    certificate_tried = true;
+    return kept_certificate_proves_empty();
+  };
+  if (multipliers_first && certificate_proves_empty()) return certified_by_multipliers();
+  if (!tau_p_in_box && tracking_unreachable()) {
     // (26) is infeasible whatever the contacts, so the relaxed QP answers with no candidate and no reduced QP.
     dg.certified_infeasible = true;
     pose_qp();
     return solve_relaxed(out, exact_relaxed_solved);
   }
-  if (from_last_tick && !multipliers_first && kept_certificate_proves_empty()) return certified_by_multipliers();
+  if (from_last_tick && !certificate_tried && certificate_proves_empty()) return certified_by_multipliers();
   if (from_last_tick) have_tau_p = least_effort_candidate();
-  // tau_p's rows are checked on its reactions alone, without the maps.
-  if (have_tau_p) {
+  // tau_p's rows are checked on its reactions alone, without the maps; the torque rows first, which need none.
+  bool have_reactions_p = false;
+  if (have_tau_p && meets_torque_rows(x_, 0.0)) {
     contact_reactions(*model_, stance_, cd_, x_);
-    if (meets_rows(x_, 0.0)) {
+    have_reactions_p = true;
+    if (meets_contact_rows(0.0)) {
       dg.active_set_size = dof_;
       out.tau = x_;
       out.normal_force = cd_.normal_force;
@@ -391,12 +410,13 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
   }
   // A loop at the edge of the feasible set goes in and out of it: the certificate's two solves stand in for the
   // reduced QP's failing ones, the cold one among them.
-  if (recent_certificate && kept_certificate_proves_empty()) return certified_by_multipliers();
+  if (recent_certificate && !certificate_tried && certificate_proves_empty()) return certified_by_multipliers();
   QPStatus st = QPStatus::Error;
   bool checked = false;
   if (n_free_torque_ > 0 && have_tau_p) {
     // tau = tau_p + Z z: (26) becomes min |z|^2 over the contact and torque rows alone.
     tau_p_ = x_;
+    if (!have_reactions_p) contact_reactions(*model_, stance_, cd_, x_);  // lambda_p, for reduce_rows()
     projection_.equality_null_space(weight_inv_, Z_);
     reduce_rows();
     if (all_finite(qp_reduced_.CI) && all_finite(qp_reduced_.ci0)) {

@@ -211,6 +211,8 @@ class Controller : public TorqueController {
   int families_of_active(const DenseQPSolver& s, int n_eq, int* binding) const noexcept;
   // Whether tau, with the reactions cd_.lambda it gives, satisfies every row of (26) to rel_tol.
   bool meets_rows(const VectorX& tau, double rel_tol) const noexcept;
+  bool meets_torque_rows(const VectorX& tau, double rel_tol) const noexcept;  // its torque rows alone
+  bool meets_contact_rows(double rel_tol) const noexcept;  // its contact rows alone, on cd_.lambda
   // tau_p into x_: the least-effort torque of the tracking equality alone; false when there is none.
   bool least_effort_candidate() noexcept;
   // Whether tau_min <= tau <= tau_max, exactly.
