@@ -148,6 +148,7 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
   // The relaxed QP, x = [tau; eta]: B^ tau - L eta = rhs, with K = C^T M C = L L^T, so that w |eta|^2 is
   // w eps^T K eps, eps the acceleration error in null(A). The diagonal Hessian is constant; L changes per tick.
   qp_relaxed_.resize(na + dof_, dof_, n_in);
+  qp_relaxed_.ci_cols = na;  // its rows act on tau alone
   qp_relaxed_.H.diagonal().head(na) = weight_;
   qp_relaxed_.H.diagonal().tail(dof_).setConstant(settings.slack_weight);
   null_space_inertia_.setZero(dof_, dof_);

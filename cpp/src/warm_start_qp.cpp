@@ -33,6 +33,7 @@ void WarmStartQPSolver::reserve(int n, int n_eq, int n_in) {
   t_.setZero(capacity);
   mu_.setZero(capacity);
   ineq_.setZero(n_in);
+  ce_residual_.setZero(n_eq);
   bound_.clear(), bound_col_.clear(), general_.clear(), free_.clear();
   bound_.reserve(n_in), bound_col_.reserve(n_in), general_.reserve(n_in), free_.reserve(n);
   fixed_.assign(n, 0);
@@ -144,16 +145,18 @@ WarmStartQPSolver::GuessCheck WarmStartQPSolver::check_guess(const DenseQP& qp, 
   const double mu_tol = 1e-9 * (1.0 + (na > 0 ? mu.tail(na).lpNorm<Eigen::Infinity>() : 0.0));
   for (int k = 0; k < na; ++k)
     if (!(mu[ne + k] >= -mu_tol)) holds = false;
+  ce_residual_.noalias() = qp.CE * x;  // one product over CE's columns: its rows are strided
   for (int j = 0; j < ne; ++j) {
-    const double residual = std::abs(qp.CE.row(j).dot(x) + qp.ce0[j]), tol = 1e-9 * (1.0 + std::abs(qp.ce0[j]));
+    const double residual = std::abs(ce_residual_[j] + qp.ce0[j]), tol = 1e-9 * (1.0 + std::abs(qp.ce0[j]));
     if (!within_tolerance(residual, tol, [&] { return 1e-9 * qp.CE.row(j).cwiseAbs().dot(x.cwiseAbs()); }))
       return GuessCheck::Refused;
   }
-  ineq_.noalias() = qp.CI * x;
+  const int c = qp.ci_width();
+  ineq_.noalias() = qp.CI.leftCols(c) * x.head(c);
   for (int i = 0; i < qp.n_in(); ++i) {
     const double value = ineq_[i] + qp.ci0[i], tol = 1e-9 * (1.0 + std::abs(qp.ci0[i]));
     const bool violated =
-        !within_tolerance(-value, tol, [&] { return 1e-9 * qp.CI.row(i).cwiseAbs().dot(x.cwiseAbs()); });
+        !within_tolerance(-value, tol, [&] { return 1e-9 * qp.CI.row(i).head(c).cwiseAbs().dot(x.head(c).cwiseAbs()); });
     violated_[i] = violated;
     if (!violated) continue;
     holds = false;
@@ -169,11 +172,11 @@ WarmStartQPSolver::GuessCheck WarmStartQPSolver::check_guess(const DenseQP& qp, 
   const double scale = gt_.lpNorm<Eigen::Infinity>() + qp.g.lpNorm<Eigen::Infinity>();
   gt_ += qp.g;
   gt_.noalias() -= qp.CE.transpose() * mu.head(ne);
-  for (int k = 0; k < na; ++k) gt_.noalias() -= mu[ne + k] * qp.CI.row(active_[k]).transpose();
+  for (int k = 0; k < na; ++k) gt_.head(c).noalias() -= mu[ne + k] * qp.CI.row(active_[k]).head(c).transpose();
   const auto rows_terms = [&] {  // what the multipliers' rows add to the sum
     double rows_scale = 0.0;
     for (int j = 0; j < ne; ++j) rows_scale += std::abs(mu[j]) * qp.CE.row(j).lpNorm<Eigen::Infinity>();
-    for (int k = 0; k < na; ++k) rows_scale += std::abs(mu[ne + k]) * qp.CI.row(active_[k]).lpNorm<Eigen::Infinity>();
+    for (int k = 0; k < na; ++k) rows_scale += std::abs(mu[ne + k]) * qp.CI.row(active_[k]).head(c).lpNorm<Eigen::Infinity>();
     return 1e-9 * rows_scale;
   };
   if (!within_tolerance(gt_.lpNorm<Eigen::Infinity>(), 1e-9 * (1.0 + scale), rows_terms)) return GuessCheck::Refused;
@@ -214,9 +217,19 @@ bool WarmStartQPSolver::solve_range_space(const DenseQP& qp, VectorX& x, Eigen::
   // reflectors, which then span fewer rows. Any order gives the same solution, up to rounding.
   const int ne = qp.n_eq(), na = static_cast<int>(active_.size()), m = ne + na;
   auto W = W_.leftCols(m);
-  for (int k = 0; k < na; ++k) W.col(k) = qp.CI.row(active_[k]).transpose();
-  for (int j = 0; j < ne; ++j) W.col(na + j) = qp.CE.row(j).transpose();
-  solve_l(W);
+  if (H_diagonal_) {  // L^-1 is a scaling: applied as the rows are gathered, not in a second pass
+    const int n = qp.n(), c = qp.ci_width();
+    for (int k = 0; k < na; ++k) {
+      for (int i = 0; i < c; ++i) W(i, k) = qp.CI(active_[k], i) * inv_sqrt_h_[i];
+      for (int i = c; i < n; ++i) W(i, k) = 0.0;
+    }
+    for (int j = 0; j < ne; ++j)
+      for (int i = 0; i < n; ++i) W(i, na + j) = qp.CE(j, i) * inv_sqrt_h_[i];
+  } else {
+    for (int k = 0; k < na; ++k) W.col(k) = qp.CI.row(active_[k]).transpose();
+    for (int j = 0; j < ne; ++j) W.col(na + j) = qp.CE.row(j).transpose();
+    solve_l(W);
+  }
   gt_ = qp.g;
   solve_l(gt_);
   auto t = t_.head(m);
@@ -240,7 +253,7 @@ int WarmStartQPSolver::split_bounds(const DenseQP& qp, VectorX& x) noexcept {
   for (int k = 0; k < static_cast<int>(active_.size()); ++k) {
     const int row = active_[k];
     int col = -1, nonzeros = 0;
-    for (int j = 0; j < n && nonzeros < 2; ++j)
+    for (int j = 0; j < qp.ci_width() && nonzeros < 2; ++j)
       if (qp.CI(row, j) != 0.0) col = j, ++nonzeros;
     if (nonzeros == 1 && !fixed_[col]) {  // a second bound on the same variable stays a general row
       fixed_[col] = 1;

@@ -21,7 +21,8 @@ struct MovingQP {
   VectorX g0, x0;
   // diagonal: H as the controller's QPs have it (the solver's scaling path), else dense (its LLT path).
   // box: 2n rows more, a lower and an upper bound on each variable (one nonzero each, scaled), as torque limits.
-  MovingQP(int n, int n_eq, int n_in, std::mt19937& rng, bool diagonal = false, bool box = false) {
+  // zero_tail: CI's last columns zero, and the QP says so (ci_cols), as the controller's relaxed QP does.
+  MovingQP(int n, int n_eq, int n_in, std::mt19937& rng, bool diagonal = false, bool box = false, int zero_tail = 0) {
     std::normal_distribution<double> u(0.0, 1.0);
     auto rnd = [&](int r, int c) { return MatrixX(MatrixX::NullaryExpr(r, c, [&] { return u(rng); })); };
     const MatrixX R = rnd(n, n);
@@ -34,9 +35,11 @@ struct MovingQP {
       CI0.bottomRows(2 * n).setZero();
       for (int j = 0; j < n; ++j) CI0(n_in + 2 * j, j) = 0.5 + std::abs(u(rng)), CI0(n_in + 2 * j + 1, j) = -2.0;
     }
+    CI0.rightCols(zero_tail).setZero();
     g0 = 3.0 * rnd(n, 1);
     x0 = rnd(n, 1);
     qp.resize(n, n_eq, static_cast<int>(CI0.rows()));
+    if (zero_tail > 0) qp.ci_cols = n - zero_tail;
   }
   // Tick t: the data drift slowly, as a control loop's do; the rows stay satisfiable at x0 + 0.3 sin(t).
   void at(double t) {
@@ -110,6 +113,38 @@ TEST(WarmStartQP, GivesTheColdSolversAnswerAlongMovingProblems) {
   EXPECT_GT(warm, 500);
   EXPECT_GT(corrected, 20);
   EXPECT_GT(active, 1000);
+}
+
+// Rows of CI on its leading columns only, and the QP says so (ci_cols): the warm solver skips the rest. It must
+// give the cold solver's answer (which reads every column), and take the warm route on the same ticks as a warm
+// solver not told (a wrong skip would be refused by the checks, and show only as ticks gone cold). W's columns are
+// reused between the guessed rows and CE's, so an entry left from the last solve would show here.
+TEST(WarmStartQP, RowsOnLeadingColumnsGiveTheColdSolversAnswer) {
+  std::mt19937 rng(20261223);
+  int warm = 0, active = 0;
+  for (auto [n, n_eq, n_in, diagonal] : {std::tuple{32, 13, 56, true}, {20, 6, 30, false}}) {
+    MovingQP m(n, n_eq, n_in, rng, diagonal, false, n / 3);
+    ASSERT_EQ(m.qp.ci_width(), n - n / 3);
+    WarmStartQPSolver told(make_eiquadprog_solver()), not_told(make_eiquadprog_solver());
+    told.reserve(n, n_eq, n_in);
+    not_told.reserve(n, n_eq, n_in);
+    auto cold = make_eiquadprog_solver();
+    cold->reserve(n, n_eq, n_in);
+    VectorX x(n);
+    for (int t = 0; t < 200; ++t) {
+      const int rows = expect_cold_answer(m, t, told, *cold, 0);
+      ASSERT_GE(rows, 0);
+      DenseQP unmarked = m.qp;
+      unmarked.ci_cols = -1;
+      ASSERT_EQ(not_told.solve(unmarked, x), QPStatus::Optimal);
+      EXPECT_EQ(told.warm_started(), not_told.warm_started()) << n << " " << t;
+      active += rows;
+      warm += t > 0 && told.warm_started();
+    }
+  }
+  std::printf("rows on leading columns: %d ticks answered warm, %d active rows in all\n", warm, active);
+  EXPECT_GT(warm, 200);
+  EXPECT_GT(active, 500);
 }
 
 // Guessed rows that bound one variable each fix it, and with a diagonal H the KKT solve runs over the other

@@ -16,8 +16,13 @@ struct DenseQP {
   MatrixX CI;
   VectorX ci0;
 
+  // CI's columns from ci_cols on are all zero, and a solver may skip them (the controller's relaxed QP: its
+  // inequalities act on tau alone, not on the slack beside it); -1 when nothing is known.
+  int ci_cols = -1;
+
   void resize(int n, int n_eq, int n_in);
   int n() const { return static_cast<int>(H.rows()); }
+  int ci_width() const { return ci_cols < 0 ? n() : ci_cols; }  // the columns of CI that may be nonzero
   int n_eq() const { return static_cast<int>(CE.rows()); }
   int n_in() const { return static_cast<int>(CI.rows()); }
 };

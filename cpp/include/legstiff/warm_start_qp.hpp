@@ -81,6 +81,7 @@ class WarmStartQPSolver final : public DenseQPSolver {
   VectorX gt_, y_;              // L^-1 g, Q^T L^-1 g (n); gt_ is then the stationarity residual
   VectorX t_, mu_;              // R^-T b, the multipliers (capacity)
   VectorX ineq_;                // CI x + ci0 (n_in)
+  VectorX ce_residual_;         // CE x (n_eq)
   std::vector<int> bound_, bound_col_;  // the guessed rows that are bounds (indices into active_), and their variable
   std::vector<int> general_;            // the other guessed rows (indices into active_)
   std::vector<int> free_;               // the variables no bound fixes
