@@ -145,7 +145,7 @@ WarmStartQPSolver::GuessCheck WarmStartQPSolver::check_guess(const DenseQP& qp, 
   const double mu_tol = 1e-9 * (1.0 + (na > 0 ? mu.tail(na).lpNorm<Eigen::Infinity>() : 0.0));
   for (int k = 0; k < na; ++k)
     if (!(mu[ne + k] >= -mu_tol)) holds = false;
-  ce_residual_.noalias() = qp.CE * x;  // one product over CE's columns: its rows are strided
+  if (ne > 0) ce_residual_.noalias() = qp.CE * x;  // one product over CE's columns: its rows are strided
   for (int j = 0; j < ne; ++j) {
     const double residual = std::abs(ce_residual_[j] + qp.ce0[j]), tol = 1e-9 * (1.0 + std::abs(qp.ce0[j]));
     if (!within_tolerance(residual, tol, [&] { return 1e-9 * qp.CE.row(j).cwiseAbs().dot(x.cwiseAbs()); }))
