@@ -129,7 +129,12 @@ void split_contact_forces(const Stance& stance, const VectorX& lambda, VectorX& 
 }
 
 void contact_maps_from_factors(const Model& model, const Stance& stance, ContactData& cd) {
-  const int na = model.na(), d = stance.dim();
+  reaction_maps_from_factors(model, cd);
+  foot_maps_from_reaction_maps(stance, cd);
+}
+
+void reaction_maps_from_factors(const Model& model, ContactData& cd) {
+  const int na = model.na();
   cd.Minv_At = cd.Y;  // M^-1 A^T = L^-1 Y
   cd.M_factor.solve_l_rows(cd.Minv_At);
   // B1 = -(A M^-1 A^T)^-1 A M^-1 B, and A M^-1 B is the last na columns of (M^-1 A^T)^T.
@@ -139,6 +144,10 @@ void contact_maps_from_factors(const Model& model, const Stance& stance, Contact
   cd.force_bias.noalias() = cd.Minv_At.transpose() * cd.bias_with_plane;
   cd.force_bias -= cd.contact_bias_acceleration;
   cd.AMinvAt_llt.solveInPlace(cd.force_bias);
+}
+
+void foot_maps_from_reaction_maps(const Stance& stance, ContactData& cd) {
+  const int d = stance.dim();
   for (int i = 0; i < stance.size(); ++i) {
     const StanceFoot& foot = stance.feet()[i];
     const auto n = foot.normal.head(d);

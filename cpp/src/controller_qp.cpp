@@ -14,10 +14,13 @@
 namespace legstiff {
 
 void Controller::fill_inequalities(DenseQP& qp, bool with_margins) const noexcept {
+  // Normal rows n_i^T lambda_i - N_L >= 0 on lambda_i = B1_i tau + B2_i: the maps of (25), formed here only for
+  // the normals (the tangent maps are for inspection, contact_data()).
   const int na = model_->na(), d = stance_.dim();
   for (int i = 0; i < stance_.size(); ++i) {
-    qp.CI.row(i).head(na) = cd_.normal_map.row(i);
-    qp.ci0[i] = cd_.normal_offset[i] - (with_margins ? n_min_qp_[i] : n_min_[i]);
+    const auto n = stance_.feet()[i].normal.head(d);
+    foot_rows_product(n.transpose(), cd_.force_from_torque.middleRows(d * i, d), qp.CI.row(i).head(na));
+    qp.ci0[i] = n.dot(cd_.force_bias.segment(d * i, d)) - (with_margins ? n_min_qp_[i] : n_min_[i]);
   }
   // Friction rows G lambda_i >= 0 with lambda_i = B1_i tau + B2_i.
   int row = n_normal_;
@@ -32,7 +35,7 @@ void Controller::fill_inequalities(DenseQP& qp, bool with_margins) const noexcep
 
 void Controller::pose_qp() const noexcept {
   if (qp_posed_ || !factors_valid_) return;  // posed already, or the update stopped before (26)
-  contact_maps_from_factors(*model_, stance_, cd_);
+  reaction_maps_from_factors(*model_, cd_);
   qp_.CE = projection_.actuation();
   qp_.ce0 = -projection_.rhs();
   fill_inequalities(qp_);

@@ -68,6 +68,9 @@ bool factorize_contact_constraints(const Data& data, ContactData& cd);
 // After factorize_contact_constraints: Minv_At, force_from_torque, force_bias and the per-foot maps, eqs. (15) and
 // (25).
 void contact_maps_from_factors(const Model& model, const Stance& stance, ContactData& cd);
+// Its two halves: Minv_At, force_from_torque and force_bias (15); then the per-foot maps from those (25).
+void reaction_maps_from_factors(const Model& model, ContactData& cd);
+void foot_maps_from_reaction_maps(const Stance& stance, ContactData& cd);
 // After compute_constraint_terms: both of the above. Returns false when the factorisation fails.
 bool compute_contact_maps(const Model& model, const Data& data, const Stance& stance, ContactData& cd);
 // After factorize_contact_constraints: the reactions lambda, normal_force and tangential_force that torques tau (na)

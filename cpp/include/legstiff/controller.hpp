@@ -173,9 +173,11 @@ class Controller : public TorqueController {
   const MatrixX& null_space_basis() const { return projection_.basis(); }       // C (nv x nv-m)
   const MatrixX& projected_actuation() const { return projection_.actuation(); }  // B^ (nv-m x na)
   const VectorX& projected_rhs() const { return projection_.rhs(); }             // M^ u + h^_k (nv-m)
-  // The constrained terms of the last update, with the maps B1, B2 of (15) (formed here if the update needed none).
+  // The constrained terms of the last update, with the maps B1, B2 of (15) and the per-foot ones of (25) (formed
+  // here as the update needs only some).
   const ContactData& contact_data() const {
     pose_qp();
+    if (qp_posed_) foot_maps_from_reaction_maps(stance_, cd_);
     return cd_;
   }
   const Model& model() const { return *model_; }
