@@ -1,15 +1,40 @@
 #include "legstiff/cholesky_rows.hpp"
 
+#include <cmath>
+
 namespace legstiff {
 
 namespace {
 
-// xi -= l xj on k entries of two distinct rows: restrict lets the compiler vectorise without an overlap test.
+// xi -= l xj on k entries of two distinct rows (or columns): restrict lets the compiler vectorise without an overlap test.
 inline void row_update(double* __restrict xi, const double* __restrict xj, double l, Eigen::Index k) noexcept {
   for (Eigen::Index c = 0; c < k; ++c) xi[c] -= l * xj[c];
 }
 
 }  // namespace
+
+bool SmallCholesky::compute(const MatrixX& a) noexcept {
+  // Right-looking, by columns of the lower triangle: each step scales a column and updates the ones right of it,
+  // all contiguous (column-major).
+  ok_ = false;
+  const Eigen::Index n = factor_.rows();
+  if (a.rows() != n || a.cols() != n) return false;
+  factor_ = a;
+  double* l = factor_.data();
+  for (Eigen::Index k = 0; k < n; ++k) {
+    double* lk = l + k * n;  // column k
+    if (!(lk[k] > 0.0) || !std::isfinite(lk[k])) return false;  // also NaN
+    const double d = std::sqrt(lk[k]);
+    lk[k] = d;
+    const double r = 1.0 / d;
+    for (Eigen::Index i = k + 1; i < n; ++i) lk[i] *= r;
+    for (Eigen::Index j = k + 1; j < n; ++j) row_update(l + j * n + j, lk + j, lk[j], n - j);
+  }
+  ok_ = true;
+  return true;
+}
+
+void SmallCholesky::solve_in_place(VectorX& x) const noexcept { cholesky_solve_vector(factor_, x); }
 
 void cholesky_solve_rows(const MatrixX& llt, Eigen::Ref<RowMatrixX> X) noexcept {
   const Eigen::Index n = llt.rows(), k = X.cols(), stride = X.outerStride();

@@ -44,7 +44,6 @@ ContactData::ContactData(const Model& model, const Stance& stance)
       rhs(VectorX::Zero(stance.rows())),
       rhs_v(VectorX::Zero(model.nv())) {
   // Sized by a factorisation: LLT(size) leaves its info unset, which a copy would read.
-  AMinvAt_llt.compute(MatrixX::Identity(stance.rows(), stance.rows()));
   for (int i = 0; i < stance.size(); ++i) foot_dof[i] = deepest_dof(model, stance.feet()[i].frame);
 }
 
@@ -87,8 +86,7 @@ bool factorize_contact_constraints(const Data& data, ContactData& cd) {
   } else {
     gram_on_shared_branches<2>(cd, cd.M_factor.parents());  // a planar stance
   }
-  cd.AMinvAt_llt.compute(cd.AMinvAt);
-  return cd.AMinvAt_llt.info() == Eigen::Success;
+  return cd.AMinvAt_llt.compute(cd.AMinvAt);
 }
 
 void compute_constraint_terms(const Model& model, Data& data, const Stance& stance, const CompliantPlane* plane,
@@ -143,7 +141,7 @@ void reaction_maps_from_factors(const Model& model, ContactData& cd) {
   // B2 = (A M^-1 A^T)^-1 (A M^-1 h_k - dA v).
   cd.force_bias.noalias() = cd.Minv_At.transpose() * cd.bias_with_plane;
   cd.force_bias -= cd.contact_bias_acceleration;
-  cd.AMinvAt_llt.solveInPlace(cd.force_bias);
+  cd.AMinvAt_llt.solve_in_place(cd.force_bias);
 }
 
 void foot_maps_from_reaction_maps(const Stance& stance, ContactData& cd) {
@@ -184,7 +182,7 @@ void solve_reactions(ContactData& cd) {
   cd.M_factor.solve_lt(cd.rhs_v);
   cd.rhs.noalias() -= cd.Y.transpose() * cd.rhs_v;
   cd.lambda = cd.rhs;
-  cd.AMinvAt_llt.solveInPlace(cd.lambda);
+  cd.AMinvAt_llt.solve_in_place(cd.lambda);
 }
 
 }  // namespace

@@ -153,7 +153,7 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
   qp_relaxed_.H.diagonal().tail(dof_).setConstant(settings.slack_weight);
   null_space_inertia_.setZero(dof_, dof_);
   tracking_residual_.setZero(dof_);
-  null_space_inertia_llt_.compute(MatrixX::Identity(dof_, dof_));  // sizes its storage
+  null_space_inertia_llt_ = SmallCholesky(dof_);
   for (int r = 0; r < n_torque_; ++r) {
     const int j = torque_row_index_[r];
     const double sg = torque_row_sign_[r];

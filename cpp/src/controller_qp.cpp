@@ -320,8 +320,7 @@ bool Controller::solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexc
   // answers, so that last_qp() reports this tick's relaxed QP either way.
   if (!relaxed_equalities_posed_) {
     projection_.null_space_inertia(data_.M, null_space_inertia_);
-    null_space_inertia_llt_.compute(null_space_inertia_);
-    if (null_space_inertia_llt_.info() != Eigen::Success) return false;
+    if (!null_space_inertia_llt_.compute(null_space_inertia_)) return false;
     // B^ tau - L eta = rhs: the rows as they are, and L's lower triangle beside them (its upper one stays zero).
     const MatrixX& factor = null_space_inertia_llt_.matrixLLT();
     qp_relaxed_.CE.leftCols(na) = projection_.actuation();

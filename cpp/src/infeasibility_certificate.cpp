@@ -15,14 +15,14 @@ void InfeasibilityCertificate::resize(int equations, int inequalities, int varia
 
 bool InfeasibilityCertificate::set_from_relaxed(const MatrixX& B, const VectorX& r, Eigen::Ref<const VectorX> tau,
                                                 const DenseQPSolver& solver, int n_eq, double w,
-                                                const Eigen::LLT<MatrixX>* metric) noexcept {
+                                                const SmallCholesky* metric) noexcept {
   valid_ = false;
   if (B.rows() != y_.size() || B.cols() != g_.size() || r.size() != y_.size() || tau.size() != g_.size() ||
       (metric && metric->rows() != y_.size()))
     return false;
   y_ = r;
   y_.noalias() -= B * tau;
-  if (metric) metric->solveInPlace(y_);
+  if (metric) metric->solve_in_place(y_);
   u_.setZero();
   for (int k = 0; k < solver.active_set_size() - n_eq; ++k) {
     const int row = solver.active_inequality(k);

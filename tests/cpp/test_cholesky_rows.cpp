@@ -58,3 +58,43 @@ TEST(CholeskyRows, SolvesOneVectorLikeEigensLltWithoutAllocating) {
     EXPECT_LT((x - ref).norm(), tol) << n;
   }
 }
+
+// SmallCholesky against Eigen's LLT: the same lower triangle, and the same solves, on SPD matrices of 1 to 25 rows;
+// and no factor for a matrix that is not positive definite (an indefinite one, a zero pivot, a NaN) or of another
+// size. compute() allocates nothing.
+TEST(CholeskyRows, SmallCholeskyFactorsLikeEigensLltAndRefusesWhatItCannotFactor) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  for (int n : {1, 2, 6, 12, 13, 25}) {
+    MatrixX A(n, n + 3);
+    for (Eigen::Index i = 0; i < A.size(); ++i) A.data()[i] = normal(rng);
+    const MatrixX S = A * A.transpose() + 1e-3 * MatrixX::Identity(n, n);
+    const Eigen::LLT<MatrixX> llt(S);
+    SmallCholesky small(n);
+    {
+      AllocationGuard guard;
+      ASSERT_TRUE(small.compute(S)) << n;
+      EXPECT_EQ(guard.count(), 0u);
+    }
+    EXPECT_TRUE(small.ok());
+    const MatrixX L = small.matrixLLT().triangularView<Eigen::Lower>(), L_ref = llt.matrixL();
+    EXPECT_LT((L - L_ref).norm(), 1e-12 * L_ref.norm()) << n;
+    VectorX x = VectorX::NullaryExpr(n, [&] { return normal(rng); });
+    const VectorX ref = llt.solve(x);
+    small.solve_in_place(x);
+    EXPECT_LT((x - ref).norm(), 1e-9 * (1.0 + ref.norm())) << n;
+
+    MatrixX indefinite = S;
+    indefinite(n - 1, n - 1) = -1.0;  // the last pivot goes negative
+    EXPECT_FALSE(small.compute(indefinite)) << n;
+    EXPECT_FALSE(small.ok());
+    MatrixX zero_pivot = S;
+    zero_pivot.row(0).setZero();
+    zero_pivot.col(0).setZero();
+    EXPECT_FALSE(small.compute(zero_pivot)) << n;
+    MatrixX with_nan = S;
+    with_nan(n - 1, 0) = std::nan("");
+    EXPECT_FALSE(small.compute(with_nan)) << n;  // reaches the last pivot
+    EXPECT_FALSE(small.compute(MatrixX::Identity(n + 1, n + 1))) << n;
+  }
+}

@@ -1,11 +1,32 @@
-// Solves with a small dense Cholesky factor for many right-hand sides at once, for the control loop.
+// A small dense Cholesky factorisation and its solves, for the control loop: one or many right-hand sides.
 #pragma once
 
 #include "legstiff/spatial.hpp"
 
 namespace legstiff {
 
-// X <- (L L^T)^-1 X for a row-major X (n x k), L the lower triangle of `llt` (an Eigen::LLT's matrixLLT(), n x n).
+// A = L L^T for a symmetric positive definite A of a dozen rows or so (A M^-1 A^T, C^T M C). Eigen's LLT spends
+// most of its time at these sizes setting up dynamic blocks: about 12 instructions per multiply-add on 13 x 13,
+// where this one's column updates take about 3. Allocation-free after construction.
+class SmallCholesky {
+ public:
+  explicit SmallCholesky(int n = 0) : factor_(MatrixX::Zero(n, n)) {}
+  // Reads A's lower triangle. False when a pivot is not positive (A not positive definite) or not finite; the
+  // factor is then not usable. A must have the size given at construction.
+  bool compute(const MatrixX& a) noexcept;
+  bool ok() const noexcept { return ok_; }
+  Eigen::Index rows() const noexcept { return factor_.rows(); }
+  // L in the lower triangle (as Eigen's LLT::matrixLLT()); the strict upper one holds A's entries.
+  const MatrixX& matrixLLT() const noexcept { return factor_; }
+  void solve_in_place(VectorX& x) const noexcept;  // x <- A^-1 x
+
+ private:
+  MatrixX factor_;
+  bool ok_ = false;
+};
+
+// X <- (L L^T)^-1 X for a row-major X (n x k), L the lower triangle of `llt` (a SmallCholesky's or an Eigen::LLT's
+// matrixLLT(), n x n).
 // Each step of the two substitutions is one contiguous k-wide row update. Eigen's triangular solve of a few small
 // right-hand sides is blocked for large ones, and column by column each step waits on a division; at the
 // contact terms' sizes (12 x 19 on a quadruped) this runs about 1.3x faster than either, allocation-free.

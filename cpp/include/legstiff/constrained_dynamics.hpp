@@ -3,8 +3,7 @@
 
 #include <vector>
 
-#include <Eigen/Cholesky>
-
+#include "legstiff/cholesky_rows.hpp"
 #include "legstiff/compliant_plane.hpp"
 #include "legstiff/data.hpp"
 #include "legstiff/kinematics.hpp"
@@ -40,7 +39,7 @@ struct ContactData {
   RowMatrixX Minv_At;              // M^-1 A^T (nv x d*s), by contact_maps_from_factors
   MatrixX AMinvAt;                 // A M^-1 A^T (d*s x d*s)
   std::vector<int> foot_dof;       // each foot's deepest dof, -1 if none: its columns of A and Y end there (s)
-  Eigen::LLT<MatrixX> AMinvAt_llt;
+  SmallCholesky AMinvAt_llt;
   RowMatrixX force_from_torque;    // B1 of lambda = B1 tau + B2, eq. (15) (d*s x na); row-major, a foot's rows together
   VectorX force_bias;              // B2 of eq. (15) (d*s)
   MatrixX normal_map;              // N = normal_map tau + normal_offset, eq. (25) (s x na)

@@ -279,7 +279,7 @@ class Controller : public TorqueController {
   // The relaxed QP's metric: K = C^T M C (nv-m square), the inertia of null(A), and its Cholesky factor L; and
   // B^ tau - rhs of its answer.
   MatrixX null_space_inertia_;
-  Eigen::LLT<MatrixX> null_space_inertia_llt_;
+  SmallCholesky null_space_inertia_llt_;
   VectorX tracking_residual_;
   bool last_relaxed_ = false;
   bool last_failed_ = false;  // the last tick was FAILED even without the margins: try those rows first

@@ -2,7 +2,7 @@
 // next tick's rows, so that a run of infeasible ticks skips the solves that would only find it so again.
 #pragma once
 
-#include <Eigen/Cholesky>
+#include "legstiff/cholesky_rows.hpp"
 
 #include "legstiff/qp_solver.hpp"
 #include "legstiff/spatial.hpp"
@@ -27,7 +27,7 @@ class InfeasibilityCertificate {
   // the dual of that problem's rows of B.
   bool set_from_relaxed(const MatrixX& B, const VectorX& r, Eigen::Ref<const VectorX> tau,
                         const DenseQPSolver& solver, int n_eq, double w,
-                        const Eigen::LLT<MatrixX>* metric = nullptr) noexcept;
+                        const SmallCholesky* metric = nullptr) noexcept;
 
   // Whether V < -rel_tol times the magnitude of its terms (so a point within about rel_tol of every row still
   // gives V above the threshold). A bound of the box that is infinite where g is not zero gives no certificate.
