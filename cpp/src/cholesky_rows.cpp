@@ -34,7 +34,6 @@ bool SmallCholesky::compute(const MatrixX& a) noexcept {
   return true;
 }
 
-void SmallCholesky::solve_in_place(VectorX& x) const noexcept { cholesky_solve_vector(factor_, x); }
 
 void cholesky_solve_rows(const MatrixX& llt, Eigen::Ref<RowMatrixX> X) noexcept {
   const Eigen::Index n = llt.rows(), k = X.cols(), stride = X.outerStride();
@@ -57,9 +56,10 @@ void cholesky_solve_rows(const MatrixX& llt, Eigen::Ref<RowMatrixX> X) noexcept 
   }
 }
 
-void cholesky_solve_vector(const MatrixX& llt, VectorX& x) noexcept {
+namespace {
+
+void solve_column(const MatrixX& llt, double* v) noexcept {
   const Eigen::Index n = llt.rows();
-  double* v = x.data();
   for (Eigen::Index j = 0; j < n; ++j) {  // L y = x, forward
     const double* lj = llt.data() + j * n;  // column j: L(i, j) at lj[i]
     const double vj = v[j] / lj[j];
@@ -72,6 +72,16 @@ void cholesky_solve_vector(const MatrixX& llt, VectorX& x) noexcept {
     for (Eigen::Index i = j + 1; i < n; ++i) s -= lj[i] * v[i];
     v[j] = s / lj[j];
   }
+}
+
+}  // namespace
+
+void cholesky_solve_vector(const MatrixX& llt, VectorX& x) noexcept { solve_column(llt, x.data()); }
+
+void SmallCholesky::solve_in_place(VectorX& x) const noexcept { solve_column(factor_, x.data()); }
+
+void SmallCholesky::solve_in_place(MatrixX& X) const noexcept {
+  for (Eigen::Index c = 0; c < X.cols(); ++c) solve_column(factor_, X.col(c).data());
 }
 
 }  // namespace legstiff

@@ -193,7 +193,7 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
 
   const int np = model_->root_nv();
   passive_gram_.setZero(np, np);
-  passive_gram_llt_.compute(MatrixX::Identity(np, np));  // sizes it; LLT(size) would leave its info unset
+  passive_gram_llt_ = SmallCholesky(np);
   rhs_o_.setZero(m_);
   u_o_.setZero(np);
 }
@@ -209,11 +209,11 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
   if (np > 0) {
     const auto passive_jacobian = cd_.A.leftCols(np);  // A_o: contiguous in the column-major A, read in place
     passive_gram_.noalias() = passive_jacobian.transpose() * passive_jacobian;
-    passive_gram_llt_.compute(passive_gram_);
     // Too few contacts to fix the base (one or two point feet, one planar foot): A_o is rank-deficient and the
     // passive accelerations are not determined. NaN marks it, and update() reports FAILED with the safe output.
+    passive_ok = passive_gram_llt_.compute(passive_gram_);
     const auto L = passive_gram_llt_.matrixLLT().diagonal();
-    passive_ok = passive_gram_llt_.info() == Eigen::Success && L.minCoeff() > 1e-6 * std::max(1.0, L.maxCoeff());
+    passive_ok = passive_ok && L.minCoeff() > 1e-6 * std::max(1.0, L.maxCoeff());
   }
   const VectorX* q_des = &in.q_des;
   const VectorX* v_des = &in.v_des;
@@ -238,7 +238,7 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
   rhs_o_ = -cd_.contact_bias_acceleration;
   rhs_o_.noalias() -= cd_.A.rightCols(na) * u.tail(na);
   u_o_.noalias() = cd_.A.leftCols(np).transpose() * rhs_o_;
-  passive_gram_llt_.solveInPlace(u_o_);
+  passive_gram_llt_.solve_in_place(u_o_);
   u.head(np) = u_o_;
 }
 

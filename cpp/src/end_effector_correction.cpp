@@ -30,7 +30,7 @@ EndEffectorCorrection::EndEffectorCorrection(const Model& model, int end_effecto
   dv_.setZero(na);
 }
 
-void EndEffectorCorrection::apply(const Model& model, const ContactData& cd, const Eigen::LLT<MatrixX>& AoTAo,
+void EndEffectorCorrection::apply(const Model& model, const ContactData& cd, const SmallCholesky& AoTAo,
                                   const CompliantPlane& goal, const Vector3& n, const VectorX& q_des, const VectorX& v_des,
                                   const VectorX& a_des, double measured_force, VectorX& q_des_corrected,
                                   VectorX& v_des_corrected) noexcept {
@@ -66,7 +66,7 @@ void EndEffectorCorrection::apply(const Model& model, const ContactData& cd, con
   J_eff_ = cd.J_D.rightCols(na);
   if (np > 0) {
     AoTAa_.noalias() = cd.A.leftCols(np).transpose() * cd.A.rightCols(na);
-    AoTAo.solveInPlace(AoTAa_);
+    AoTAo.solve_in_place(AoTAa_);
     J_eff_.noalias() -= cd.J_D.leftCols(np) * AoTAa_;
   }
   Matrix3 JJt;

@@ -20,7 +20,7 @@ struct Fixture {
   CompliantPlane plane = paper_plane(scene.model, scene.q0, 0.01);
   Data data{scene.model};
   ContactData cd{scene.model, scene.stance};
-  Eigen::LLT<MatrixX> AoTAo;
+  SmallCholesky AoTAo{3};
   VectorX q_des, v_des, a_des, q_out, v_out;
 
   explicit Fixture(const VectorX& q) {

@@ -19,6 +19,7 @@ class SmallCholesky {
   // L in the lower triangle (as Eigen's LLT::matrixLLT()); the strict upper one holds A's entries.
   const MatrixX& matrixLLT() const noexcept { return factor_; }
   void solve_in_place(VectorX& x) const noexcept;  // x <- A^-1 x
+  void solve_in_place(MatrixX& X) const noexcept;  // X <- A^-1 X, column by column (X: rows() rows)
 
  private:
   MatrixX factor_;

@@ -263,7 +263,7 @@ class Controller : public TorqueController {
 
   // Stage workspaces.
   MatrixX passive_gram_;                  // A_o^T A_o
-  Eigen::LLT<MatrixX> passive_gram_llt_;  // its factor, for the least-squares passive accelerations of (23)
+  SmallCholesky passive_gram_llt_;  // its factor, for the least-squares passive accelerations of (23)
   VectorX rhs_o_, u_o_;
   NullSpaceProjection projection_;  // C, B^ and the projected dynamics, eqs. (16)-(20)
   mutable DenseQP qp_;  // (26) as posed, filled by pose_qp

@@ -13,6 +13,7 @@
 
 #include <Eigen/Cholesky>
 
+#include "legstiff/cholesky_rows.hpp"
 #include "legstiff/compliant_plane.hpp"
 #include "legstiff/constrained_dynamics.hpp"
 #include "legstiff/data.hpp"
@@ -44,7 +45,7 @@ class EndEffectorCorrection {
   // (unused on a fixed base). `goal` is the plane as given, whose force at r_D(q_des) is the force asked for;
   // `normal` the plane normal in use (an estimate, maybe). `measured_force` is the plane's force along it (N), NaN
   // when there is no sensor.
-  void apply(const Model& model, const ContactData& cd, const Eigen::LLT<MatrixX>& AoTAo, const CompliantPlane& goal,
+  void apply(const Model& model, const ContactData& cd, const SmallCholesky& AoTAo, const CompliantPlane& goal,
              const Vector3& normal,
              const VectorX& q_des, const VectorX& v_des, const VectorX& a_des, double measured_force,
              VectorX& q_des_corrected, VectorX& v_des_corrected) noexcept;
