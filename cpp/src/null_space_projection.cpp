@@ -27,6 +27,8 @@ NullSpaceProjection::NullSpaceProjection(const Model& model, const Stance& stanc
   }
   nk_ = static_cast<int>(constrained_.size());
   nf_ = static_cast<int>(free_actuated_.size());
+  dofs_in_order_ = true;  // as on a quadruped with an arm: the base, the legs, then the arm
+  for (int r = 0; r < nk_; ++r) dofs_in_order_ = dofs_in_order_ && constrained_[r] == r;
   ka_ = static_cast<int>(ka_row_.size());
   dk_ = std::max(nk_ - m_, 0);
   nz_ = ka_ - dk_;
@@ -74,12 +76,16 @@ void NullSpaceProjection::null_space_inertia(const MatrixX& M, MatrixX& K) noexc
   // Only C_K is dense: M's columns on the constrained dofs, gathered at the constrained dofs and then the free ones
   // (M is symmetric, so this is M's rows too), times C_K gives (M C) on the constrained columns; C_K^T of its top
   // rows is K's block on the feet's dofs, its bottom rows K's coupling to the free dofs, and K's free block is M's.
-  for (int r = 0; r < nk_; ++r) {
-    const double* col = M.col(constrained_[r]).data();
-    for (int i = 0; i < nk_; ++i) MK_(i, r) = col[constrained_[i]];
-    for (int j = 0; j < nf_; ++j) MK_(nk_ + j, r) = col[np_ + free_actuated_[j]];
+  if (dofs_in_order_) {
+    MtCK_.noalias() = M.leftCols(nk_) * CK_;
+  } else {
+    for (int r = 0; r < nk_; ++r) {
+      const double* col = M.col(constrained_[r]).data();
+      for (int i = 0; i < nk_; ++i) MK_(i, r) = col[constrained_[i]];
+      for (int j = 0; j < nf_; ++j) MK_(nk_ + j, r) = col[np_ + free_actuated_[j]];
+    }
+    MtCK_.noalias() = MK_ * CK_;
   }
-  MtCK_.noalias() = MK_ * CK_;
   K.topLeftCorner(dk_, dk_).noalias() = CK_.transpose() * MtCK_.topRows(nk_);
   K.bottomLeftCorner(nf_, dk_) = MtCK_.bottomRows(nf_);
   K.topRightCorner(dk_, nf_) = MtCK_.bottomRows(nf_).transpose();

@@ -29,6 +29,8 @@ std::vector<Scene> scenes() {
   Model b1 = model_from_urdf(b1_z1_urdf(), FloatingBase::Spatial);  // the suite requires example-robot-data
   const VectorX q = b1_stand_q(b1);
   out.push_back({b1, q, Stance::at_configuration(b1, q, {"FR_foot", "FL_foot", "RR_foot", "RL_foot"})});
+  // Three feet: the lifted leg's dofs lie between those of feet in the stance (the dofs out of order).
+  out.push_back({b1, q, Stance::at_configuration(b1, q, {"FR_foot", "FL_foot", "RR_foot"})});
   return out;
 }
 
@@ -39,10 +41,22 @@ MatrixX reference_null_space(const MatrixX& A) {
   return Q.rightCols(A.cols() - qr.rank());
 }
 
+// Whether the dofs that move a foot (and the root's) come first, as null_space_inertia's direct path needs.
+bool constrained_dofs_first(const Model& model, const MatrixX& A) {
+  bool free_seen = false;
+  for (int j = 0; j < model.nv(); ++j) {
+    const bool constrained = j < model.root_nv() || A.col(j).norm() > 0.0;
+    if (constrained && free_seen) return false;
+    free_seen = free_seen || !constrained;
+  }
+  return true;
+}
+
 }  // namespace
 
 TEST(NullSpaceProjection, SpansTheNullSpaceOfTheWholeA) {
   std::mt19937 rng(11);
+  int in_order = 0, out_of_order = 0;  // scenes on each of null_space_inertia's two paths
   for (const Scene& s : scenes()) {
     Data d(s.model);
     ContactData cd(s.model, s.stance);
@@ -53,6 +67,7 @@ TEST(NullSpaceProjection, SpansTheNullSpaceOfTheWholeA) {
       compute_all_terms(s.model, d, q, v);
       compute_constraint_terms(s.model, d, s.stance, nullptr, cd);
       ASSERT_TRUE(p.compute_basis(cd.A));
+      if (k == 0) (constrained_dofs_first(s.model, cd.A) ? in_order : out_of_order)++;
       const MatrixX& C = p.basis();
       const int nv = s.model.nv(), na = s.model.na();
       ASSERT_EQ(C.rows(), nv);
@@ -78,6 +93,8 @@ TEST(NullSpaceProjection, SpansTheNullSpaceOfTheWholeA) {
       EXPECT_LT((K - K_dense).norm(), 1e-12 * (1.0 + K_dense.norm())) << s.model.name();
     }
   }
+  EXPECT_GE(in_order, 1);
+  EXPECT_GE(out_of_order, 1);
 }
 
 TEST(NullSpaceProjection, ADofThatMovesNoFootIsItsOwnDirection) {

@@ -57,6 +57,7 @@ class NullSpaceProjection {
   VectorX a_coeffs_;
   MatrixX CK_;       // C on the constrained dofs (nk x dk)
   MatrixX MK_;       // for null_space_inertia: M on the constrained columns (nk + nf x nk), and M C_K of them
+  bool dofs_in_order_ = false;  // constrained_ is 0 .. nk-1 and the free dofs follow: M's own columns are MK_
   MatrixX MtCK_;
   MatrixX C_, Bhat_;
   VectorX Mu_, rhs_;
