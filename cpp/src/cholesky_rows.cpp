@@ -14,26 +14,32 @@ inline void row_update(double* __restrict xi, const double* __restrict xj, doubl
 }  // namespace
 
 bool SmallCholesky::compute(const MatrixX& a) noexcept {
-  // Right-looking, by columns of the lower triangle: each step scales a column and updates the ones right of it,
-  // all contiguous (column-major).
+  // Left-looking in the upper triangle, A = U^T U: each entry of U is one dot product of two contiguous columns
+  // (column-major). L = U^T is then copied into the lower triangle, where the solves read it.
   ok_ = false;
   const Eigen::Index n = factor_.rows();
   if (a.rows() != n || a.cols() != n) return false;
-  factor_ = a;
-  double* l = factor_.data();
-  for (Eigen::Index k = 0; k < n; ++k) {
-    double* lk = l + k * n;  // column k
-    if (!(lk[k] > 0.0) || !std::isfinite(lk[k])) return false;  // also NaN
-    const double d = std::sqrt(lk[k]);
-    lk[k] = d;
-    const double r = 1.0 / d;
-    for (Eigen::Index i = k + 1; i < n; ++i) lk[i] *= r;
-    for (Eigen::Index j = k + 1; j < n; ++j) row_update(l + j * n + j, lk + j, lk[j], n - j);
+  double* u = factor_.data();
+  const double* src = a.data();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    double* uj = u + j * n;  // column j: U(0..j, j)
+    for (Eigen::Index i = 0; i <= j; ++i) uj[i] = src[i * n + j];  // A(j, i): A's lower triangle
+    for (Eigen::Index i = 0; i < j; ++i) {
+      const double* ui = u + i * n;
+      double s = uj[i];
+      for (Eigen::Index k = 0; k < i; ++k) s -= ui[k] * uj[k];
+      uj[i] = s / ui[i];
+    }
+    double d = uj[j];
+    for (Eigen::Index k = 0; k < j; ++k) d -= uj[k] * uj[k];
+    if (!(d > 0.0) || !std::isfinite(d)) return false;  // also NaN
+    uj[j] = std::sqrt(d);
   }
+  for (Eigen::Index j = 0; j < n; ++j)
+    for (Eigen::Index i = j + 1; i < n; ++i) u[j * n + i] = u[i * n + j];  // L(i, j) = U(j, i)
   ok_ = true;
   return true;
 }
-
 
 void cholesky_solve_rows(const MatrixX& llt, Eigen::Ref<RowMatrixX> X) noexcept {
   const Eigen::Index n = llt.rows(), k = X.cols(), stride = X.outerStride();

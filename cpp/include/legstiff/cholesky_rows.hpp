@@ -5,9 +5,10 @@
 
 namespace legstiff {
 
-// A = L L^T for a symmetric positive definite A of a dozen rows or so (A M^-1 A^T, C^T M C). Eigen's LLT spends
-// most of its time at these sizes setting up dynamic blocks: about 12 instructions per multiply-add on 13 x 13,
-// where this one's column updates take about 3. Allocation-free after construction.
+// A = L L^T for a symmetric positive definite A of a dozen rows or so (A M^-1 A^T, C^T M C). It factors in about
+// the instructions Eigen's LLT takes at these sizes; the gain is in the solves, the plain loops below, where
+// Eigen's triangular solves set up dynamic blocks for a dozen entries (on B1+Z1, 1.7k instructions fewer per
+// update for the two solves with A M^-1 A^T). Allocation-free after construction.
 class SmallCholesky {
  public:
   explicit SmallCholesky(int n = 0) : factor_(MatrixX::Zero(n, n)) {}
@@ -16,7 +17,7 @@ class SmallCholesky {
   bool compute(const MatrixX& a) noexcept;
   bool ok() const noexcept { return ok_; }
   Eigen::Index rows() const noexcept { return factor_.rows(); }
-  // L in the lower triangle (as Eigen's LLT::matrixLLT()); the strict upper one holds A's entries.
+  // L in the lower triangle (as Eigen's LLT::matrixLLT()), L^T in the upper one.
   const MatrixX& matrixLLT() const noexcept { return factor_; }
   void solve_in_place(VectorX& x) const noexcept;  // x <- A^-1 x
   void solve_in_place(MatrixX& X) const noexcept;  // X <- A^-1 X, column by column (X: rows() rows)
