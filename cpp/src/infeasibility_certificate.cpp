@@ -9,6 +9,8 @@ namespace legstiff {
 void InfeasibilityCertificate::resize(int equations, int inequalities, int variables) {
   y_.setZero(equations);
   u_.setZero(inequalities);
+  u_rows_.clear();
+  u_rows_.reserve(inequalities);
   g_.setZero(variables);
   valid_ = false;
 }
@@ -24,9 +26,12 @@ bool InfeasibilityCertificate::set_from_relaxed(const MatrixX& B, const VectorX&
   y_.noalias() -= B * tau;
   if (metric) metric->solve_in_place(y_);
   u_.setZero();
+  u_rows_.clear();
   for (int k = 0; k < solver.active_set_size() - n_eq; ++k) {
     const int row = solver.active_inequality(k);
-    if (row >= 0 && row < u_.size()) u_[row] = std::max(0.0, solver.active_multiplier(k)) / w;
+    if (row < 0 || row >= u_.size() || u_[row] != 0.0) continue;  // a row reported twice counts once
+    u_[row] = std::max(0.0, solver.active_multiplier(k)) / w;
+    if (u_[row] != 0.0) u_rows_.push_back(row);
   }
   valid_ = w > 0.0 && y_.allFinite() && u_.allFinite();
   return valid_;
@@ -78,11 +83,15 @@ bool InfeasibilityCertificate::value_clears_threshold(const MatrixX& B, const Ve
   if (!valid_ || !sizes_match(B, r, lo, hi) || C.rows() != u_.size() || c.size() != u_.size() || C.cols() != g_.size())
     return false;
   // The scale: each term of V at its largest, so that rounding in rows of any magnitude stays below the threshold.
-  double scale = u_.sum() + u_.dot(c.cwiseAbs()) + y_.cwiseAbs().sum() + y_.cwiseAbs().dot(r.cwiseAbs());
+  // u is zero off u_rows_, so its sums run over those rows alone.
+  double scale = y_.cwiseAbs().sum() + y_.cwiseAbs().dot(r.cwiseAbs());
+  for (int i : u_rows_) scale += u_[i] * (1.0 + std::abs(c[i]));
   for (Eigen::Index j = 0; j < g_.size(); ++j) {
     if (g_[j] == 0.0) continue;
     const double bound = g_[j] > 0.0 ? hi[j] : lo[j];
-    scale += (B.col(j).cwiseAbs().dot(y_.cwiseAbs()) + C.col(j).cwiseAbs().dot(u_)) * std::abs(bound);
+    double column = B.col(j).cwiseAbs().dot(y_.cwiseAbs());
+    for (int i : u_rows_) column += std::abs(C(i, j)) * u_[i];
+    scale += column * std::abs(bound);
   }
   threshold_ = rel_tol * scale;
   return value_ < -threshold_;  // false on NaN, and on +inf from an unbounded joint that g enters

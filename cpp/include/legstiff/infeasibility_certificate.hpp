@@ -2,6 +2,8 @@
 // next tick's rows, so that a run of infeasible ticks skips the solves that would only find it so again.
 #pragma once
 
+#include <vector>
+
 #include "legstiff/cholesky_rows.hpp"
 
 #include "legstiff/qp_solver.hpp"
@@ -57,6 +59,7 @@ class InfeasibilityCertificate {
   bool sizes_match(const MatrixX& B, const VectorX& r, const VectorX& lo, const VectorX& hi) const noexcept;
 
   VectorX y_, u_, g_;  // g = B^T y + C^T u of the last check
+  std::vector<int> u_rows_;  // the rows where u is not zero: the relaxed QP's active ones, a few of its rows
   double value_ = 0.0, threshold_ = 0.0;
   bool valid_ = false;
 };
