@@ -6,7 +6,8 @@ namespace legstiff {
 
 namespace {
 
-// xi -= l xj on k entries of two distinct rows (or columns): restrict lets the compiler vectorise without an overlap test.
+// xi -= l xj on k entries of two distinct rows (or columns): restrict lets the compiler vectorise without an
+// overlap test.
 inline void row_update(double* __restrict xi, const double* __restrict xj, double l, Eigen::Index k) noexcept {
   for (Eigen::Index c = 0; c < k; ++c) xi[c] -= l * xj[c];
 }

@@ -43,7 +43,6 @@ ContactData::ContactData(const Model& model, const Stance& stance)
       tangential_force(VectorX::Zero((stance.dim() - 1) * stance.size())),
       rhs(VectorX::Zero(stance.rows())),
       rhs_v(VectorX::Zero(model.nv())) {
-  // Sized by a factorisation: LLT(size) leaves its info unset, which a copy would read.
   for (int i = 0; i < stance.size(); ++i) foot_dof[i] = deepest_dof(model, stance.feet()[i].frame);
 }
 

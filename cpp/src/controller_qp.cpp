@@ -166,8 +166,9 @@ bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noe
   // The solver's answer is checked, not trusted: with extreme inputs (a joint 1e9 rad off its reference) its
   // arithmetic loses the constraints, and a torque past its limit must not reach the robot.
   const int na = model_->na(), contact_rows = n_normal_ + n_friction_;
-  ineq_.noalias() = qp.CI.leftCols(na) * x.head(na);  // the rows act on tau alone (the relaxed QP's slack: zeros)
-  const double scale = 1.0 + x.head(na).lpNorm<Eigen::Infinity>();  // the rows act on tau alone
+  // The rows act on tau alone (over the relaxed QP's slack, CI is zero).
+  ineq_.noalias() = qp.CI.leftCols(na) * x.head(na);
+  const double scale = 1.0 + x.head(na).lpNorm<Eigen::Infinity>();
   // Each row's largest coefficient scales its tolerance; the torque rows are +-e_j, so theirs is 1. A contact
   // row's is found only when the row fails the tolerance without it (it only widens the tolerance).
   for (int i = 0; i < ineq_.size(); ++i) {

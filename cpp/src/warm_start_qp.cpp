@@ -155,8 +155,8 @@ WarmStartQPSolver::GuessCheck WarmStartQPSolver::check_guess(const DenseQP& qp, 
   ineq_.noalias() = qp.CI.leftCols(c) * x.head(c);
   for (int i = 0; i < qp.n_in(); ++i) {
     const double value = ineq_[i] + qp.ci0[i], tol = 1e-9 * (1.0 + std::abs(qp.ci0[i]));
-    const bool violated =
-        !within_tolerance(-value, tol, [&] { return 1e-9 * qp.CI.row(i).head(c).cwiseAbs().dot(x.head(c).cwiseAbs()); });
+    const bool violated = !within_tolerance(
+        -value, tol, [&] { return 1e-9 * qp.CI.row(i).head(c).cwiseAbs().dot(x.head(c).cwiseAbs()); });
     violated_[i] = violated;
     if (!violated) continue;
     holds = false;
@@ -176,7 +176,8 @@ WarmStartQPSolver::GuessCheck WarmStartQPSolver::check_guess(const DenseQP& qp, 
   const auto rows_terms = [&] {  // what the multipliers' rows add to the sum
     double rows_scale = 0.0;
     for (int j = 0; j < ne; ++j) rows_scale += std::abs(mu[j]) * qp.CE.row(j).lpNorm<Eigen::Infinity>();
-    for (int k = 0; k < na; ++k) rows_scale += std::abs(mu[ne + k]) * qp.CI.row(active_[k]).head(c).lpNorm<Eigen::Infinity>();
+    for (int k = 0; k < na; ++k)
+      rows_scale += std::abs(mu[ne + k]) * qp.CI.row(active_[k]).head(c).lpNorm<Eigen::Infinity>();
     return 1e-9 * rows_scale;
   };
   if (!within_tolerance(gt_.lpNorm<Eigen::Infinity>(), 1e-9 * (1.0 + scale), rows_terms)) return GuessCheck::Refused;
