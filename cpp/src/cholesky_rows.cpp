@@ -4,16 +4,6 @@
 
 namespace legstiff {
 
-namespace {
-
-// xi -= l xj on k entries of two distinct rows (or columns): restrict lets the compiler vectorise without an
-// overlap test.
-inline void row_update(double* __restrict xi, const double* __restrict xj, double l, Eigen::Index k) noexcept {
-  for (Eigen::Index c = 0; c < k; ++c) xi[c] -= l * xj[c];
-}
-
-}  // namespace
-
 bool SmallCholesky::compute(const MatrixX& a) noexcept {
   // Left-looking in the upper triangle, A = U^T U: each entry of U is one dot product of two contiguous columns
   // (column-major). L = U^T is then copied into the lower triangle, where the solves read it.
@@ -42,25 +32,55 @@ bool SmallCholesky::compute(const MatrixX& a) noexcept {
   return true;
 }
 
+namespace {
+
+// The two substitutions on W contiguous columns of X, each row's update summed in registers (acc) and stored
+// once, where a row-by-row update would load and store the row being updated at every step.
+template <int W>
+void solve_columns(const double* llt, Eigen::Index n, double* x, Eigen::Index stride) noexcept {
+  for (Eigen::Index i = 0; i < n; ++i) {  // L Y = X, forward: y_i = (x_i - sum_j<i L(i, j) y_j) / L(i, i)
+    double* xi = x + i * stride;
+    double acc[W];
+    for (int c = 0; c < W; ++c) acc[c] = xi[c];
+    for (Eigen::Index j = 0; j < i; ++j) {
+      const double l = llt[j * n + i];
+      const double* xj = x + j * stride;
+      for (int c = 0; c < W; ++c) acc[c] -= l * xj[c];
+    }
+    const double r = 1.0 / llt[i * n + i];
+    for (int c = 0; c < W; ++c) xi[c] = acc[c] * r;
+  }
+  for (Eigen::Index j = n - 1; j >= 0; --j) {  // L^T X = Y, backward: x_j = (y_j - sum_i>j L(i, j) x_i) / L(j, j)
+    double* xj = x + j * stride;
+    const double* lj = llt + j * n;  // column j of L
+    double acc[W];
+    for (int c = 0; c < W; ++c) acc[c] = xj[c];
+    for (Eigen::Index i = j + 1; i < n; ++i) {
+      const double* xi = x + i * stride;
+      for (int c = 0; c < W; ++c) acc[c] -= lj[i] * xi[c];
+    }
+    const double r = 1.0 / lj[j];
+    for (int c = 0; c < W; ++c) xj[c] = acc[c] * r;
+  }
+}
+
+}  // namespace
+
 void cholesky_solve_rows(const MatrixX& llt, Eigen::Ref<RowMatrixX> X) noexcept {
+  // In blocks of 8, 4, 2 and 1 columns: wide enough to fill the registers, narrow enough to stay in them.
   const Eigen::Index n = llt.rows(), k = X.cols(), stride = X.outerStride();
   double* x = X.data();
-  for (Eigen::Index j = 0; j < n; ++j) {  // L Y = X, forward
-    double* xj = x + j * stride;
-    const double r = 1.0 / llt(j, j);
-    for (Eigen::Index c = 0; c < k; ++c) xj[c] *= r;
-    for (Eigen::Index i = j + 1; i < n; ++i) {
-      row_update(x + i * stride, xj, llt(i, j), k);
-    }
+  Eigen::Index c = 0;
+  for (; c + 8 <= k; c += 8) solve_columns<8>(llt.data(), n, x + c, stride);
+  if (c + 4 <= k) {
+    solve_columns<4>(llt.data(), n, x + c, stride);
+    c += 4;
   }
-  for (Eigen::Index j = n - 1; j >= 0; --j) {  // L^T X = Y, backward
-    double* xj = x + j * stride;
-    const double r = 1.0 / llt(j, j);
-    for (Eigen::Index c = 0; c < k; ++c) xj[c] *= r;
-    for (Eigen::Index i = 0; i < j; ++i) {
-      row_update(x + i * stride, xj, llt(j, i), k);
-    }
+  if (c + 2 <= k) {
+    solve_columns<2>(llt.data(), n, x + c, stride);
+    c += 2;
   }
+  if (c < k) solve_columns<1>(llt.data(), n, x + c, stride);
 }
 
 namespace {

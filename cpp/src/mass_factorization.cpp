@@ -24,6 +24,13 @@ MassFactorization::MassFactorization(const Model& model) : n_(model.nv()), paren
     for (int j = parent_[i]; j >= 0; j = parent_[j]) ancestor_list_.push_back(j);
   }
   ancestor_begin_[n_] = static_cast<int>(ancestor_list_.size());
+  descendant_begin_.assign(n_ + 1, 0);
+  for (int j : ancestor_list_) ++descendant_begin_[j + 1];
+  for (int j = 0; j < n_; ++j) descendant_begin_[j + 1] += descendant_begin_[j];
+  descendant_list_.resize(ancestor_list_.size());
+  std::vector<int> next(descendant_begin_.begin(), descendant_begin_.end() - 1);
+  for (int i = 0; i < n_; ++i)
+    for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) descendant_list_[next[*a]++] = i;
 }
 
 bool MassFactorization::compute(const MatrixX& M) noexcept {
@@ -59,6 +66,34 @@ bool MassFactorization::compute(const MatrixX& M) noexcept {
 template <int Cols>
 void MassFactorization::lt_kernel(double* X, Eigen::Index k_run, Eigen::Index stride) const noexcept {
   const Eigen::Index k = Cols > 0 ? Cols : k_run;
+  if constexpr (Cols > 1) {
+    // By rows, x_j = (b_j - sum over descendants i of L_ij x_i) / L_jj, summed in registers and stored once: the
+    // update by ancestors below loads and stores the ancestor's row at every pair. A row whose b_j and
+    // descendants' rows are all zero stays zero, unread (live[]; past kLive dofs every row counts as live).
+    constexpr int kLive = 256;
+    bool live[kLive] = {};
+    for (int j = n_ - 1; j >= 0; --j) {
+      double* xj = X + j * stride;
+      double acc[Cols];
+      bool any = false;
+      for (int c = 0; c < Cols; ++c) {
+        acc[c] = xj[c];
+        any = any || acc[c] != 0.0;
+      }
+      for (const int* d = descendants(j); d != descendants(j + 1); ++d) {
+        if (*d < kLive && !live[*d]) continue;
+        const double* xi = X + *d * stride;
+        const double l = L_(*d, j);
+        for (int c = 0; c < Cols; ++c) acc[c] -= l * xi[c];
+        any = true;
+      }
+      if (j < kLive) live[j] = any;
+      if (!any) continue;
+      const double r = 1.0 / L_(j, j);
+      for (int c = 0; c < Cols; ++c) xj[c] = acc[c] * r;
+    }
+    return;
+  }
   for (int i = n_ - 1; i >= 0; --i) {
     double* xi = X + i * stride;
     bool zero = true;
@@ -84,6 +119,18 @@ void MassFactorization::l_kernel(double* X, Eigen::Index k_run, Eigen::Index str
       double s = xi[0];
       for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) s -= Li[*a] * X[*a * stride];
       xi[0] = s / Li[i];
+      continue;
+    }
+    if constexpr (Cols > 1) {  // the row's update summed in registers and stored once
+      double acc[Cols];
+      for (int c = 0; c < Cols; ++c) acc[c] = xi[c];
+      for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) {
+        const double* xj = X + *a * stride;
+        const double l = L_(i, *a);
+        for (int c = 0; c < Cols; ++c) acc[c] -= l * xj[c];
+      }
+      const double r = 1.0 / L_(i, i);
+      for (int c = 0; c < Cols; ++c) xi[c] = acc[c] * r;
       continue;
     }
     for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) {

@@ -30,7 +30,11 @@ TEST(MassFactorization, SolvesLikeDenseCholeskyWithoutAllocating) {
       // dynamic one (5, 7).
       for (const int width : {1, 2, 3, 4, 5, 6, 7, 12}) {
         MatrixX X = MatrixX::Random(model.nv(), width);
-        X.row(model.nv() - 1).setZero();  // a zero row, which solve_lt_rows skips
+        // The last dofs' rows zero: the end of a chain, whose rows solve_lt_rows leaves unread (both models end
+        // in a chain of three). Row 6, the first joint past the base, zero too: its descendants' are not, so it
+        // must not be skipped.
+        X.bottomRows(3).setZero();
+        X.row(6).setZero();
         const MatrixX ref = M.llt().solve(X);
         RowMatrixX Xr = X;
         AllocationGuard guard;

@@ -21,7 +21,8 @@ class MassFactorization {
   // x <- L^-1 x.
   void solve_l(Eigen::Ref<VectorX> x) const noexcept { l_kernel<1>(x.data(), 1, 1); }
   // X <- L^-T X on all k columns of a row-major X (nv x k) at once. Column by column, each update of the chain
-  // waits on the last; here each ancestor pair is one k-wide row update. Rows that are zero are skipped.
+  // waits on the last; here each ancestor pair is one k-wide row update (at the fixed widths, summed in registers
+  // by descendants). Rows that stay zero are skipped.
   void solve_lt_rows(Eigen::Ref<RowMatrixX> X) const noexcept;
   // X <- L^-1 X, likewise.
   void solve_l_rows(Eigen::Ref<RowMatrixX> X) const noexcept;
@@ -42,6 +43,8 @@ class MassFactorization {
   // The ancestors of dof i, nearest first, are ancestors(i) .. ancestors(i + 1): a flat list, so that the loops
   // over them do not wait on each parent's load (those of an ancestor are the tail of its descendant's).
   const int* ancestors(int i) const noexcept { return ancestor_list_.data() + ancestor_begin_[i]; }
+  // The dofs that have dof j among their ancestors: descendants(j) .. descendants(j + 1).
+  const int* descendants(int j) const noexcept { return descendant_list_.data() + descendant_begin_[j]; }
   // The one recurrence behind each pair of solves, on rows of k entries `stride` apart. Cols > 0 fixes k = Cols at
   // compile time, so the inner loop unrolls (the row solves dispatch the widths a stance gives: 2 or 3 per foot);
   // Cols = 0 takes k at run time.
@@ -53,6 +56,7 @@ class MassFactorization {
   int n_;
   std::vector<int> parent_;
   std::vector<int> ancestor_list_, ancestor_begin_;  // (sum of depths), (n + 1)
+  std::vector<int> descendant_list_, descendant_begin_;  // the same pairs by ancestor, (n + 1)
   RowMatrixX L_;
 };
 
