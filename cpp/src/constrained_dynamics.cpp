@@ -131,9 +131,17 @@ void contact_maps_from_factors(const Model& model, const Stance& stance, Contact
 }
 
 void reaction_maps_from_factors(const Model& model, ContactData& cd) {
-  const int na = model.na();
+  inverse_inertia_constraint_map(cd);
+  reaction_maps_from_inverse_inertia_map(model, cd);
+}
+
+void inverse_inertia_constraint_map(ContactData& cd) {
   cd.Minv_At = cd.Y;  // M^-1 A^T = L^-1 Y
   cd.M_factor.solve_l_rows(cd.Minv_At);
+}
+
+void reaction_maps_from_inverse_inertia_map(const Model& model, ContactData& cd) {
+  const int na = model.na();
   // B1 = -(A M^-1 A^T)^-1 A M^-1 B, and A M^-1 B is the last na columns of (M^-1 A^T)^T.
   cd.force_from_torque = -cd.Minv_At.bottomRows(na).transpose();
   cholesky_solve_rows(cd.AMinvAt_llt.matrixLLT(), cd.force_from_torque);

@@ -170,7 +170,6 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
     qp_reduced_.resize(n_free_torque_, 0, n_in);
     qp_reduced_.H.setIdentity();
     Z_.setZero(na, n_free_torque_);
-    BZ_.setZero(nv, n_free_torque_);
     dlambda_.setZero(m_, n_free_torque_);
     tau_p_.setZero(na);
     z_.setZero(n_free_torque_);
@@ -255,7 +254,7 @@ Status Controller::update(const ControllerInput& in, ControllerOutput& out) noex
     return out.status = Status::InvalidInput;  // cannot be written without allocating
   }
   out.diagnostics = ControllerDiagnostics();
-  qp_posed_ = factors_valid_ = relaxed_equalities_posed_ = false;
+  qp_posed_ = factors_valid_ = relaxed_equalities_posed_ = inverse_inertia_map_formed_ = false;
   auto finish = [&](Status s) {
     out.status = s;
     if (correction_) out.diagnostics.ee_offset = correction_->offset();

@@ -35,7 +35,9 @@ void Controller::fill_inequalities(DenseQP& qp, bool with_margins) const noexcep
 
 void Controller::pose_qp() const noexcept {
   if (qp_posed_ || !factors_valid_) return;  // posed already, or the update stopped before (26)
-  reaction_maps_from_factors(*model_, cd_);
+  if (!inverse_inertia_map_formed_) inverse_inertia_constraint_map(cd_);
+  inverse_inertia_map_formed_ = true;
+  reaction_maps_from_inverse_inertia_map(*model_, cd_);
   qp_.CE = projection_.actuation();
   qp_.ce0 = -projection_.rhs();
   fill_inequalities(qp_);
@@ -137,13 +139,13 @@ bool Controller::meets_contact_rows(double rel_tol) const noexcept {
 }
 
 void Controller::reduce_rows() noexcept {
-  // With tau = tau_p + Z z the reactions are lambda_p + L_z z, L_z = -(A M^-1 A^T)^-1 A M^-1 B Z: nz solves
-  // with M, where the maps B1, B2 of (15) would take m. cd_.lambda holds lambda_p.
-  const int np = model_->root_nv(), d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
-  BZ_.topRows(np).setZero();
-  BZ_.bottomRows(model_->na()) = Z_;
-  cd_.M_factor.solve_lt_rows(BZ_);
-  dlambda_.noalias() = -cd_.Y.transpose() * BZ_;
+  // With tau = tau_p + Z z the reactions are lambda_p + L_z z, L_z = -(A M^-1 A^T)^-1 A M^-1 B Z = B1 Z: from
+  // M^-1 A^T (kept for the maps of (15) should the tick go on to pose (26)), with nz solves by A M^-1 A^T where
+  // B1 would take na. cd_.lambda holds lambda_p.
+  const int na = model_->na(), d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
+  if (!inverse_inertia_map_formed_) inverse_inertia_constraint_map(cd_);
+  inverse_inertia_map_formed_ = true;
+  dlambda_.noalias() = -cd_.Minv_At.bottomRows(na).transpose() * Z_;  // A M^-1 B Z
   cholesky_solve_rows(cd_.AMinvAt_llt.matrixLLT(), dlambda_);
   DenseQP& qp = qp_reduced_;
   for (int i = 0; i < stance_.size(); ++i) {

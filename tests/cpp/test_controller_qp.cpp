@@ -1,6 +1,7 @@
 // Stage 3 of the controller (controller_qp.cpp): the reduced QP against the explicit form of (26).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 
@@ -62,6 +63,59 @@ TEST(ControllerQP, ReducedQPGivesTheExplicitFormsSolution) {
       }
     }
     EXPECT_GE(reduced, 5) << c.model.name();  // the reduced QP was reached, not only the candidate
+  }
+}
+
+// The reduced QP's rows form M^-1 A^T, and a tick that goes on to pose (26) reuses it for the maps of (15): along a
+// moving state those are each tick's own, as a fresh compute_contact_maps at the tick's state gives them. Both
+// orders are reached: reduced QP then (26) (OPTIMAL with the reduced QP solved, and RELAXED without a certificate),
+// and (26) alone (the candidate answered, then last_qp() poses it).
+TEST(ControllerQP, EachTicksReactionMapsAreItsOwnState) {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> noise(-1.0, 1.0);
+  for (const Case& c : qp_cases()) {
+    int after_reduced = 0, relaxed_after_reduced = 0, alone = 0;
+    const bool paper = c.model.name() == "paper_quadruped";
+    for (int level = 0; level < 3; ++level) {  // rows slack, binding, and past what the stance can give
+      ControllerSettings s;
+      s.reuse_certificate = false;  // every RELAXED tick tries the reduced QP first
+      s.friction_ratio = paper ? std::array<double, 3>{0.5, 0.2, 0.02}[level] : 0.5;
+      const double load_share = paper ? 0.0 : std::array<double, 3>{0.3, 0.75, 1.2}[level];
+      s.min_normal_force = paper ? 10.0 : load_share * c.model.total_mass() * 9.81 / c.stance.size();
+      Controller ctrl(c.model, c.stance, c.plane, s);
+      ControllerInput in(c.model);
+      ControllerOutput out(c.model, c.stance);
+      Data d(c.model);
+      ContactData ref(c.model, c.stance);
+      for (int k = 0; k < 30; ++k) {
+        // Near the stance: the joints a few thousandths of a radian off q0 (on their manifold), small velocities.
+        VectorX step(c.model.na());
+        for (int j = 0; j < c.model.na(); ++j) step[j] = 0.005 * noise(rng);
+        legstiff::detail::integrate_joints(c.model, c.q0.data(), step.data(), in.q.data());
+        for (int j = 0; j < c.model.nv(); ++j) in.v[j] = 0.01 * noise(rng);
+        in.q_des = c.q0;
+        for (int j = 0; j < c.model.nv(); ++j) in.a_des[j] = 0.5 * noise(rng);
+        const Status st = ctrl.update(in, out);
+        const bool reduced = out.diagnostics.qp_iterations > 0 || out.diagnostics.warm_started;
+        if (st == Status::Optimal && !reduced) ++alone;
+        else if (st == Status::Optimal) ++after_reduced;
+        else if (st == Status::Relaxed && !out.diagnostics.certified_infeasible) ++relaxed_after_reduced;
+        else continue;
+        const ContactData& cd = ctrl.contact_data();
+        compute_all_terms(c.model, d, in.q, in.v);
+        compute_constraint_terms(c.model, d, c.stance, &c.plane, ref);
+        ASSERT_TRUE(compute_contact_maps(c.model, d, c.stance, ref));
+        EXPECT_LT((cd.force_from_torque - ref.force_from_torque).norm(), 1e-9 * (1.0 + ref.force_from_torque.norm()))
+            << c.model.name() << " " << k;
+        EXPECT_LT((cd.force_bias - ref.force_bias).norm(), 1e-9 * (1.0 + ref.force_bias.norm()))
+            << c.model.name() << " " << k;
+      }
+    }
+    EXPECT_GE(after_reduced, 3) << c.model.name();
+    EXPECT_GE(relaxed_after_reduced, 3) << c.model.name();
+    EXPECT_GE(alone, 3) << c.model.name();
+    std::printf("%s: %d after the reduced QP, %d RELAXED after it, %d candidate\n", c.model.name().c_str(),
+                after_reduced, relaxed_after_reduced, alone);
   }
 }
 

@@ -69,6 +69,10 @@ bool factorize_contact_constraints(const Data& data, ContactData& cd);
 void contact_maps_from_factors(const Model& model, const Stance& stance, ContactData& cd);
 // Its two halves: Minv_At, force_from_torque and force_bias (15); then the per-foot maps from those (25).
 void reaction_maps_from_factors(const Model& model, ContactData& cd);
+// The first half in its two steps: Minv_At = M^-1 A^T (one row solve with L); then B1 and B2 from it, for a caller
+// that needed Minv_At before the maps.
+void inverse_inertia_constraint_map(ContactData& cd);
+void reaction_maps_from_inverse_inertia_map(const Model& model, ContactData& cd);
 void foot_maps_from_reaction_maps(const Stance& stance, ContactData& cd);
 // After compute_constraint_terms: both of the above. Returns false when the factorisation fails.
 bool compute_contact_maps(const Model& model, const Data& data, const Stance& stance, ContactData& cd);

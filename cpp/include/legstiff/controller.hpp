@@ -272,7 +272,6 @@ class Controller : public TorqueController {
   VectorX box_min_, box_max_, box_scale_;  // ranges_over_torque_box's answer, for B^ or the contact rows
   int n_free_torque_ = 0;  // nz = na - (nv - m): directions of tau left free by B^ tau = rhs
   MatrixX Z_;   // tau = tau_p + Z z (na x nz)
-  RowMatrixX BZ_;         // L^-T B Z (nv x nz), row-major for the tree solve
   RowMatrixX dlambda_;    // the reactions' response to z (m x nz), row-major for the Cholesky solve
   VectorX tau_p_, z_;
   VectorX x_, x_relaxed_;
@@ -294,6 +293,7 @@ class Controller : public TorqueController {
     bool warm_started = false;
   } relaxed_;
   mutable bool qp_posed_ = false;  // qp_ holds (26) of the last update
+  mutable bool inverse_inertia_map_formed_ = false;  // cd_.Minv_At holds this update's M^-1 A^T
   bool relaxed_equalities_posed_ = false;  // qp_relaxed_'s equalities and K's factor hold this update's
   bool factors_valid_ = false;     // the last update reached (26): its factorisations and projection hold
 
