@@ -15,6 +15,25 @@ inline void reflect(const double* v, Eigen::Index len, double tau, double* x) no
   for (Eigen::Index i = 1; i < len; ++i) x[i] -= s * v[i];
 }
 
+// reflect() on two columns at once: one pass over v for both, each column's arithmetic in reflect()'s order. On
+// reflectors shorter than kPairLength the pairing costs more than the shared loads save.
+constexpr Eigen::Index kPairLength = 8;
+inline void reflect_pair(const double* v, Eigen::Index len, double tau, double* x, double* y) noexcept {
+  double sx = x[0], sy = y[0];
+  for (Eigen::Index i = 1; i < len; ++i) {
+    sx += v[i] * x[i];
+    sy += v[i] * y[i];
+  }
+  sx *= tau;
+  sy *= tau;
+  x[0] -= sx;
+  y[0] -= sy;
+  for (Eigen::Index i = 1; i < len; ++i) {
+    x[i] -= sx * v[i];
+    y[i] -= sy * v[i];
+  }
+}
+
 // len, less v's trailing exact zeros (v[0] always counts): a reflector is zero there, so it leaves those rows alone
 // and need not span them. The same arithmetic, less the products with zero.
 inline Eigen::Index nonzero_length(const double* v, Eigen::Index len) noexcept {
@@ -47,7 +66,9 @@ void householder_qr_in_place(Eigen::Ref<MatrixX> a, Eigen::Ref<VectorX> coeffs) 
     v[0] = beta;
     coeffs[k] = tau;
     if (tau == 0.0) continue;
-    for (Eigen::Index j = k + 1; j < cols; ++j) reflect(v, len, tau, a.col(j).data() + k);
+    Eigen::Index j = k + 1;
+    for (; len >= kPairLength && j + 1 < cols; j += 2) reflect_pair(v, len, tau, a.col(j).data() + k, a.col(j + 1).data() + k);
+    for (; j < cols; ++j) reflect(v, len, tau, a.col(j).data() + k);
   }
 }
 
@@ -59,7 +80,9 @@ void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<c
     if (tau == 0.0) continue;
     const double* v = qr.col(k).data() + k;
     const Eigen::Index len = nonzero_length(v, rows - k);  // once for all of x's columns
-    for (Eigen::Index j = 0; j < x.cols(); ++j) reflect(v, len, tau, x.col(j).data() + k);
+    Eigen::Index j = 0;
+    for (; len >= kPairLength && j + 1 < x.cols(); j += 2) reflect_pair(v, len, tau, x.col(j).data() + k, x.col(j + 1).data() + k);
+    for (; j < x.cols(); ++j) reflect(v, len, tau, x.col(j).data() + k);
   }
 }
 
