@@ -67,7 +67,8 @@ void householder_qr_in_place(Eigen::Ref<MatrixX> a, Eigen::Ref<VectorX> coeffs) 
     coeffs[k] = tau;
     if (tau == 0.0) continue;
     Eigen::Index j = k + 1;
-    for (; len >= kPairLength && j + 1 < cols; j += 2) reflect_pair(v, len, tau, a.col(j).data() + k, a.col(j + 1).data() + k);
+    for (; len >= kPairLength && j + 1 < cols; j += 2)
+      reflect_pair(v, len, tau, a.col(j).data() + k, a.col(j + 1).data() + k);
     for (; j < cols; ++j) reflect(v, len, tau, a.col(j).data() + k);
   }
 }
@@ -81,7 +82,8 @@ void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<c
     const double* v = qr.col(k).data() + k;
     const Eigen::Index len = nonzero_length(v, rows - k);  // once for all of x's columns
     Eigen::Index j = 0;
-    for (; len >= kPairLength && j + 1 < x.cols(); j += 2) reflect_pair(v, len, tau, x.col(j).data() + k, x.col(j + 1).data() + k);
+    for (; len >= kPairLength && j + 1 < x.cols(); j += 2)
+      reflect_pair(v, len, tau, x.col(j).data() + k, x.col(j + 1).data() + k);
     for (; j < x.cols(); ++j) reflect(v, len, tau, x.col(j).data() + k);
   }
 }
