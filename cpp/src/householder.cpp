@@ -6,8 +6,9 @@ namespace legstiff {
 
 namespace {
 
-// x <- (I - tau v v^T) x over len entries, v = [1; v[1..len)].
-inline void reflect(const double* v, Eigen::Index len, double tau, double* x) noexcept {
+// x <- (I - tau v v^T) x over len entries, v = [1; v[1..len)]. v and x never overlap (distinct columns, or x
+// outside the factor), and saying so lets the compiler vectorise the update without an overlap test.
+inline void reflect(const double* __restrict v, Eigen::Index len, double tau, double* __restrict x) noexcept {
   double s = x[0];
   for (Eigen::Index i = 1; i < len; ++i) s += v[i] * x[i];
   s *= tau;
@@ -18,7 +19,8 @@ inline void reflect(const double* v, Eigen::Index len, double tau, double* x) no
 // reflect() on two columns at once: one pass over v for both, each column's arithmetic in reflect()'s order. On
 // reflectors shorter than kPairLength the pairing costs more than the shared loads save.
 constexpr Eigen::Index kPairLength = 8;
-inline void reflect_pair(const double* v, Eigen::Index len, double tau, double* x, double* y) noexcept {
+inline void reflect_pair(const double* __restrict v, Eigen::Index len, double tau, double* __restrict x,
+                         double* __restrict y) noexcept {
   double sx = x[0], sy = y[0];
   for (Eigen::Index i = 1; i < len; ++i) {
     sx += v[i] * x[i];

@@ -15,7 +15,8 @@ namespace legstiff {
 // Blocks of a matrix (leading columns, say) are factorised in place too.
 void householder_qr_in_place(Eigen::Ref<MatrixX> a, Eigen::Ref<VectorX> coeffs) noexcept;
 
-// x <- Q x, with Q = H_0 H_1 ... H_{k-1} from householder_qr_in_place, k = coeffs.size().
+// x <- Q x, with Q = H_0 H_1 ... H_{k-1} from householder_qr_in_place, k = coeffs.size(). Here and in
+// apply_householder_qt, x must not share storage with qr (the reflections are compiled as if it cannot).
 void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
                          MatrixX& x) noexcept;
 void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
