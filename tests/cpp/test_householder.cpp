@@ -11,7 +11,9 @@ using namespace legstiff;
 TEST(Householder, MatchesEigenQrWithoutAllocating) {
   std::mt19937 rng(5);
   std::normal_distribution<double> g;
-  for (const auto& [rows, cols] : {std::pair<int, int>{12, 5}, {70, 56}, {120, 100}}) {
+  // 6 x 4: every reflector shorter than the length from which two columns share a pass (8); the others take the
+  // pairs and, with an odd count of columns left, one column alone.
+  for (const auto& [rows, cols] : {std::pair<int, int>{6, 4}, {12, 5}, {70, 56}, {120, 100}}) {
     MatrixX a = MatrixX::NullaryExpr(rows, cols, [&] { return g(rng); });
     MatrixX qr = a, q = MatrixX::Identity(rows, rows);
     VectorX coeffs(cols);
