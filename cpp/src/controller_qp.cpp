@@ -33,10 +33,14 @@ void Controller::fill_inequalities(DenseQP& qp, bool with_margins) const noexcep
   }
 }
 
-void Controller::pose_qp() const noexcept {
-  if (qp_posed_ || !factors_valid_) return;  // posed already, or the update stopped before (26)
+void Controller::form_inverse_inertia_map() const noexcept {
   if (!inverse_inertia_map_formed_) inverse_inertia_constraint_map(cd_);
   inverse_inertia_map_formed_ = true;
+}
+
+void Controller::pose_qp() const noexcept {
+  if (qp_posed_ || !factors_valid_) return;  // posed already, or the update stopped before (26)
+  form_inverse_inertia_map();
   reaction_maps_from_inverse_inertia_map(*model_, cd_);
   qp_.CE = projection_.actuation();
   qp_.ce0 = -projection_.rhs();
@@ -143,8 +147,7 @@ void Controller::reduce_rows() noexcept {
   // M^-1 A^T (kept for the maps of (15) should the tick go on to pose (26)), with nz solves by A M^-1 A^T where
   // B1 would take na. cd_.lambda holds lambda_p.
   const int na = model_->na(), d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
-  if (!inverse_inertia_map_formed_) inverse_inertia_constraint_map(cd_);
-  inverse_inertia_map_formed_ = true;
+  form_inverse_inertia_map();
   dlambda_.noalias() = -cd_.Minv_At.bottomRows(na).transpose() * Z_;  // A M^-1 B Z
   cholesky_solve_rows(cd_.AMinvAt_llt.matrixLLT(), dlambda_);
   DenseQP& qp = qp_reduced_;

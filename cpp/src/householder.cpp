@@ -36,6 +36,14 @@ inline void reflect_pair(const double* __restrict v, Eigen::Index len, double ta
   }
 }
 
+// The reflector on `count` columns that start `stride` apart at x: two to a pass from kPairLength entries on.
+inline void reflect_columns(const double* v, Eigen::Index len, double tau, double* x, Eigen::Index stride,
+                            Eigen::Index count) noexcept {
+  Eigen::Index j = 0;
+  for (; len >= kPairLength && j + 1 < count; j += 2) reflect_pair(v, len, tau, x + j * stride, x + (j + 1) * stride);
+  for (; j < count; ++j) reflect(v, len, tau, x + j * stride);
+}
+
 // len, less v's trailing exact zeros (v[0] always counts): a reflector is zero there, so it leaves those rows alone
 // and need not span them. The same arithmetic, less the products with zero.
 inline Eigen::Index nonzero_length(const double* v, Eigen::Index len) noexcept {
@@ -68,10 +76,7 @@ void householder_qr_in_place(Eigen::Ref<MatrixX> a, Eigen::Ref<VectorX> coeffs) 
     v[0] = beta;
     coeffs[k] = tau;
     if (tau == 0.0) continue;
-    Eigen::Index j = k + 1;
-    for (; len >= kPairLength && j + 1 < cols; j += 2)
-      reflect_pair(v, len, tau, a.col(j).data() + k, a.col(j + 1).data() + k);
-    for (; j < cols; ++j) reflect(v, len, tau, a.col(j).data() + k);
+    if (k + 1 < cols) reflect_columns(v, len, tau, a.col(k + 1).data() + k, a.outerStride(), cols - k - 1);
   }
 }
 
@@ -83,10 +88,7 @@ void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<c
     if (tau == 0.0) continue;
     const double* v = qr.col(k).data() + k;
     const Eigen::Index len = nonzero_length(v, rows - k);  // once for all of x's columns
-    Eigen::Index j = 0;
-    for (; len >= kPairLength && j + 1 < x.cols(); j += 2)
-      reflect_pair(v, len, tau, x.col(j).data() + k, x.col(j + 1).data() + k);
-    for (; j < x.cols(); ++j) reflect(v, len, tau, x.col(j).data() + k);
+    reflect_columns(v, len, tau, x.data() + k, x.outerStride(), x.cols());
   }
 }
 

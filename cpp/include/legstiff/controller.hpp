@@ -207,6 +207,8 @@ class Controller : public TorqueController {
   bool satisfies_inequalities(const DenseQP& qp, const VectorX& x) noexcept;
   // The maps of (15) and the rows of (26) with the tracking equality, once per update and only when needed.
   void pose_qp() const noexcept;
+  // cd_.Minv_At = M^-1 A^T, once an update: the reduced QP's rows and the maps of (15) both start from it.
+  void form_inverse_inertia_map() const noexcept;
   void safe_output(ControllerOutput& out, bool state_valid) noexcept;
   // The reactions and the per-foot forces that tau gives: from the maps of (15) once posed, else one solve with M.
   void predict_forces(const VectorX& tau, ControllerOutput& out) noexcept;
