@@ -9,6 +9,7 @@
 #include "legstiff/finite.hpp"
 #include "legstiff/foot_rows.hpp"
 #include "legstiff/friction_cone.hpp"
+#include "legstiff/small_product.hpp"
 #include "legstiff/tolerance.hpp"
 
 namespace legstiff {
@@ -148,7 +149,8 @@ void Controller::reduce_rows() noexcept {
   // B1 would take na. cd_.lambda holds lambda_p.
   const int na = model_->na(), d = stance_.dim(), per = friction_rows_per_foot(d, settings_.friction_facets);
   form_inverse_inertia_map();
-  dlambda_.noalias() = -cd_.Minv_At.bottomRows(na).transpose() * Z_;  // A M^-1 B Z
+  small_product(cd_.Minv_At.bottomRows(na).transpose(), Z_, dlambda_);  // A M^-1 B Z
+  dlambda_ = -dlambda_;
   cholesky_solve_rows(cd_.AMinvAt_llt.matrixLLT(), dlambda_);
   DenseQP& qp = qp_reduced_;
   for (int i = 0; i < stance_.size(); ++i) {

@@ -4,6 +4,7 @@
 
 #include "legstiff/finite.hpp"
 #include "legstiff/householder.hpp"
+#include "legstiff/small_product.hpp"
 
 namespace legstiff {
 
@@ -77,16 +78,16 @@ void NullSpaceProjection::null_space_inertia(const MatrixX& M, MatrixX& K) noexc
   // (M is symmetric, so this is M's rows too), times C_K gives (M C) on the constrained columns; C_K^T of its top
   // rows is K's block on the feet's dofs, its bottom rows K's coupling to the free dofs, and K's free block is M's.
   if (dofs_in_order_) {
-    MtCK_.noalias() = M.leftCols(nk_) * CK_;
+    small_product(M.leftCols(nk_), CK_, MtCK_);
   } else {
     for (int r = 0; r < nk_; ++r) {
       const double* col = M.col(constrained_[r]).data();
       for (int i = 0; i < nk_; ++i) MK_(i, r) = col[constrained_[i]];
       for (int j = 0; j < nf_; ++j) MK_(nk_ + j, r) = col[np_ + free_actuated_[j]];
     }
-    MtCK_.noalias() = MK_ * CK_;
+    small_product(MK_, CK_, MtCK_);
   }
-  K.topLeftCorner(dk_, dk_).noalias() = CK_.transpose() * MtCK_.topRows(nk_);
+  symmetric_transpose_product(CK_, MtCK_.topRows(nk_), K.topLeftCorner(dk_, dk_));
   K.bottomLeftCorner(nf_, dk_) = MtCK_.bottomRows(nf_);
   K.topRightCorner(dk_, nf_) = MtCK_.bottomRows(nf_).transpose();
   for (int j = 0; j < nf_; ++j)
