@@ -2,32 +2,50 @@
 
 #include <limits>
 
+#include "double_pair.hpp"
+
 namespace legstiff {
 
 namespace {
 
+using detail::DoublePair;
+using detail::load_pair;
+
+// sum of v[i] x[i] over [1, len): two lanes, the even and the odd entries, then the odd one out. The compiler
+// keeps a scalar sum in order, one entry at a time.
+inline double tail_dot(const double* __restrict v, Eigen::Index len, const double* __restrict x) noexcept {
+  DoublePair acc = {0.0, 0.0};
+  Eigen::Index i = 1;
+  for (; i + 2 <= len; i += 2) acc += load_pair(v + i) * load_pair(x + i);
+  double s = acc[0] + acc[1];
+  if (i < len) s += v[i] * x[i];
+  return s;
+}
+
 // x <- (I - tau v v^T) x over len entries, v = [1; v[1..len)]. v and x never overlap (distinct columns, or x
 // outside the factor), and saying so lets the compiler vectorise the update without an overlap test.
 inline void reflect(const double* __restrict v, Eigen::Index len, double tau, double* __restrict x) noexcept {
-  double s = x[0];
-  for (Eigen::Index i = 1; i < len; ++i) s += v[i] * x[i];
-  s *= tau;
+  const double s = tau * (x[0] + tail_dot(v, len, x));
   x[0] -= s;
   for (Eigen::Index i = 1; i < len; ++i) x[i] -= s * v[i];
 }
 
-// reflect() on two columns at once: one pass over v for both, each column's arithmetic in reflect()'s order. On
-// reflectors shorter than kPairLength the pairing costs more than the shared loads save.
+// reflect() on two columns at once: one pass over v for both. On reflectors shorter than kPairLength the pairing
+// costs more than the shared loads save.
 constexpr Eigen::Index kPairLength = 8;
 inline void reflect_pair(const double* __restrict v, Eigen::Index len, double tau, double* __restrict x,
                          double* __restrict y) noexcept {
-  double sx = x[0], sy = y[0];
-  for (Eigen::Index i = 1; i < len; ++i) {
-    sx += v[i] * x[i];
-    sy += v[i] * y[i];
+  DoublePair ax = {0.0, 0.0}, ay = {0.0, 0.0};
+  Eigen::Index i = 1;
+  for (; i + 2 <= len; i += 2) {
+    const DoublePair vi = load_pair(v + i);
+    ax += vi * load_pair(x + i);
+    ay += vi * load_pair(y + i);
   }
-  sx *= tau;
-  sy *= tau;
+  double sx = ax[0] + ax[1], sy = ay[0] + ay[1];
+  if (i < len) sx += v[i] * x[i], sy += v[i] * y[i];
+  sx = tau * (x[0] + sx);
+  sy = tau * (y[0] + sy);
   x[0] -= sx;
   y[0] -= sy;
   for (Eigen::Index i = 1; i < len; ++i) {

@@ -1,20 +1,13 @@
 #include "legstiff/small_product.hpp"
 
-#include <cstring>
+#include "double_pair.hpp"
 
 namespace legstiff {
 
 namespace {
 
-// Two doubles as one value: GCC's and Clang's vector extension, a register pair on SSE2 and NEON, plain scalars
-// elsewhere. Written out, because the compiler does not vectorise the sums over the rows on its own.
-typedef double Pair __attribute__((vector_size(16)));
-
-inline Pair load_pair(const double* p) noexcept {
-  Pair v;
-  std::memcpy(&v, p, sizeof v);  // unaligned
-  return v;
-}
+using detail::DoublePair;
+using detail::load_pair;
 
 // 2P rows of columns j and j + 1 of c (b and c at column j): the sums over the inner index held in registers, each
 // load of a serving both columns, stored once.
@@ -22,12 +15,12 @@ template <int P>
 inline void column_pair_block(const double* __restrict a, Eigen::Index lda, const double* __restrict b,
                               Eigen::Index ldb, Eigen::Index inner, double* __restrict c, Eigen::Index c_row_stride,
                               Eigen::Index c_col_stride) noexcept {
-  Pair s0[P] = {}, s1[P] = {};
+  DoublePair s0[P] = {}, s1[P] = {};
   for (Eigen::Index k = 0; k < inner; ++k) {
     const double* ak = a + k * lda;
-    const Pair b0 = {b[k], b[k]}, b1 = {b[k + ldb], b[k + ldb]};
+    const DoublePair b0 = detail::broadcast_pair(b[k]), b1 = detail::broadcast_pair(b[k + ldb]);
     for (int p = 0; p < P; ++p) {
-      const Pair x = load_pair(ak + 2 * p);
+      const DoublePair x = load_pair(ak + 2 * p);
       s0[p] += x * b0;
       s1[p] += x * b1;
     }
@@ -43,10 +36,10 @@ inline void column_pair_block(const double* __restrict a, Eigen::Index lda, cons
 template <int P>
 inline void column_block(const double* __restrict a, Eigen::Index lda, const double* __restrict b, Eigen::Index inner,
                          double* __restrict c, Eigen::Index c_row_stride) noexcept {
-  Pair sum[P] = {};
+  DoublePair sum[P] = {};
   for (Eigen::Index k = 0; k < inner; ++k) {
     const double* ak = a + k * lda;
-    const Pair bk = {b[k], b[k]};
+    const DoublePair bk = detail::broadcast_pair(b[k]);
     for (int p = 0; p < P; ++p) sum[p] += load_pair(ak + 2 * p) * bk;
   }
   for (int p = 0; p < P; ++p)
