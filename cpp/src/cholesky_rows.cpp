@@ -67,19 +67,17 @@ void solve_columns(const double* llt, Eigen::Index n, double* x, Eigen::Index st
 }  // namespace
 
 void cholesky_solve_rows(const MatrixX& llt, Eigen::Ref<RowMatrixX> X) noexcept {
-  // In blocks of 8, 4, 2 and 1 columns: wide enough to fill the registers, narrow enough to stay in them.
+  // In blocks of 16, 8, 6, 4, 2 and 1 columns: wide enough to fill the registers, narrow enough to stay in them.
+  // The 16 and the 6 serve B1's na columns and the reduced QP's nz (18 and 6 on B1+Z1), whose remainders after
+  // blocks of 8 ran at a third of the rate.
   const Eigen::Index n = llt.rows(), k = X.cols(), stride = X.outerStride();
   double* x = X.data();
   Eigen::Index c = 0;
-  for (; c + 8 <= k; c += 8) solve_columns<8>(llt.data(), n, x + c, stride);
-  if (c + 4 <= k) {
-    solve_columns<4>(llt.data(), n, x + c, stride);
-    c += 4;
-  }
-  if (c + 2 <= k) {
-    solve_columns<2>(llt.data(), n, x + c, stride);
-    c += 2;
-  }
+  for (; c + 16 <= k; c += 16) solve_columns<16>(llt.data(), n, x + c, stride);
+  if (c + 8 <= k) solve_columns<8>(llt.data(), n, x + c, stride), c += 8;
+  if (c + 6 <= k) solve_columns<6>(llt.data(), n, x + c, stride), c += 6;
+  if (c + 4 <= k) solve_columns<4>(llt.data(), n, x + c, stride), c += 4;
+  if (c + 2 <= k) solve_columns<2>(llt.data(), n, x + c, stride), c += 2;
   if (c < k) solve_columns<1>(llt.data(), n, x + c, stride);
 }
 

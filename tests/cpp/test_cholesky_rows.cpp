@@ -14,7 +14,7 @@ TEST(CholeskyRows, SolvesLikeEigensLltOnWholeMatricesAndColumnBlocksWithoutAlloc
   std::mt19937 rng(5);
   std::normal_distribution<double> normal;
   for (int n : {1, 4, 12, 25}) {
-    for (int k : {1, 2, 3, 4, 6, 8, 13, 19}) {  // every block width, alone and together
+    for (int k : {1, 2, 3, 4, 6, 8, 13, 14, 16, 18, 19, 31}) {  // every block width, alone and together
       MatrixX A(n, n + 3);
       for (Eigen::Index i = 0; i < A.size(); ++i) A.data()[i] = normal(rng);
       const MatrixX S = A * A.transpose() + 1e-3 * MatrixX::Identity(n, n);
