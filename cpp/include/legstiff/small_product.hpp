@@ -8,9 +8,10 @@
 namespace legstiff {
 
 // c = a b: a is rows x inner and b inner x cols, column-major with the given column strides; c is rows x cols, entry
-// (i, j) at c[i * c_row_stride + j * c_col_stride] (so either layout), and shares no storage with a or b. Eigen's blocked product packs both operands before it multiplies, which at the
-// controller's sizes (a dozen to a few dozen rows) costs about as much as the product: here each block of 8, 4, 2
-// or 1 rows of a column of c is summed in registers over the inner index and stored once.
+// (i, j) at c[i * c_row_stride + j * c_col_stride] (so either layout), and shares no storage with a or b. Eigen's
+// blocked product packs both operands before it multiplies, which at the controller's sizes (a dozen to a few
+// dozen rows) costs about as much as the product: here each block of 8, 4 or 2 rows of a pair of columns of c is
+// summed in registers over the inner index and stored once (an odd row or column by itself).
 void small_product(const double* a, Eigen::Index lda, const double* b, Eigen::Index ldb, double* c,
                    Eigen::Index c_row_stride, Eigen::Index c_col_stride, Eigen::Index rows, Eigen::Index inner,
                    Eigen::Index cols) noexcept;
