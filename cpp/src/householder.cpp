@@ -69,14 +69,16 @@ inline Eigen::Index nonzero_length(const double* v, Eigen::Index len) noexcept {
   return len;
 }
 
-}  // namespace
-
-void householder_qr_in_place(Eigen::Ref<MatrixX> a, Eigen::Ref<VectorX> coeffs) noexcept {
+// The factorisation, with the lengths recorded or not: a test in the column loop cost the OPTIMAL update about
+// 500 instructions, from the code the compiler then made of the loop.
+template <bool kRecordLengths>
+void qr_in_place(Eigen::Ref<MatrixX>& a, Eigen::Ref<VectorX>& coeffs, Eigen::Index* lengths) noexcept {
   const Eigen::Index rows = a.rows(), cols = a.cols();
   for (Eigen::Index k = 0; k < cols; ++k) {
     double* v = a.col(k).data() + k;  // v[0] = c0, v[1..] the tail
     // The column as it stands now (the relaxed QP's rows [B^ -L] end in L's triangle).
     const Eigen::Index len = nonzero_length(v, rows - k);
+    if constexpr (kRecordLengths) lengths[k] = len;
     double tail = 0.0;
     for (Eigen::Index i = 1; i < len; ++i) tail += v[i] * v[i];
     const double c0 = v[0];
@@ -98,6 +100,15 @@ void householder_qr_in_place(Eigen::Ref<MatrixX> a, Eigen::Ref<VectorX> coeffs) 
   }
 }
 
+}  // namespace
+
+void householder_qr_in_place(Eigen::Ref<MatrixX> a, Eigen::Ref<VectorX> coeffs, Eigen::Index* lengths) noexcept {
+  if (lengths)
+    qr_in_place<true>(a, coeffs, lengths);
+  else
+    qr_in_place<false>(a, coeffs, nullptr);
+}
+
 void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
                          MatrixX& x) noexcept {
   const Eigen::Index rows = qr.rows();
@@ -111,18 +122,18 @@ void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<c
 }
 
 void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
-                         Eigen::Ref<VectorX> x) noexcept {
+                         Eigen::Ref<VectorX> x, const Eigen::Index* lengths) noexcept {
   const Eigen::Index rows = qr.rows();
   for (Eigen::Index k = coeffs.size() - 1; k >= 0; --k)
-    if (coeffs[k] != 0.0) reflect(qr.col(k).data() + k, rows - k, coeffs[k], x.data() + k);
+    if (coeffs[k] != 0.0) reflect(qr.col(k).data() + k, lengths ? lengths[k] : rows - k, coeffs[k], x.data() + k);
 }
 
 void apply_householder_qt(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
-                          Eigen::Ref<VectorX> x) noexcept {
+                          Eigen::Ref<VectorX> x, const Eigen::Index* lengths) noexcept {
   // Each reflector is its own inverse and transpose: Q^T = H_{k-1} ... H_0.
   const Eigen::Index rows = qr.rows();
   for (Eigen::Index k = 0; k < coeffs.size(); ++k)
-    if (coeffs[k] != 0.0) reflect(qr.col(k).data() + k, rows - k, coeffs[k], x.data() + k);
+    if (coeffs[k] != 0.0) reflect(qr.col(k).data() + k, lengths ? lengths[k] : rows - k, coeffs[k], x.data() + k);
 }
 
 }  // namespace legstiff

@@ -28,6 +28,7 @@ void WarmStartQPSolver::reserve(int n, int n_eq, int n_in) {
   inv_sqrt_h_.setZero(n);
   W_.setZero(n, capacity);
   coeffs_.setZero(capacity);
+  reflector_lengths_.assign(capacity, 0);
   gt_.setZero(n);
   y_.setZero(n);
   t_.setZero(capacity);
@@ -194,7 +195,7 @@ bool WarmStartQPSolver::range_space_core(Eigen::Ref<MatrixX> W, Eigen::Ref<Vecto
     x = -gt;
     return true;
   }
-  householder_qr_in_place(W, coeffs_.head(m));
+  householder_qr_in_place(W, coeffs_.head(m), reflector_lengths_.data());
   // Nearly dependent rows (relative to the largest pivot, whatever the rows' scale): the multipliers would be
   // noise, so the cold solver decides.
   const auto pivots = W.topRows(m).diagonal().cwiseAbs();
@@ -202,13 +203,13 @@ bool WarmStartQPSolver::range_space_core(Eigen::Ref<MatrixX> W, Eigen::Ref<Vecto
   const auto R = W.topRows(m).triangularView<Eigen::Upper>();
   auto y = y_.head(n);
   y = gt;
-  apply_householder_qt(W, coeffs_.head(m), y);
+  apply_householder_qt(W, coeffs_.head(m), y, reflector_lengths_.data());
   R.transpose().solveInPlace(t);
   mu = y.head(m) - t;
   R.solveInPlace(mu);
   x.head(m) = -t;
   x.tail(n - m) = -y.tail(n - m);
-  apply_householder_q(W, coeffs_.head(m), x);
+  apply_householder_q(W, coeffs_.head(m), x, reflector_lengths_.data());
   return true;
 }
 

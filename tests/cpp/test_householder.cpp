@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <vector>
 
 #include "alloc_counter.hpp"
 #include "legstiff/householder.hpp"
@@ -67,6 +68,29 @@ TEST(Householder, ColumnsEndingInZerosAreFactorisedAsEigenDoes) {
   VectorX x = VectorX::NullaryExpr(rows, [&] { return g(rng); }), y = x;
   apply_householder_qt(qr, coeffs, y);
   EXPECT_LT((y - q.transpose() * x).norm(), 1e-12 * x.norm());
+  // The reflectors' lengths, as the vector products take them: column j < tri starts at row j and ends at
+  // top + j. The products over those lengths are the full-length ones, less products with zero.
+  std::vector<Eigen::Index> lengths(cols, -1);
+  MatrixX qr2 = a;
+  householder_qr_in_place(qr2, coeffs, lengths.data());
+  EXPECT_EQ(qr2, qr);
+  for (int j = 0; j < cols; ++j) {
+    if (j < tri) EXPECT_EQ(lengths[j], top + 1) << "column " << j;
+    EXPECT_GE(lengths[j], 1);
+    EXPECT_LE(lengths[j], rows - j);
+    EXPECT_TRUE((qr.col(j).tail(rows - j - lengths[j]).array() == 0.0).all()) << "column " << j;
+  }
+  VectorX yl = x, zl = x, z = x;
+  {
+    legstiff_test::AllocationGuard guard;
+    apply_householder_qt(qr, coeffs, yl, lengths.data());
+    apply_householder_q(qr, coeffs, zl, lengths.data());
+    EXPECT_EQ(guard.count(), 0u);
+  }
+  apply_householder_q(qr, coeffs, z);
+  EXPECT_LT((yl - y).norm(), 1e-14 * x.norm());
+  EXPECT_LT((zl - z).norm(), 1e-14 * x.norm());
+  EXPECT_LT((zl - q * x).norm(), 1e-12 * x.norm());
 }
 
 TEST(Householder, AnUpperTriangleIsLeftAsItIs) {

@@ -12,18 +12,22 @@ namespace legstiff {
 // Factorises a (rows x cols, rows >= cols) in place: R in the upper triangle, the reflectors' essential parts
 // below it, their coefficients in `coeffs` (cols). The same reflectors as Eigen's HouseholderQR, in plain loops
 // over contiguous columns, which at these sizes run several times faster than Eigen's dynamic-block kernels.
-// Blocks of a matrix (leading columns, say) are factorised in place too.
-void householder_qr_in_place(Eigen::Ref<MatrixX> a, Eigen::Ref<VectorX> coeffs) noexcept;
+// Blocks of a matrix (leading columns, say) are factorised in place too. Each reflector stops at its column's
+// last nonzero; `lengths`, when given (cols entries), receives each one's length, its first entry included, for
+// the vector products below.
+void householder_qr_in_place(Eigen::Ref<MatrixX> a, Eigen::Ref<VectorX> coeffs,
+                             Eigen::Index* lengths = nullptr) noexcept;
 
 // x <- Q x, with Q = H_0 H_1 ... H_{k-1} from householder_qr_in_place, k = coeffs.size(). Here and in
 // apply_householder_qt, x must not share storage with qr (the reflections are compiled as if it cannot).
 void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
                          MatrixX& x) noexcept;
+// On a vector: with the factorisation's `lengths`, each reflection spans only its reflector's nonzeros.
 void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
-                         Eigen::Ref<VectorX> x) noexcept;
+                         Eigen::Ref<VectorX> x, const Eigen::Index* lengths = nullptr) noexcept;
 // x <- Q^T x.
 void apply_householder_qt(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
-                          Eigen::Ref<VectorX> x) noexcept;
+                          Eigen::Ref<VectorX> x, const Eigen::Index* lengths = nullptr) noexcept;
 
 // Whether every diagonal entry of R is above tol times the largest: full column rank.
 inline bool householder_full_rank(const Eigen::Ref<const MatrixX>& qr, Eigen::Index k, double tol) noexcept {

@@ -78,6 +78,7 @@ class WarmStartQPSolver final : public DenseQPSolver {
   VectorX inv_sqrt_h_;          // 1 / sqrt(H_ii) when diagonal
   MatrixX W_;                   // L^-1 A^T for the rows A = [CE; CI_active] (n x capacity), then its QR
   VectorX coeffs_;              // the QR's reflector coefficients (capacity)
+  std::vector<Eigen::Index> reflector_lengths_;  // each reflector's nonzero length (capacity), for the vector products
   VectorX gt_, y_;              // L^-1 g, Q^T L^-1 g (n); gt_ is then the stationarity residual
   VectorX t_, mu_;              // R^-T b, the multipliers (capacity)
   VectorX ineq_;                // CI x + ci0 (n_in)
