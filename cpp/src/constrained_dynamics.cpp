@@ -4,6 +4,7 @@
 #include "legstiff/dynamics.hpp"
 #include "legstiff/error.hpp"
 #include "legstiff/foot_rows.hpp"
+#include "legstiff/small_product.hpp"
 
 namespace legstiff {
 
@@ -146,7 +147,7 @@ void reaction_maps_from_inverse_inertia_map(const Model& model, ContactData& cd)
   cd.force_from_torque = -cd.Minv_At.bottomRows(na).transpose();
   cholesky_solve_rows(cd.AMinvAt_llt.matrixLLT(), cd.force_from_torque);
   // B2 = (A M^-1 A^T)^-1 (A M^-1 h_k - dA v).
-  cd.force_bias.noalias() = cd.Minv_At.transpose() * cd.bias_with_plane;
+  small_product_vector(cd.Minv_At.transpose(), cd.bias_with_plane, cd.force_bias);
   cd.force_bias -= cd.contact_bias_acceleration;
   cd.AMinvAt_llt.solve_in_place(cd.force_bias);
 }
@@ -175,7 +176,7 @@ double reaction_map_adjoint(const Model& model, ContactData& cd, const VectorX& 
   // s = (A M^-1 A^T)^-1 w and t = M^-1 A^T s = L^-1 Y s; then B1^T w = -(B^T t) and w^T B2 = t^T h_k - s^T dA v.
   cd.rhs = w;
   cholesky_solve_vector(cd.AMinvAt_llt.matrixLLT(), cd.rhs);
-  cd.rhs_v.noalias() = cd.Y * cd.rhs;
+  small_product_vector(cd.Y, cd.rhs, cd.rhs_v);
   cd.M_factor.solve_l(cd.rhs_v);
   B1t_w = -cd.rhs_v.tail(model.na());
   return cd.rhs_v.dot(cd.bias_with_plane) - cd.rhs.dot(cd.contact_bias_acceleration);
@@ -187,7 +188,7 @@ namespace {
 // Leaves L^-T rhs_v in cd.rhs_v.
 void solve_reactions(ContactData& cd) {
   cd.M_factor.solve_lt(cd.rhs_v);
-  cd.rhs.noalias() -= cd.Y.transpose() * cd.rhs_v;
+  small_product_vector(cd.Y.transpose(), cd.rhs_v, cd.rhs, ProductInto::Subtract);
   cd.lambda = cd.rhs;
   cd.AMinvAt_llt.solve_in_place(cd.lambda);
 }
@@ -223,7 +224,7 @@ bool forward_dynamics_unchecked(const Model& model, Data& data, const Stance& st
   solve_reactions(cd);
   // L^-T (B tau - h_k + A^T lambda) = L^-T (B tau - h_k) + Y lambda.
   cd.ddq = cd.rhs_v;
-  cd.ddq.noalias() += cd.Y * cd.lambda;
+  small_product_vector(cd.Y, cd.lambda, cd.ddq, ProductInto::Add);
   cd.M_factor.solve_l(cd.ddq);
   split_contact_forces(stance, cd.lambda, cd.normal_force, cd.tangential_force);
   return true;

@@ -8,6 +8,7 @@
 #include "legstiff/error.hpp"
 #include "legstiff/finite.hpp"
 #include "legstiff/friction_cone.hpp"
+#include "legstiff/small_product.hpp"
 #include "legstiff/warm_start_qp.hpp"
 
 namespace legstiff {
@@ -235,8 +236,8 @@ void Controller::stage_desired_accelerations(const ControllerInput& in, VectorX&
   }
   // Passive accelerations from A u = -dA v, least squares in the passive coordinates.
   rhs_o_ = -cd_.contact_bias_acceleration;
-  rhs_o_.noalias() -= cd_.A.rightCols(na) * u.tail(na);
-  u_o_.noalias() = cd_.A.leftCols(np).transpose() * rhs_o_;
+  small_product_vector(cd_.A.rightCols(na), u.tail(na), rhs_o_, ProductInto::Subtract);
+  small_product_vector(cd_.A.leftCols(np).transpose(), rhs_o_, u_o_);
   passive_gram_llt_.solve_in_place(u_o_);
   u.head(np) = u_o_;
 }

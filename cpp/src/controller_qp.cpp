@@ -29,7 +29,7 @@ void Controller::fill_inequalities(DenseQP& qp, bool with_margins) const noexcep
   for (int i = 0; i < stance_.size(); ++i) {
     const auto G = (with_margins ? friction_G_ : friction_G_exact_).middleRows(row - n_normal_, per);
     foot_rows_product(G, cd_.force_from_torque.middleRows(d * i, d), qp.CI.block(row, 0, per, na));
-    qp.ci0.segment(row, per).noalias() = G * cd_.force_bias.segment(d * i, d);
+    small_product_vector(G, cd_.force_bias.segment(d * i, d), qp.ci0.segment(row, per));
     row += per;
   }
 }
@@ -73,7 +73,7 @@ void Controller::predict_forces(const VectorX& tau, ControllerOutput& out) noexc
   if (qp_posed_) {
     // The maps of (15) are formed: lambda = B1 tau + B2, one product in place of a solve with M.
     cd_.lambda = cd_.force_bias;
-    cd_.lambda.noalias() += cd_.force_from_torque * tau;
+    small_product_vector(cd_.force_from_torque, tau, cd_.lambda, ProductInto::Add);
     split_contact_forces(stance_, cd_.lambda, cd_.normal_force, cd_.tangential_force);
   } else {
     contact_reactions(*model_, stance_, cd_, tau);
@@ -160,7 +160,7 @@ void Controller::reduce_rows() noexcept {
     qp.ci0[i] = cd_.normal_force[i] - n_min_qp_[i];
     const auto G = friction_G_.middleRows(per * i, per);
     foot_rows_product(G, dlambda_foot, qp.CI.middleRows(n_normal_ + per * i, per));
-    qp.ci0.segment(n_normal_ + per * i, per).noalias() = G * cd_.lambda.segment(d * i, d);
+    small_product_vector(G, cd_.lambda.segment(d * i, d), qp.ci0.segment(n_normal_ + per * i, per));
   }
   for (int r = 0; r < n_torque_; ++r) {
     const int row = n_normal_ + n_friction_ + r, j = torque_row_index_[r];
@@ -174,7 +174,7 @@ bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noe
   // arithmetic loses the constraints, and a torque past its limit must not reach the robot.
   const int na = model_->na(), contact_rows = n_normal_ + n_friction_;
   // The rows act on tau alone (over the relaxed QP's slack, CI is zero).
-  ineq_.noalias() = qp.CI.leftCols(na) * x.head(na);
+  small_product_vector(qp.CI.leftCols(na), x.head(na), ineq_);
   const double scale = 1.0 + x.head(na).lpNorm<Eigen::Infinity>();
   // Each row's largest coefficient scales its tolerance; the torque rows are +-e_j, so theirs is 1. A contact
   // row's is found only when the row fails the tolerance without it (it only widens the tolerance).
@@ -349,7 +349,7 @@ bool Controller::solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexc
   relaxed_.active_set_size = solver_relaxed_->active_set_size();
   if (st != QPStatus::Optimal || !all_finite(x_relaxed_) || !satisfies_inequalities(qp_relaxed_, x_relaxed_))
     return false;
-  tracking_residual_.noalias() = projection_.actuation() * x_relaxed_.head(na);
+  small_product_vector(projection_.actuation(), x_relaxed_.head(na), tracking_residual_);
   tracking_residual_ -= projection_.rhs();
   relaxed_.slack_norm = tracking_residual_.norm();
   relaxed_.active_families = families_of_active(*solver_relaxed_, dof_, &relaxed_.binding_family);
@@ -432,9 +432,9 @@ Status Controller::stage_qp(ControllerOutput& out) noexcept {
     if (all_finite(qp_reduced_.CI) && all_finite(qp_reduced_.ci0)) {
       st = solver_->solve(qp_reduced_, z_);
       x_ = tau_p_;
-      x_.noalias() += Z_ * z_;
+      small_product_vector(Z_, z_, x_, ProductInto::Add);
       // The solver's answer is checked, not trusted: with extreme inputs its arithmetic loses the rows.
-      cd_.lambda.noalias() += dlambda_ * z_;
+      small_product_vector(dlambda_, z_, cd_.lambda, ProductInto::Add);
       split_contact_forces(stance_, cd_.lambda, cd_.normal_force, cd_.tangential_force);
       checked = st == QPStatus::Optimal && all_finite(x_) && meets_rows(x_, 1e-7);
     }

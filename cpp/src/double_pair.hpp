@@ -17,4 +17,6 @@ inline DoublePair load_pair(const double* p) noexcept {
 
 inline DoublePair broadcast_pair(double x) noexcept { return DoublePair{x, x}; }
 
+inline void store_pair(double* p, DoublePair v) noexcept { std::memcpy(p, &v, sizeof v); }
+
 }  // namespace legstiff::detail

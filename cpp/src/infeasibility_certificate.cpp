@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "legstiff/small_product.hpp"
+
 namespace legstiff {
 
 void InfeasibilityCertificate::resize(int equations, int inequalities, int variables) {
@@ -23,7 +25,7 @@ bool InfeasibilityCertificate::set_from_relaxed(const MatrixX& B, const VectorX&
       (metric && metric->rows() != y_.size()))
     return false;
   y_ = r;
-  y_.noalias() -= B * tau;
+  small_product_vector(B, tau, y_, ProductInto::Subtract);
   if (metric) metric->solve_in_place(y_);
   u_.setZero();
   u_rows_.clear();
@@ -70,7 +72,7 @@ double InfeasibilityCertificate::value_from_combined(const MatrixX& B, const Vec
   value_ = std::numeric_limits<double>::infinity();
   threshold_ = 0.0;
   if (!valid_ || !sizes_match(B, r, lo, hi) || Ct_u.size() != g_.size()) return value_;
-  g_.noalias() = B.transpose() * y_;
+  small_product_vector(B.transpose(), y_, g_);
   g_ += Ct_u;
   value_ = value_of_g(u_dot_c, r, lo, hi);
   return value_;

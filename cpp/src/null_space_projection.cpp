@@ -96,7 +96,7 @@ void NullSpaceProjection::null_space_inertia(const MatrixX& M, MatrixX& K) noexc
 
 void NullSpaceProjection::project(const MatrixX& M, const VectorX& u, const VectorX& bias_with_plane) noexcept {
   Mu_ = bias_with_plane;
-  Mu_.noalias() += M * u;
+  small_product_vector(M, u, Mu_, ProductInto::Add);
   project_bias(Mu_);
 }
 

@@ -2,6 +2,7 @@
 
 #include "legstiff/finite.hpp"
 #include "legstiff/householder.hpp"
+#include "legstiff/small_product.hpp"
 #include "legstiff/tolerance.hpp"
 
 #include <algorithm>
@@ -146,14 +147,14 @@ WarmStartQPSolver::GuessCheck WarmStartQPSolver::check_guess(const DenseQP& qp, 
   const double mu_tol = 1e-9 * (1.0 + (na > 0 ? mu.tail(na).lpNorm<Eigen::Infinity>() : 0.0));
   for (int k = 0; k < na; ++k)
     if (!(mu[ne + k] >= -mu_tol)) holds = false;
-  if (ne > 0) ce_residual_.noalias() = qp.CE * x;  // one product over CE's columns: its rows are strided
+  if (ne > 0) small_product_vector(qp.CE, x, ce_residual_);  // one product over CE's columns: its rows are strided
   for (int j = 0; j < ne; ++j) {
     const double residual = std::abs(ce_residual_[j] + qp.ce0[j]), tol = 1e-9 * (1.0 + std::abs(qp.ce0[j]));
     if (!within_tolerance(residual, tol, [&] { return 1e-9 * qp.CE.row(j).cwiseAbs().dot(x.cwiseAbs()); }))
       return GuessCheck::Refused;
   }
   const int c = qp.ci_width();
-  ineq_.noalias() = qp.CI.leftCols(c) * x.head(c);
+  small_product_vector(qp.CI.leftCols(c), x.head(c), ineq_);
   for (int i = 0; i < qp.n_in(); ++i) {
     const double value = ineq_[i] + qp.ci0[i], tol = 1e-9 * (1.0 + std::abs(qp.ci0[i]));
     const bool violated = !within_tolerance(
@@ -172,7 +173,7 @@ WarmStartQPSolver::GuessCheck WarmStartQPSolver::check_guess(const DenseQP& qp, 
     gt_.noalias() = qp.H * x;
   const double scale = gt_.lpNorm<Eigen::Infinity>() + qp.g.lpNorm<Eigen::Infinity>();
   gt_ += qp.g;
-  gt_.noalias() -= qp.CE.transpose() * mu.head(ne);
+  small_product_vector(qp.CE.transpose(), mu.head(ne), gt_, ProductInto::Subtract);
   for (int k = 0; k < na; ++k) gt_.head(c).noalias() -= mu[ne + k] * qp.CI.row(active_[k]).head(c).transpose();
   const auto rows_terms = [&] {  // what the multipliers' rows add to the sum
     double rows_scale = 0.0;

@@ -93,3 +93,47 @@ TEST(SmallProduct, SymmetricTransposeProductIsExactlySymmetricAndMatchesEigen) {
     }
   }
 }
+
+TEST(SmallProduct, MatrixTimesVectorOfEitherLayoutAssignsAddsAndSubtractsLikeEigenWithoutAllocating) {
+  std::mt19937 rng(14);
+  int cases = 0;
+  // Rows reach the column-major blocks (16, 8, 4, 2 and the odd row) and the row-major passes (4, 2 and the odd
+  // row) alone and together; inner lengths both parities of the two-lane dots.
+  for (int rows : {1, 2, 3, 5, 7, 9, 12, 16, 18, 24, 31}) {
+    for (int inner : {1, 2, 5, 12, 24}) {
+      const MatrixX a_store = random_matrix(rng, rows + 3, inner + 2);
+      const RowMatrixX a_row_store = random_matrix(rng, rows + 2, inner + 3);
+      const auto a = a_store.block(1, 2, rows, inner);          // column-major, columns wider apart than its rows
+      const auto a_row = a_row_store.block(2, 1, rows, inner);  // row-major block
+      const MatrixX a_t_store = random_matrix(rng, inner + 3, rows + 2);
+      const auto a_t = a_t_store.block(2, 1, inner, rows).transpose();  // a column-major block's transpose
+      const VectorX x_store = random_matrix(rng, inner + 2, 1);
+      const auto x = x_store.segment(1, inner);
+      const VectorX y0 = random_matrix(rng, rows + 2, 1);
+      const MatrixX a_t_plain = a_t;
+      for (ProductInto into : {ProductInto::Assign, ProductInto::Add, ProductInto::Subtract}) {
+        const double sign = into == ProductInto::Subtract ? -1.0 : 1.0;
+        const VectorX base = into == ProductInto::Assign ? VectorX::Zero(rows) : VectorX(y0.segment(1, rows));
+        VectorX y_col = y0, y_row = y0, y_t = y0;
+        {
+          AllocationGuard guard;
+          small_product_vector(a, x, y_col.segment(1, rows), into);
+          small_product_vector(a_row, x, y_row.segment(1, rows), into);
+          small_product_vector(a_t, x, y_t.segment(1, rows), into);
+          EXPECT_EQ(guard.count(), 0u);
+        }
+        const double tol =
+            1e-13 * (1.0 + y0.norm() + (a_store.norm() + a_row_store.norm() + a_t_store.norm()) * x.norm());
+        EXPECT_LT((y_col.segment(1, rows) - (base + sign * (a * x))).norm(), tol) << rows << " x " << inner;
+        EXPECT_LT((y_row.segment(1, rows) - (base + sign * (a_row * x))).norm(), tol) << rows << " x " << inner;
+        EXPECT_LT((y_t.segment(1, rows) - (base + sign * (a_t_plain * x))).norm(), tol) << rows << " x " << inner;
+        for (const VectorX* y : {&y_col, &y_row, &y_t}) {  // the entries around y's segment stay as they were
+          EXPECT_EQ((*y)[0], y0[0]);
+          EXPECT_EQ((*y)[rows + 1], y0[rows + 1]);
+        }
+        ++cases;
+      }
+    }
+  }
+  EXPECT_EQ(cases, 11 * 5 * 3);
+}
