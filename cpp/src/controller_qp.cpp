@@ -327,7 +327,7 @@ bool Controller::solve_relaxed_qp(ControllerDiagnostics& dg, bool certify) noexc
   // Once a tick: only the inequalities differ between its relaxed solves. Posed before the certificate below
   // answers, so that last_qp() reports this tick's relaxed QP either way.
   if (!relaxed_equalities_posed_) {
-    projection_.null_space_inertia(data_.M, null_space_inertia_);
+    projection_.null_space_inertia(cd_.M_factor, data_.M, null_space_inertia_);
     if (!null_space_inertia_llt_.compute(null_space_inertia_)) return false;
     // B^ tau - L eta = rhs: the rows as they are, and L's lower triangle beside them (its upper one stays zero).
     const MatrixX& factor = null_space_inertia_llt_.matrixLLT();

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <type_traits>
 
+#include "double_pair.hpp"
+
 namespace legstiff {
 
 MassFactorization::MassFactorization(const Model& model) : n_(model.nv()), parent_(model.nv(), -1) {
@@ -170,6 +172,76 @@ void MassFactorization::solve_lt_rows(Eigen::Ref<RowMatrixX> X) const noexcept {
 
 void MassFactorization::solve_l_rows(Eigen::Ref<RowMatrixX> X) const noexcept {
   by_width(X.cols(), [&](auto w) { l_kernel<decltype(w)::value>(X.data(), X.cols(), X.outerStride()); });
+}
+
+template <int Cols>
+void MassFactorization::l_product_kernel(const double* X, Eigen::Index ldx, double* Y, Eigen::Index ldy,
+                                         Eigen::Index k_run) const noexcept {
+  using detail::DoublePair;
+  for (int i = 0; i < n_; ++i) {
+    const double* Li = L_.data() + static_cast<Eigen::Index>(i) * n_;
+    const double* xi = X + i * ldx;
+    if constexpr (Cols > 0) {
+      // Row i in registers, two entries to a lane pair, over i and its ancestors; stored once.
+      constexpr int kPairs = Cols / 2;
+      DoublePair acc[kPairs > 0 ? kPairs : 1];
+      double last = 0.0;
+      DoublePair l = detail::broadcast_pair(Li[i]);
+      for (int p = 0; p < kPairs; ++p) acc[p] = l * detail::load_pair(xi + 2 * p);
+      if constexpr (Cols % 2 == 1) last = Li[i] * xi[Cols - 1];
+      for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) {
+        const double* xa = X + *a * ldx;
+        l = detail::broadcast_pair(Li[*a]);
+        for (int p = 0; p < kPairs; ++p) acc[p] += l * detail::load_pair(xa + 2 * p);
+        if constexpr (Cols % 2 == 1) last += Li[*a] * xa[Cols - 1];
+      }
+      for (int p = 0; p < kPairs; ++p) Y[i + 2 * p * ldy] = acc[p][0], Y[i + (2 * p + 1) * ldy] = acc[p][1];
+      if constexpr (Cols % 2 == 1) Y[i + (Cols - 1) * ldy] = last;
+    } else {
+      for (Eigen::Index c = 0; c < k_run; ++c) {
+        double s = Li[i] * xi[c];
+        for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) s += Li[*a] * X[*a * ldx + c];
+        Y[i + c * ldy] = s;
+      }
+    }
+  }
+}
+
+template <int Cols>
+void MassFactorization::lt_product_kernel(const std::vector<int>& dofs, const double* X, Eigen::Index ldx,
+                                          double* Y, Eigen::Index ldy, Eigen::Index k_run) const noexcept {
+  const Eigen::Index k = Cols > 0 ? Cols : k_run;
+  const double* L = L_.data();
+  for (std::size_t r = 0; r < dofs.size(); ++r) {
+    const int j = dofs[r];
+    // Row r in registers (k sums), over j and its descendants d: L_dj X_d, X's rows strided (column-major).
+    double acc[Cols > 0 ? Cols : 1];
+    auto add_row = [&](int d, bool first) {
+      const double l = L[static_cast<Eigen::Index>(d) * n_ + j];
+      for (Eigen::Index c = 0; c < k; ++c) {
+        const double t = l * X[d + c * ldx];
+        if constexpr (Cols > 0) acc[c] = first ? t : acc[c] + t;
+        else Y[static_cast<Eigen::Index>(r) + c * ldy] = first ? t : Y[static_cast<Eigen::Index>(r) + c * ldy] + t;
+      }
+    };
+    add_row(j, true);
+    for (const int* d = descendants(j); d != descendants(j + 1); ++d) add_row(*d, false);
+    if constexpr (Cols > 0)
+      for (int c = 0; c < Cols; ++c) Y[static_cast<Eigen::Index>(r) + c * ldy] = acc[c];
+  }
+}
+
+void MassFactorization::multiply_l(Eigen::Ref<const RowMatrixX> X, Eigen::Ref<MatrixX> Y) const noexcept {
+  by_width(X.cols(), [&](auto w) {
+    l_product_kernel<decltype(w)::value>(X.data(), X.outerStride(), Y.data(), Y.outerStride(), X.cols());
+  });
+}
+
+void MassFactorization::multiply_lt_rows(const std::vector<int>& dofs, Eigen::Ref<const MatrixX> X,
+                                         Eigen::Ref<MatrixX> Y) const noexcept {
+  by_width(X.cols(), [&](auto w) {
+    lt_product_kernel<decltype(w)::value>(dofs, X.data(), X.outerStride(), Y.data(), Y.outerStride(), X.cols());
+  });
 }
 
 }  // namespace legstiff

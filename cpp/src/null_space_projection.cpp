@@ -28,16 +28,16 @@ NullSpaceProjection::NullSpaceProjection(const Model& model, const Stance& stanc
   }
   nk_ = static_cast<int>(constrained_.size());
   nf_ = static_cast<int>(free_actuated_.size());
-  dofs_in_order_ = true;  // as on a quadruped with an arm: the base, the legs, then the arm
-  for (int r = 0; r < nk_; ++r) dofs_in_order_ = dofs_in_order_ && constrained_[r] == r;
+  for (int j : free_actuated_) free_dofs_.push_back(np_ + j);
   ka_ = static_cast<int>(ka_row_.size());
   dk_ = std::max(nk_ - m_, 0);
   nz_ = ka_ - dk_;
   AtK_.setZero(nk_, m_);
   a_coeffs_.setZero(m_);
   CK_.setZero(nk_, dk_);
-  MK_.setZero(nk_ + nf_, nk_);
-  MtCK_.setZero(nk_ + nf_, dk_);
+  CK_rows_.setZero(nv_, dk_);
+  LCK_.setZero(nv_, dk_);
+  LtLCK_.setZero(nf_, dk_);
   C_.setZero(nv_, dk_ + nf_);
   Bhat_.setZero(dk_ + nf_, na_);
   Mu_.setZero(nv_);
@@ -73,25 +73,19 @@ bool NullSpaceProjection::compute_basis(const MatrixX& A) noexcept {
   return all_finite(CK_);
 }
 
-void NullSpaceProjection::null_space_inertia(const MatrixX& M, MatrixX& K) noexcept {
-  // Only C_K is dense: M's columns on the constrained dofs, gathered at the constrained dofs and then the free ones
-  // (M is symmetric, so this is M's rows too), times C_K gives (M C) on the constrained columns; C_K^T of its top
-  // rows is K's block on the feet's dofs, its bottom rows K's coupling to the free dofs, and K's free block is M's.
-  if (dofs_in_order_) {
-    small_product(M.leftCols(nk_), CK_, MtCK_);
-  } else {
-    for (int r = 0; r < nk_; ++r) {
-      const double* col = M.col(constrained_[r]).data();
-      for (int i = 0; i < nk_; ++i) MK_(i, r) = col[constrained_[i]];
-      for (int j = 0; j < nf_; ++j) MK_(nk_ + j, r) = col[np_ + free_actuated_[j]];
-    }
-    small_product(MK_, CK_, MtCK_);
-  }
-  symmetric_transpose_product(CK_, MtCK_.topRows(nk_), K.topLeftCorner(dk_, dk_));
-  K.bottomLeftCorner(nf_, dk_) = MtCK_.bottomRows(nf_);
-  K.topRightCorner(dk_, nf_) = MtCK_.bottomRows(nf_).transpose();
+void NullSpaceProjection::null_space_inertia(const MassFactorization& factor, const MatrixX& M, MatrixX& K) noexcept {
+  // With G = L C_K (C's rows on the dofs that move no foot are zero there), K's block on the feet's dofs is G^T G,
+  // and its coupling to a free dof f is row f of L^T G = M C_K. L's rows reach only their dof's ancestors, so G costs a pass over those pairs, where M C_K is
+  // a dense product.
+  for (int r = 0; r < nk_; ++r)
+    for (int c = 0; c < dk_; ++c) CK_rows_(constrained_[r], c) = CK_(r, c);
+  factor.multiply_l(CK_rows_, LCK_);
+  symmetric_transpose_product(LCK_, LCK_, K.topLeftCorner(dk_, dk_));
+  factor.multiply_lt_rows(free_dofs_, LCK_, LtLCK_);
   for (int j = 0; j < nf_; ++j)
-    for (int i = 0; i < nf_; ++i) K(dk_ + i, dk_ + j) = M(np_ + free_actuated_[i], np_ + free_actuated_[j]);
+    for (int c = 0; c < dk_; ++c) K(dk_ + j, c) = K(c, dk_ + j) = LtLCK_(j, c);
+  for (int j = 0; j < nf_; ++j)
+    for (int i = 0; i < nf_; ++i) K(dk_ + i, dk_ + j) = M(free_dofs_[i], free_dofs_[j]);
 }
 
 void NullSpaceProjection::project(const MatrixX& M, const VectorX& u, const VectorX& bias_with_plane) noexcept {

@@ -128,8 +128,11 @@ void symmetric_transpose_product(const double* a, Eigen::Index lda, const double
     const double* bj = b + j * ldb;
     for (Eigen::Index i = 0; i <= j; ++i) {
       const double* ai = a + i * lda;
-      double s = 0.0;
-      for (Eigen::Index k = 0; k < inner; ++k) s += ai[k] * bj[k];
+      DoublePair acc = {0.0, 0.0};  // two lanes: a scalar sum stays in order, one entry at a time
+      Eigen::Index k = 0;
+      for (; k + 2 <= inner; k += 2) acc += load_pair(ai + k) * load_pair(bj + k);
+      double s = acc[0] + acc[1];
+      if (k < inner) s += ai[k] * bj[k];
       c[i + j * ldc] = s;
       c[j + i * ldc] = s;
     }

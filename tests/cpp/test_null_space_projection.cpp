@@ -7,6 +7,7 @@
 #include "alloc_counter.hpp"
 #include "legstiff/constrained_dynamics.hpp"
 #include "legstiff/dynamics.hpp"
+#include "legstiff/mass_factorization.hpp"
 #include "legstiff/null_space_projection.hpp"
 #include "legstiff/urdf.hpp"
 #include "test_support.hpp"
@@ -41,7 +42,8 @@ MatrixX reference_null_space(const MatrixX& A) {
   return Q.rightCols(A.cols() - qr.rank());
 }
 
-// Whether the dofs that move a foot (and the root's) come first, as null_space_inertia's direct path needs.
+// Whether the dofs that move a foot (and the root's) come first: where they do not, C_K's rows scatter among the free
+// dofs' in null_space_inertia.
 bool constrained_dofs_first(const Model& model, const MatrixX& A) {
   bool free_seen = false;
   for (int j = 0; j < model.nv(); ++j) {
@@ -56,7 +58,7 @@ bool constrained_dofs_first(const Model& model, const MatrixX& A) {
 
 TEST(NullSpaceProjection, SpansTheNullSpaceOfTheWholeA) {
   std::mt19937 rng(11);
-  int in_order = 0, out_of_order = 0;  // scenes on each of null_space_inertia's two paths
+  int in_order = 0, out_of_order = 0;  // scenes with the feet's dofs first, and with them among the free ones
   for (const Scene& s : scenes()) {
     Data d(s.model);
     ContactData cd(s.model, s.stance);
@@ -82,11 +84,13 @@ TEST(NullSpaceProjection, SpansTheNullSpaceOfTheWholeA) {
       const VectorX u = VectorX::Random(nv);
       p.project(d.M, u, cd.bias_with_plane);
       EXPECT_LT((p.rhs() - C.transpose() * (d.M * u + cd.bias_with_plane)).norm(), 1e-10);
-      // K = C^T M C from C's structure: the dense product, and allocation-free.
+      // K = C^T M C from C's structure and M's tree factor: the dense product, and allocation-free.
+      MassFactorization factor(s.model);
+      ASSERT_TRUE(factor.compute(d.M));
       MatrixX K = MatrixX::Constant(C.cols(), C.cols(), std::nan(""));
       {
         AllocationGuard guard;
-        p.null_space_inertia(d.M, K);
+        p.null_space_inertia(factor, d.M, K);
         EXPECT_EQ(guard.count(), 0u);
       }
       const MatrixX K_dense = C.transpose() * d.M * C;

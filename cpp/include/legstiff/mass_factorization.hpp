@@ -35,6 +35,13 @@ class MassFactorization {
     }
   }
 
+  // Y = L X (nv x k; X row-major, Y column-major, not overlapping): row i of Y sums L_ij X_j over dof i and its
+  // ancestors j, in registers at the fixed widths. With a basis C as X, (L C)^T (L C) = C^T M C.
+  void multiply_l(Eigen::Ref<const RowMatrixX> X, Eigen::Ref<MatrixX> Y) const noexcept;
+  // Row r of Y (dofs.size() x k) = row dofs[r] of L^T X (X: nv x k): L_ij X_i over dof j = dofs[r] and its
+  // descendants i.
+  void multiply_lt_rows(const std::vector<int>& dofs, Eigen::Ref<const MatrixX> X, Eigen::Ref<MatrixX> Y) const noexcept;
+
   const std::vector<int>& parents() const { return parent_; }  // parent dof of each dof, -1 at a root
   // L, row-major so that a dof's ancestors sit in one row.
   const RowMatrixX& factor() const { return L_; }
@@ -52,6 +59,12 @@ class MassFactorization {
   void lt_kernel(double* X, Eigen::Index k, Eigen::Index stride) const noexcept;
   template <int Cols>
   void l_kernel(double* X, Eigen::Index k, Eigen::Index stride) const noexcept;
+
+  template <int Cols>
+  void l_product_kernel(const double* X, Eigen::Index ldx, double* Y, Eigen::Index ldy, Eigen::Index k) const noexcept;
+  template <int Cols>
+  void lt_product_kernel(const std::vector<int>& dofs, const double* X, Eigen::Index ldx, double* Y,
+                         Eigen::Index ldy, Eigen::Index k) const noexcept;
 
   int n_;
   std::vector<int> parent_;

@@ -10,6 +10,7 @@
 
 #include <vector>
 
+#include "legstiff/mass_factorization.hpp"
 #include "legstiff/model.hpp"
 #include "legstiff/stance.hpp"
 
@@ -34,9 +35,11 @@ class NullSpaceProjection {
   // B^ tau = rhs is tau_min_norm + Z z, with Z = W^-1/2 Q (na x nz) and Q orthonormal, so that
   // tau^T W tau = |W^1/2 tau_min_norm|^2 + |z|^2. Rows of Z on dofs that move no foot are zero.
   void equality_null_space(const VectorX& w_inv, MatrixX& Z) noexcept;
-  // K = C^T M C (nv-m square): the inertia of null(A), after compute_basis, from C's structure (C_K on the dofs
-  // that move a foot, the identity on the others). M: the joint-space inertia (nv x nv, both triangles).
-  void null_space_inertia(const MatrixX& M, MatrixX& K) noexcept;
+  // K = C^T M C (nv-m square): the inertia of null(A), after compute_basis, as (L C)^T (L C) from M's tree
+  // factor M = L^T L (factor, computed from M), whose rows are zero off each dof's ancestors: only C_K, on the
+  // dofs that move a foot, is dense; on the others C is the identity, and K's block there is M's own (M: nv x nv,
+  // both triangles).
+  void null_space_inertia(const MassFactorization& factor, const MatrixX& M, MatrixX& K) noexcept;
 
   int equations_on_feet() const { return dk_; }  // dk: rows of B^ tau = rhs on the dofs that move a foot, first
   const std::vector<int>& free_actuators() const { return free_actuated_; }  // actuators that move no foot, in
@@ -56,9 +59,10 @@ class NullSpaceProjection {
   MatrixX AtK_;      // the constrained rows of A^T (nk x m), factorised in place
   VectorX a_coeffs_;
   MatrixX CK_;       // C on the constrained dofs (nk x dk)
-  MatrixX MK_;       // for null_space_inertia: M on the constrained columns (nk + nf x nk), and M C_K of them
-  bool dofs_in_order_ = false;  // constrained_ is 0 .. nk-1 and the free dofs follow: M's own columns are MK_
-  MatrixX MtCK_;
+  std::vector<int> free_dofs_;     // the dofs that move no foot, in the order of free_actuated_
+  RowMatrixX CK_rows_;  // for null_space_inertia: C's first dk columns by dof (nv x dk), zero off the constrained
+  MatrixX LCK_;         // L C on those columns (nv x dk)
+  MatrixX LtLCK_;       // rows of L^T L C_K = M C_K on the free dofs (nf x dk): K's coupling block
   MatrixX C_, Bhat_;
   VectorX Mu_, rhs_;
   MatrixX BkT_;      // W^-1/2 B^_K^T (ka x dk), factorised in place by min_norm
