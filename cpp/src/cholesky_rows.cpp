@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "double_pair.hpp"
+
 namespace legstiff {
 
 bool SmallCholesky::compute(const MatrixX& a) noexcept {
@@ -35,32 +37,44 @@ bool SmallCholesky::compute(const MatrixX& a) noexcept {
 namespace {
 
 // The two substitutions on W contiguous columns of X, each row's update summed in registers (acc) and stored
-// once, where a row-by-row update would load and store the row being updated at every step.
+// once, where a row-by-row update would load and store the row being updated at every step. An even W is held in
+// lane pairs: as plain doubles the compiler kept the backward pass scalar.
+template <int W>
+struct RowAccumulator {
+  static constexpr int kPairs = W / 2;
+  detail::DoublePair pair[kPairs > 0 ? kPairs : 1];
+  double last;
+  void load(const double* x) noexcept {
+    for (int p = 0; p < kPairs; ++p) pair[p] = detail::load_pair(x + 2 * p);
+    if constexpr (W % 2 == 1) last = x[W - 1];
+  }
+  void subtract(double l, const double* x) noexcept {
+    const detail::DoublePair lp = detail::broadcast_pair(l);
+    for (int p = 0; p < kPairs; ++p) pair[p] -= lp * detail::load_pair(x + 2 * p);
+    if constexpr (W % 2 == 1) last -= l * x[W - 1];
+  }
+  void store_scaled(double r, double* x) const noexcept {
+    const detail::DoublePair rp = detail::broadcast_pair(r);
+    for (int p = 0; p < kPairs; ++p) detail::store_pair(x + 2 * p, pair[p] * rp);
+    if constexpr (W % 2 == 1) x[W - 1] = last * r;
+  }
+};
+
 template <int W>
 void solve_columns(const double* llt, Eigen::Index n, double* x, Eigen::Index stride) noexcept {
+  RowAccumulator<W> acc;
   for (Eigen::Index i = 0; i < n; ++i) {  // L Y = X, forward: y_i = (x_i - sum_j<i L(i, j) y_j) / L(i, i)
     double* xi = x + i * stride;
-    double acc[W];
-    for (int c = 0; c < W; ++c) acc[c] = xi[c];
-    for (Eigen::Index j = 0; j < i; ++j) {
-      const double l = llt[j * n + i];
-      const double* xj = x + j * stride;
-      for (int c = 0; c < W; ++c) acc[c] -= l * xj[c];
-    }
-    const double r = 1.0 / llt[i * n + i];
-    for (int c = 0; c < W; ++c) xi[c] = acc[c] * r;
+    acc.load(xi);
+    for (Eigen::Index j = 0; j < i; ++j) acc.subtract(llt[j * n + i], x + j * stride);
+    acc.store_scaled(1.0 / llt[i * n + i], xi);
   }
   for (Eigen::Index j = n - 1; j >= 0; --j) {  // L^T X = Y, backward: x_j = (y_j - sum_i>j L(i, j) x_i) / L(j, j)
     double* xj = x + j * stride;
     const double* lj = llt + j * n;  // column j of L
-    double acc[W];
-    for (int c = 0; c < W; ++c) acc[c] = xj[c];
-    for (Eigen::Index i = j + 1; i < n; ++i) {
-      const double* xi = x + i * stride;
-      for (int c = 0; c < W; ++c) acc[c] -= lj[i] * xi[c];
-    }
-    const double r = 1.0 / lj[j];
-    for (int c = 0; c < W; ++c) xj[c] = acc[c] * r;
+    acc.load(xj);
+    for (Eigen::Index i = j + 1; i < n; ++i) acc.subtract(lj[i], x + i * stride);
+    acc.store_scaled(1.0 / lj[j], xj);
   }
 }
 
