@@ -37,32 +37,10 @@ bool SmallCholesky::compute(const MatrixX& a) noexcept {
 namespace {
 
 // The two substitutions on W contiguous columns of X, each row's update summed in registers (acc) and stored
-// once, where a row-by-row update would load and store the row being updated at every step. An even W is held in
-// lane pairs: as plain doubles the compiler kept the backward pass scalar.
-template <int W>
-struct RowAccumulator {
-  static constexpr int kPairs = W / 2;
-  detail::DoublePair pair[kPairs > 0 ? kPairs : 1];
-  double last;
-  void load(const double* x) noexcept {
-    for (int p = 0; p < kPairs; ++p) pair[p] = detail::load_pair(x + 2 * p);
-    if constexpr (W % 2 == 1) last = x[W - 1];
-  }
-  void subtract(double l, const double* x) noexcept {
-    const detail::DoublePair lp = detail::broadcast_pair(l);
-    for (int p = 0; p < kPairs; ++p) pair[p] -= lp * detail::load_pair(x + 2 * p);
-    if constexpr (W % 2 == 1) last -= l * x[W - 1];
-  }
-  void store_scaled(double r, double* x) const noexcept {
-    const detail::DoublePair rp = detail::broadcast_pair(r);
-    for (int p = 0; p < kPairs; ++p) detail::store_pair(x + 2 * p, pair[p] * rp);
-    if constexpr (W % 2 == 1) x[W - 1] = last * r;
-  }
-};
-
+// once, where a row-by-row update would load and store the row being updated at every step.
 template <int W>
 void solve_columns(const double* llt, Eigen::Index n, double* x, Eigen::Index stride) noexcept {
-  RowAccumulator<W> acc;
+  detail::RowAccumulator<W> acc;
   for (Eigen::Index i = 0; i < n; ++i) {  // L Y = X, forward: y_i = (x_i - sum_j<i L(i, j) y_j) / L(i, i)
     double* xi = x + i * stride;
     acc.load(xi);

@@ -19,4 +19,39 @@ inline DoublePair broadcast_pair(double x) noexcept { return DoublePair{x, x}; }
 
 inline void store_pair(double* p, DoublePair v) noexcept { std::memcpy(p, &v, sizeof v); }
 
+// W doubles summed in registers, as W / 2 lane pairs and an odd last one: one row's update in the triangular
+// solves and tree products, stored once. As plain doubles in a loop the compiler kept some of those updates scalar.
+template <int W>
+struct RowAccumulator {
+  static constexpr int kPairs = W / 2;
+  DoublePair pair[kPairs > 0 ? kPairs : 1];
+  double last;
+
+  void load(const double* x) noexcept {
+    for (int p = 0; p < kPairs; ++p) pair[p] = load_pair(x + 2 * p);
+    if constexpr (W % 2 == 1) last = x[W - 1];
+  }
+  void set_scaled(double l, const double* x) noexcept {  // l x
+    const DoublePair lp = broadcast_pair(l);
+    for (int p = 0; p < kPairs; ++p) pair[p] = lp * load_pair(x + 2 * p);
+    if constexpr (W % 2 == 1) last = l * x[W - 1];
+  }
+  void add(double l, const double* x) noexcept {  // += l x
+    const DoublePair lp = broadcast_pair(l);
+    for (int p = 0; p < kPairs; ++p) pair[p] += lp * load_pair(x + 2 * p);
+    if constexpr (W % 2 == 1) last += l * x[W - 1];
+  }
+  void subtract(double l, const double* x) noexcept {  // -= l x
+    const DoublePair lp = broadcast_pair(l);
+    for (int p = 0; p < kPairs; ++p) pair[p] -= lp * load_pair(x + 2 * p);
+    if constexpr (W % 2 == 1) last -= l * x[W - 1];
+  }
+  void store_scaled(double r, double* x) const noexcept {  // x = r acc
+    const DoublePair rp = broadcast_pair(r);
+    for (int p = 0; p < kPairs; ++p) store_pair(x + 2 * p, pair[p] * rp);
+    if constexpr (W % 2 == 1) x[W - 1] = last * r;
+  }
+  double operator[](int c) const noexcept { return c < 2 * kPairs ? pair[c / 2][c % 2] : last; }
+};
+
 }  // namespace legstiff::detail

@@ -76,23 +76,18 @@ void MassFactorization::lt_kernel(double* X, Eigen::Index k_run, Eigen::Index st
     bool live[kLive] = {};
     for (int j = n_ - 1; j >= 0; --j) {
       double* xj = X + j * stride;
-      double acc[Cols];
       bool any = false;
-      for (int c = 0; c < Cols; ++c) {
-        acc[c] = xj[c];
-        any = any || acc[c] != 0.0;
-      }
+      for (int c = 0; c < Cols; ++c) any = any || xj[c] != 0.0;
+      detail::RowAccumulator<Cols> acc;
+      acc.load(xj);
       for (const int* d = descendants(j); d != descendants(j + 1); ++d) {
         if (*d < kLive && !live[*d]) continue;
-        const double* xi = X + *d * stride;
-        const double l = L_(*d, j);
-        for (int c = 0; c < Cols; ++c) acc[c] -= l * xi[c];
+        acc.subtract(L_(*d, j), X + *d * stride);
         any = true;
       }
       if (j < kLive) live[j] = any;
       if (!any) continue;
-      const double r = 1.0 / L_(j, j);
-      for (int c = 0; c < Cols; ++c) xj[c] = acc[c] * r;
+      acc.store_scaled(1.0 / L_(j, j), xj);
     }
     return;
   }
@@ -124,15 +119,10 @@ void MassFactorization::l_kernel(double* X, Eigen::Index k_run, Eigen::Index str
       continue;
     }
     if constexpr (Cols > 1) {  // the row's update summed in registers and stored once
-      double acc[Cols];
-      for (int c = 0; c < Cols; ++c) acc[c] = xi[c];
-      for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) {
-        const double* xj = X + *a * stride;
-        const double l = L_(i, *a);
-        for (int c = 0; c < Cols; ++c) acc[c] -= l * xj[c];
-      }
-      const double r = 1.0 / L_(i, i);
-      for (int c = 0; c < Cols; ++c) xi[c] = acc[c] * r;
+      detail::RowAccumulator<Cols> acc;
+      acc.load(xi);
+      for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) acc.subtract(L_(i, *a), X + *a * stride);
+      acc.store_scaled(1.0 / L_(i, i), xi);
       continue;
     }
     for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) {
@@ -177,26 +167,14 @@ void MassFactorization::solve_l_rows(Eigen::Ref<RowMatrixX> X) const noexcept {
 template <int Cols>
 void MassFactorization::l_product_kernel(const double* X, Eigen::Index ldx, double* Y, Eigen::Index ldy,
                                          Eigen::Index k_run) const noexcept {
-  using detail::DoublePair;
   for (int i = 0; i < n_; ++i) {
     const double* Li = L_.data() + static_cast<Eigen::Index>(i) * n_;
     const double* xi = X + i * ldx;
-    if constexpr (Cols > 0) {
-      // Row i in registers, two entries to a lane pair, over i and its ancestors; stored once.
-      constexpr int kPairs = Cols / 2;
-      DoublePair acc[kPairs > 0 ? kPairs : 1];
-      double last = 0.0;
-      DoublePair l = detail::broadcast_pair(Li[i]);
-      for (int p = 0; p < kPairs; ++p) acc[p] = l * detail::load_pair(xi + 2 * p);
-      if constexpr (Cols % 2 == 1) last = Li[i] * xi[Cols - 1];
-      for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) {
-        const double* xa = X + *a * ldx;
-        l = detail::broadcast_pair(Li[*a]);
-        for (int p = 0; p < kPairs; ++p) acc[p] += l * detail::load_pair(xa + 2 * p);
-        if constexpr (Cols % 2 == 1) last += Li[*a] * xa[Cols - 1];
-      }
-      for (int p = 0; p < kPairs; ++p) Y[i + 2 * p * ldy] = acc[p][0], Y[i + (2 * p + 1) * ldy] = acc[p][1];
-      if constexpr (Cols % 2 == 1) Y[i + (Cols - 1) * ldy] = last;
+    if constexpr (Cols > 0) {  // row i in registers, over i and its ancestors; stored once
+      detail::RowAccumulator<Cols> acc;
+      acc.set_scaled(Li[i], xi);
+      for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) acc.add(Li[*a], X + *a * ldx);
+      for (int c = 0; c < Cols; ++c) Y[i + c * ldy] = acc[c];
     } else {
       for (Eigen::Index c = 0; c < k_run; ++c) {
         double s = Li[i] * xi[c];
