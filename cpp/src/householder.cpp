@@ -136,4 +136,33 @@ void apply_householder_qt(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<
     if (coeffs[k] != 0.0) reflect(qr.col(k).data() + k, lengths ? lengths[k] : rows - k, coeffs[k], x.data() + k);
 }
 
+void solve_r_transpose(const Eigen::Ref<const MatrixX>& qr, Eigen::Ref<VectorX> x) noexcept {
+  // R^T x = b, forward: x_i = (b_i - R(0..i, i) . x(0..i)) / R(i, i), a dot over column i.
+  const Eigen::Index k = x.size(), ld = qr.outerStride();
+  const double* r = qr.data();
+  double* v = x.data();
+  for (Eigen::Index i = 0; i < k; ++i) {
+    const double* ri = r + i * ld;
+    DoublePair acc = {0.0, 0.0};
+    Eigen::Index j = 0;
+    for (; j + 2 <= i; j += 2) acc += load_pair(ri + j) * load_pair(v + j);
+    double s = acc[0] + acc[1];
+    if (j < i) s += ri[j] * v[j];
+    v[i] = (v[i] - s) / ri[i];
+  }
+}
+
+void solve_r(const Eigen::Ref<const MatrixX>& qr, Eigen::Ref<VectorX> x) noexcept {
+  // R x = b, backward by columns: x_j = b_j / R(j, j), then b(0..j) -= x_j R(0..j, j).
+  const Eigen::Index k = x.size(), ld = qr.outerStride();
+  const double* r = qr.data();
+  double* __restrict v = x.data();
+  for (Eigen::Index j = k - 1; j >= 0; --j) {
+    const double* __restrict rj = r + j * ld;
+    const double xj = v[j] / rj[j];
+    v[j] = xj;
+    for (Eigen::Index i = 0; i < j; ++i) v[i] -= xj * rj[i];
+  }
+}
+
 }  // namespace legstiff

@@ -114,7 +114,7 @@ bool NullSpaceProjection::min_norm(const VectorX& w_inv, VectorX& tau) noexcept 
     householder_qr_in_place(BkT_, b_coeffs_);
     if (dk_ > 0 && !householder_full_rank(BkT_, dk_, 1e-10)) return false;
     y_ = rhs_.head(dk_);
-    BkT_.topLeftCorner(dk_, dk_).triangularView<Eigen::Upper>().transpose().solveInPlace(y_);
+    solve_r_transpose(BkT_, y_);
     t_.setZero();
     t_.head(dk_) = y_;
     apply_householder_q(BkT_, b_coeffs_, t_);

@@ -201,13 +201,12 @@ bool WarmStartQPSolver::range_space_core(Eigen::Ref<MatrixX> W, Eigen::Ref<Vecto
   // noise, so the cold solver decides.
   const auto pivots = W.topRows(m).diagonal().cwiseAbs();
   if (!(pivots.minCoeff() > 1e-10 * pivots.maxCoeff())) return false;
-  const auto R = W.topRows(m).triangularView<Eigen::Upper>();
   auto y = y_.head(n);
   y = gt;
   apply_householder_qt(W, coeffs_.head(m), y, reflector_lengths_.data());
-  R.transpose().solveInPlace(t);
+  solve_r_transpose(W, t);
   mu = y.head(m) - t;
-  R.solveInPlace(mu);
+  solve_r(W, mu);
   x.head(m) = -t;
   x.tail(n - m) = -y.tail(n - m);
   apply_householder_q(W, coeffs_.head(m), x, reflector_lengths_.data());

@@ -103,3 +103,34 @@ TEST(Householder, AnUpperTriangleIsLeftAsItIs) {
   EXPECT_TRUE((coeffs.array() == 0.0).all());
   EXPECT_EQ(qr, a);
 }
+
+// The substitutions with R on a factorised block (R's columns further apart than its rows), against Eigen's
+// triangular solves: every size from one entry, both parities of the dot products' lanes.
+TEST(Householder, SolvesWithRAndItsTransposeLikeEigenWithoutAllocating) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g;
+  int sizes = 0;
+  for (int k = 1; k <= 21; ++k) {
+    MatrixX store = MatrixX::NullaryExpr(k + 5, k + 1, [&] { return g(rng); });
+    VectorX coeffs(k);
+    auto qr = store.block(1, 1, k + 3, k);
+    householder_qr_in_place(qr, coeffs);
+    const MatrixX R = MatrixX(qr.topRows(k)).triangularView<Eigen::Upper>();
+    const VectorX b = VectorX::NullaryExpr(k, [&] { return g(rng); });
+    VectorX x = b, y = b;
+    {
+      legstiff_test::AllocationGuard guard;
+      solve_r_transpose(qr, x);
+      solve_r(qr, y);
+      EXPECT_EQ(guard.count(), 0u);
+    }
+    const VectorX x_ref = R.transpose().triangularView<Eigen::Lower>().solve(b);
+    const VectorX y_ref = R.triangularView<Eigen::Upper>().solve(b);
+    EXPECT_LT((x - x_ref).norm(), 1e-11 * (1.0 + x_ref.norm())) << k;
+    EXPECT_LT((y - y_ref).norm(), 1e-11 * (1.0 + y_ref.norm())) << k;
+    EXPECT_LT((R.transpose() * x - b).norm(), 1e-11 * (1.0 + b.norm())) << k;
+    EXPECT_LT((R * y - b).norm(), 1e-11 * (1.0 + b.norm())) << k;
+    ++sizes;
+  }
+  EXPECT_EQ(sizes, 21);
+}

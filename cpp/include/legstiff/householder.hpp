@@ -29,6 +29,12 @@ void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<c
 void apply_householder_qt(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
                           Eigen::Ref<VectorX> x, const Eigen::Index* lengths = nullptr) noexcept;
 
+// x <- R^-T x and x <- R^-1 x, R the upper triangle of qr's first k rows and columns (k = x.size()): the two
+// substitutions of a least-squares or range-space solve, by R's contiguous columns (a dot product per entry of
+// R^-T x, an update per entry of R^-1 x), where Eigen's triangular solve sets up blocks for a dozen entries.
+void solve_r_transpose(const Eigen::Ref<const MatrixX>& qr, Eigen::Ref<VectorX> x) noexcept;
+void solve_r(const Eigen::Ref<const MatrixX>& qr, Eigen::Ref<VectorX> x) noexcept;
+
 // Whether every diagonal entry of R is above tol times the largest: full column rank.
 inline bool householder_full_rank(const Eigen::Ref<const MatrixX>& qr, Eigen::Index k, double tol) noexcept {
   const double scale = std::max(1.0, qr.diagonal().head(k).cwiseAbs().maxCoeff());
