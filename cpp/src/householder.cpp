@@ -22,12 +22,20 @@ inline double tail_dot(const double* __restrict v, Eigen::Index len, const doubl
   return s;
 }
 
+// x[i] -= s v[i] over [1, len), by pairs (each entry's own operation, so the same result in any grouping).
+inline void tail_axpy(const double* __restrict v, Eigen::Index len, double s, double* __restrict x) noexcept {
+  const DoublePair sp = detail::broadcast_pair(s);
+  Eigen::Index i = 1;
+  for (; i + 2 <= len; i += 2) detail::store_pair(x + i, load_pair(x + i) - sp * load_pair(v + i));
+  if (i < len) x[i] -= s * v[i];
+}
+
 // x <- (I - tau v v^T) x over len entries, v = [1; v[1..len)]. v and x never overlap (distinct columns, or x
 // outside the factor), and saying so lets the compiler vectorise the update without an overlap test.
 inline void reflect(const double* __restrict v, Eigen::Index len, double tau, double* __restrict x) noexcept {
   const double s = tau * (x[0] + tail_dot(v, len, x));
   x[0] -= s;
-  for (Eigen::Index i = 1; i < len; ++i) x[i] -= s * v[i];
+  tail_axpy(v, len, s, x);
 }
 
 // reflect() on two columns at once: one pass over v for both. On reflectors shorter than kPairLength the pairing
@@ -48,10 +56,14 @@ inline void reflect_pair(const double* __restrict v, Eigen::Index len, double ta
   sy = tau * (y[0] + sy);
   x[0] -= sx;
   y[0] -= sy;
-  for (Eigen::Index i = 1; i < len; ++i) {
-    x[i] -= sx * v[i];
-    y[i] -= sy * v[i];
+  const DoublePair px = detail::broadcast_pair(sx), py = detail::broadcast_pair(sy);
+  i = 1;
+  for (; i + 2 <= len; i += 2) {
+    const DoublePair vi = load_pair(v + i);
+    detail::store_pair(x + i, load_pair(x + i) - px * vi);
+    detail::store_pair(y + i, load_pair(y + i) - py * vi);
   }
+  if (i < len) x[i] -= sx * v[i], y[i] -= sy * v[i];
 }
 
 // The reflector on `count` columns that start `stride` apart at x: two to a pass from kPairLength entries on.
