@@ -173,8 +173,10 @@ bool Controller::satisfies_inequalities(const DenseQP& qp, const VectorX& x) noe
   // The solver's answer is checked, not trusted: with extreme inputs (a joint 1e9 rad off its reference) its
   // arithmetic loses the constraints, and a torque past its limit must not reach the robot.
   const int na = model_->na(), contact_rows = n_normal_ + n_friction_;
-  // The rows act on tau alone (over the relaxed QP's slack, CI is zero).
-  small_product_vector(qp.CI.leftCols(na), x.head(na), ineq_);
+  // The rows act on tau alone (over the relaxed QP's slack, CI is zero). A torque row is +-e_j: its product is
+  // the signed entry itself, exactly.
+  small_product_vector(qp.CI.topLeftCorner(contact_rows, na), x.head(na), ineq_.head(contact_rows));
+  for (int r = 0; r < n_torque_; ++r) ineq_[contact_rows + r] = torque_row_sign_[r] * x[torque_row_index_[r]];
   const double scale = 1.0 + x.head(na).lpNorm<Eigen::Infinity>();
   // Each row's largest coefficient scales its tolerance; the torque rows are +-e_j, so theirs is 1. A contact
   // row's is found only when the row fails the tolerance without it (it only widens the tolerance).
