@@ -40,6 +40,10 @@ NullSpaceProjection::NullSpaceProjection(const Model& model, const Stance& stanc
   LtLCK_.setZero(nf_, dk_);
   C_.setZero(nv_, dk_ + nf_);
   Bhat_.setZero(dk_ + nf_, na_);
+  for (int j = 0; j < nf_; ++j) {  // a dof that moves no foot is its own direction
+    C_(np_ + free_actuated_[j], dk_ + j) = 1.0;
+    Bhat_(dk_ + j, free_actuated_[j]) = 1.0;
+  }
   Mu_.setZero(nv_);
   rhs_.setZero(dk_ + nf_);
   BkT_.setZero(ka_, dk_);
@@ -62,14 +66,9 @@ bool NullSpaceProjection::compute_basis(const MatrixX& A) noexcept {
   CK_.setZero();
   CK_.bottomRows(dk_).setIdentity();
   apply_householder_q(AtK_, a_coeffs_, CK_);
-  C_.setZero();
-  Bhat_.setZero();
+  // Only C_K's entries change: C's and B^'s unit entries on the free dofs, and their zeros, are set once.
   for (int r = 0; r < nk_; ++r) C_.row(constrained_[r]).head(dk_) = CK_.row(r);
   for (int i = 0; i < ka_; ++i) Bhat_.col(ka_actuator_[i]).head(dk_) = CK_.row(ka_row_[i]).transpose();
-  for (int j = 0; j < nf_; ++j) {
-    C_(np_ + free_actuated_[j], dk_ + j) = 1.0;
-    Bhat_(dk_ + j, free_actuated_[j]) = 1.0;
-  }
   return all_finite(CK_);
 }
 
