@@ -192,14 +192,22 @@ void joint_jacobians_pass(const Model& model, Data& data) {
   }
 }
 
+namespace {
+// A few rows of a column-major matrix, cleared column by column: as a block, Eigen clears each column with a call
+// to memset.
+void zero_rows(Eigen::Ref<MatrixX> out) noexcept {
+  for (Eigen::Index k = 0; k < out.cols(); ++k)
+    for (Eigen::Index r = 0; r < out.rows(); ++r) out(r, k) = 0.0;
+}
+}  // namespace
+
 void frame_translation_rows(const Model& model, Data& data, int frame, Eigen::Ref<MatrixX> out) noexcept {
   const Eigen::Index rows = out.rows();
   if (model.xy_planar() && rows <= 3) {
     // In the plane a column is (x, y, w) at the world origin; at the frame's origin p it gains w e_z x p.
     const SE3& oMf = place_frame(model, data, frame);
     const double px = oMf.p.x(), py = oMf.p.y();
-    for (Eigen::Index k = 0; k < out.cols(); ++k)
-      for (Eigen::Index r = 0; r < rows; ++r) out(r, k) = 0.0;
+    zero_rows(out);
     const Matrix6X& J = data.J;
     for (int j = model.frames()[frame].body; j >= 0; j = model.bodies()[j].parent) {
       const Body& b = model.bodies()[j];
@@ -210,7 +218,7 @@ void frame_translation_rows(const Model& model, Data& data, int frame, Eigen::Re
     }
     return;
   }
-  out.setZero();
+  zero_rows(out);
   for_each_branch_column(model, data, frame, [&](int k, const Vector3& lin, const auto&) {
     for (Eigen::Index r = 0; r < rows; ++r) out(r, k) = lin[r];
   });
