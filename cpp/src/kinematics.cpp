@@ -193,11 +193,11 @@ void joint_jacobians_pass(const Model& model, Data& data) {
 }
 
 namespace {
-// A few rows of a column-major matrix, cleared column by column: as a block, Eigen clears each column with a call
-// to memset.
+// A few rows of a column-major matrix, cleared row by row: column by column, Eigen and the compiler both make each
+// column's two or three entries a call to memset.
 void zero_rows(Eigen::Ref<MatrixX> out) noexcept {
-  for (Eigen::Index k = 0; k < out.cols(); ++k)
-    for (Eigen::Index r = 0; r < out.rows(); ++r) out(r, k) = 0.0;
+  for (Eigen::Index r = 0; r < out.rows(); ++r)
+    for (Eigen::Index k = 0; k < out.cols(); ++k) out(r, k) = 0.0;
 }
 }  // namespace
 
