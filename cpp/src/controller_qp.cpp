@@ -162,9 +162,15 @@ void Controller::reduce_rows() noexcept {
     foot_rows_product(G, dlambda_foot, qp.CI.middleRows(n_normal_ + per * i, per));
     small_product_vector(G, cd_.lambda.segment(d * i, d), qp.ci0.segment(n_normal_ + per * i, per));
   }
+  // The torque rows +-(tau_p + Z z)_j: by columns, each a contiguous run of CI's rows gathered from a column of Z.
+  const int first = n_normal_ + n_friction_;
+  for (Eigen::Index c = 0; c < qp.CI.cols(); ++c) {
+    double* ci = qp.CI.data() + c * qp.CI.outerStride() + first;
+    const double* zc = Z_.data() + c * Z_.outerStride();
+    for (int r = 0; r < n_torque_; ++r) ci[r] = torque_row_sign_[r] * zc[torque_row_index_[r]];
+  }
   for (int r = 0; r < n_torque_; ++r) {
-    const int row = n_normal_ + n_friction_ + r, j = torque_row_index_[r];
-    qp.CI.row(row) = torque_row_sign_[r] * Z_.row(j);
+    const int row = first + r, j = torque_row_index_[r];
     qp.ci0[row] = torque_row_sign_[r] * tau_p_[j] + qp_.ci0[row];
   }
 }
