@@ -51,7 +51,14 @@ struct RowAccumulator {
     for (int p = 0; p < kPairs; ++p) store_pair(x + 2 * p, pair[p] * rp);
     if constexpr (W % 2 == 1) x[W - 1] = last * r;
   }
-  double operator[](int c) const noexcept { return c < 2 * kPairs ? pair[c / 2][c % 2] : last; }
+  void store_strided(double* x, long stride) const noexcept {  // x[c * stride] = acc[c]
+    // Lane by constant index: GCC 12 with -fsanitize=undefined read pair[p][c % 2] at a run-time c as lane 0.
+    for (int p = 0; p < kPairs; ++p) {
+      x[(2 * p) * stride] = pair[p][0];
+      x[(2 * p + 1) * stride] = pair[p][1];
+    }
+    if constexpr (W % 2 == 1) x[(W - 1) * stride] = last;
+  }
 };
 
 }  // namespace legstiff::detail

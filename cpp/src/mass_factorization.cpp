@@ -174,7 +174,7 @@ void MassFactorization::l_product_kernel(const double* X, Eigen::Index ldx, doub
       detail::RowAccumulator<Cols> acc;
       acc.set_scaled(Li[i], xi);
       for (const int* a = ancestors(i); a != ancestors(i + 1); ++a) acc.add(Li[*a], X + *a * ldx);
-      for (int c = 0; c < Cols; ++c) Y[i + c * ldy] = acc[c];
+      acc.store_strided(Y + i, ldy);
     } else {
       for (Eigen::Index c = 0; c < k_run; ++c) {
         double s = Li[i] * xi[c];
