@@ -35,8 +35,10 @@ inline void row_block(const double* __restrict a, Eigen::Index lda, const double
     }
   }
   for (int q = 0; q < NC; ++q)
-    for (int p = 0; p < P; ++p)
-      for (int r = 0; r < 2; ++r) c[(2 * p + r) * c_row_stride + q * c_col_stride] = sum[q][p][r];
+    for (int p = 0; p < P; ++p) {  // each lane by a constant index (see RowAccumulator::store_strided)
+      c[(2 * p) * c_row_stride + q * c_col_stride] = sum[q][p][0];
+      c[(2 * p + 1) * c_row_stride + q * c_col_stride] = sum[q][p][1];
+    }
 }
 
 inline void row_single(const double* __restrict a, Eigen::Index lda, const double* __restrict b, Eigen::Index inner,
