@@ -1,7 +1,5 @@
 #include "legstiff/foot_rows.hpp"
 
-#include <cstring>
-
 #include "double_pair.hpp"
 
 namespace legstiff::detail {
@@ -21,7 +19,7 @@ void rows(const double* g, Eigen::Index g_rs, Eigen::Index g_cs, Eigen::Index p,
       DoublePair s = gk[0] * broadcast_pair(bj[0]);
       for (int c = 1; c < D; ++c) s += gk[c] * broadcast_pair(bj[c * b_rs]);
       if (out_rs == 1) {
-        std::memcpy(o + j * out_cs, &s, sizeof s);
+        store_pair(o + j * out_cs, s);
       } else {
         o[j * out_cs] = s[0];
         o[j * out_cs + out_rs] = s[1];
