@@ -41,7 +41,7 @@ NullSpaceProjection::NullSpaceProjection(const Model& model, const Stance& stanc
   C_.setZero(nv_, dk_ + nf_);
   Bhat_.setZero(dk_ + nf_, na_);
   for (int j = 0; j < nf_; ++j) {  // a dof that moves no foot is its own direction
-    C_(np_ + free_actuated_[j], dk_ + j) = 1.0;
+    C_(free_dofs_[j], dk_ + j) = 1.0;
     Bhat_(dk_ + j, free_actuated_[j]) = 1.0;
   }
   Mu_.setZero(nv_);
@@ -74,8 +74,8 @@ bool NullSpaceProjection::compute_basis(const MatrixX& A) noexcept {
 
 void NullSpaceProjection::null_space_inertia(const MassFactorization& factor, const MatrixX& M, MatrixX& K) noexcept {
   // With G = L C_K (C's rows on the dofs that move no foot are zero there), K's block on the feet's dofs is G^T G,
-  // and its coupling to a free dof f is row f of L^T G = M C_K. L's rows reach only their dof's ancestors, so G costs a pass over those pairs, where M C_K is
-  // a dense product.
+  // and its coupling to a free dof f is row f of L^T G = M C_K. L's rows reach only their dof's ancestors, so G
+  // costs a pass over those pairs, where M C_K is a dense product.
   for (int r = 0; r < nk_; ++r)
     for (int c = 0; c < dk_; ++c) CK_rows_(constrained_[r], c) = CK_(r, c);
   factor.multiply_l(CK_rows_, LCK_);
@@ -99,7 +99,7 @@ void NullSpaceProjection::project_bias(const VectorX& bias_with_plane) noexcept 
     for (int r = 0; r < nk_; ++r) s += CK_(r, c) * bias_with_plane[constrained_[r]];
     rhs_[c] = s;
   }
-  for (int j = 0; j < nf_; ++j) rhs_[dk_ + j] = bias_with_plane[np_ + free_actuated_[j]];
+  for (int j = 0; j < nf_; ++j) rhs_[dk_ + j] = bias_with_plane[free_dofs_[j]];
 }
 
 bool NullSpaceProjection::min_norm(const VectorX& w_inv, VectorX& tau) noexcept {
