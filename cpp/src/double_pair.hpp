@@ -19,6 +19,17 @@ inline DoublePair broadcast_pair(double x) noexcept { return DoublePair{x, x}; }
 
 inline void store_pair(double* p, DoublePair v) noexcept { std::memcpy(p, &v, sizeof v); }
 
+// sum of a[i] b[i] over [0, n) in two lanes, the even and the odd entries, then the odd one out: the compiler keeps
+// a scalar sum in order, one entry at a time.
+inline double dot_pairs(const double* __restrict a, const double* __restrict b, long n) noexcept {
+  DoublePair acc = {0.0, 0.0};
+  long i = 0;
+  for (; i + 2 <= n; i += 2) acc += load_pair(a + i) * load_pair(b + i);
+  double s = acc[0] + acc[1];
+  if (i < n) s += a[i] * b[i];
+  return s;
+}
+
 // W doubles summed in registers, as W / 2 lane pairs and an odd last one: one row's update in the triangular
 // solves and tree products, stored once. As plain doubles in a loop the compiler kept some of those updates scalar.
 template <int W>

@@ -11,8 +11,8 @@ namespace {
 using detail::DoublePair;
 using detail::load_pair;
 
-// sum of v[i] x[i] over [1, len): two lanes, the even and the odd entries, then the odd one out. The compiler
-// keeps a scalar sum in order, one entry at a time.
+// sum of v[i] x[i] over [1, len), as detail::dot_pairs sums (two lanes), but written out: through dot_pairs the
+// reflections cost B1+Z1's RELAXED-feet-solve update 1.25k instructions more, from the code GCC made of the call.
 inline double tail_dot(const double* __restrict v, Eigen::Index len, const double* __restrict x) noexcept {
   DoublePair acc = {0.0, 0.0};
   Eigen::Index i = 1;
@@ -155,12 +155,7 @@ void solve_r_transpose(const Eigen::Ref<const MatrixX>& qr, Eigen::Ref<VectorX> 
   double* v = x.data();
   for (Eigen::Index i = 0; i < k; ++i) {
     const double* ri = r + i * ld;
-    DoublePair acc = {0.0, 0.0};
-    Eigen::Index j = 0;
-    for (; j + 2 <= i; j += 2) acc += load_pair(ri + j) * load_pair(v + j);
-    double s = acc[0] + acc[1];
-    if (j < i) s += ri[j] * v[j];
-    v[i] = (v[i] - s) / ri[i];
+    v[i] = (v[i] - detail::dot_pairs(ri, v, i)) / ri[i];
   }
 }
 

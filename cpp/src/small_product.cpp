@@ -129,12 +129,7 @@ void symmetric_transpose_product(const double* a, Eigen::Index lda, const double
   for (Eigen::Index j = 0; j < n; ++j) {
     const double* bj = b + j * ldb;
     for (Eigen::Index i = 0; i <= j; ++i) {
-      const double* ai = a + i * lda;
-      DoublePair acc = {0.0, 0.0};  // two lanes: a scalar sum stays in order, one entry at a time
-      Eigen::Index k = 0;
-      for (; k + 2 <= inner; k += 2) acc += load_pair(ai + k) * load_pair(bj + k);
-      double s = acc[0] + acc[1];
-      if (k < inner) s += ai[k] * bj[k];
+      const double s = detail::dot_pairs(a + i * lda, bj, inner);
       c[i + j * ldc] = s;
       c[j + i * ldc] = s;
     }
