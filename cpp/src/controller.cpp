@@ -178,7 +178,7 @@ Controller::Controller(ModelPtr model, const Stance& stance, std::optional<Compl
   } else {
     solver_->reserve(na, dof_, n_in);
   }
-  solver_relaxed_ = make_eiquadprog_solver();
+  solver_relaxed_ = make_diagonal_dual_solver();
   if (settings.warm_start) solver_relaxed_ = make_warm_started(std::move(solver_relaxed_));
   solver_relaxed_->reserve(na + dof_, dof_, n_in);
   ineq_.setZero(n_in);

@@ -338,16 +338,26 @@ TEST(ControllerQP, TrackingOutOfTheTorqueLimitsGoesStraightToTheRelaxedQP) {
         EXPECT_TRUE(out_of_reach) << c.model.name() << " " << k;
         EXPECT_FALSE(exact_qp_feasible(ctrl)) << c.model.name() << " " << k;
         const DenseQP& qp = ctrl.last_qp();
-        auto cold = make_eiquadprog_solver();
-        cold->reserve(qp.n(), qp.n_eq(), qp.n_in());
-        VectorX x = VectorX::Zero(qp.n());
-        ASSERT_EQ(cold->solve(qp, x), QPStatus::Optimal) << c.model.name() << " " << k;
+        // Two cold references: eiquadprog (independent), and the controller's own cold solver without the warm
+        // start. At a slack weight of 1e6 eiquadprog stops once its summed violation is below about
+        // rows * eps * trace(H) * trace(H^-1/2) * 100 (1e-5 to 3e-4 on these QPs), short of the optimum by up to a few 1e-6 of the
+        // objective: the torques are compared with whichever reference reached the lower objective.
+        auto objective = [&](const VectorX& y) { return 0.5 * y.dot(qp.H * y) + qp.g.dot(y); };
+        VectorX best;
+        std::array<std::unique_ptr<DenseQPSolver>, 2> colds = {make_eiquadprog_solver(), make_diagonal_dual_solver()};
+        for (auto& cold : colds) {
+          cold->reserve(qp.n(), qp.n_eq(), qp.n_in());
+          VectorX x = VectorX::Zero(qp.n());
+          ASSERT_EQ(cold->solve(qp, x), QPStatus::Optimal) << cold->name() << " " << c.model.name() << " " << k;
+          ASSERT_GT((qp.CI * x + qp.ci0).minCoeff(), -1e-7 * (1.0 + qp.ci0.lpNorm<Eigen::Infinity>()));
+          if (best.size() == 0 || objective(x) < objective(best)) best = x;
+        }
         // The slack weight fixes tau only to about sqrt(eps objective): compare objectives, and the torques loosely.
         const VectorX& mine = ctrl.last_qp_solution();
-        auto objective = [&](const VectorX& y) { return 0.5 * y.dot(qp.H * y) + qp.g.dot(y); };
-        EXPECT_LE(objective(mine), objective(x) + 1e-9 * (1.0 + std::abs(objective(x)))) << c.model.name() << " " << k;
+        EXPECT_LE(objective(mine), objective(best) + 1e-9 * (1.0 + std::abs(objective(best))))
+            << c.model.name() << " " << k;
         EXPECT_LT((mine.head(c.model.na()) - out.tau).norm(), 1e-300);
-        EXPECT_LT((x.head(c.model.na()) - out.tau).norm(), 1e-4 * (1.0 + x.head(c.model.na()).norm()))
+        EXPECT_LT((best.head(c.model.na()) - out.tau).norm(), 1e-4 * (1.0 + best.head(c.model.na()).norm()))
             << c.model.name() << " " << k;
       }
     }

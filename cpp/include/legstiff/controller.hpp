@@ -21,6 +21,7 @@
 #include <Eigen/Cholesky>
 
 #include "legstiff/constrained_dynamics.hpp"
+#include "legstiff/diagonal_dual_solver.hpp"
 #include "legstiff/end_effector_correction.hpp"
 #include "legstiff/infeasibility_certificate.hpp"
 #include "legstiff/null_space_projection.hpp"
@@ -133,11 +134,11 @@ class Controller : public TorqueController {
   // Validates the settings (sizes, signs, tau_min <= tau_max, facets >= 3) and allocates everything.
   Controller(ModelPtr model, const Stance& stance, std::optional<CompliantPlane> plane,
              const ControllerSettings& settings = ControllerSettings(),
-             std::unique_ptr<DenseQPSolver> solver = make_eiquadprog_solver());
+             std::unique_ptr<DenseQPSolver> solver = make_diagonal_dual_solver());
   // The same on a copy of `model`; pass a ModelPtr to share one model.
   Controller(const Model& model, const Stance& stance, std::optional<CompliantPlane> plane,
              const ControllerSettings& settings = ControllerSettings(),
-             std::unique_ptr<DenseQPSolver> solver = make_eiquadprog_solver());
+             std::unique_ptr<DenseQPSolver> solver = make_diagonal_dual_solver());
 
   // One control loop. Never allocates, never throws; NaN never reaches out.tau.
   Status update(const ControllerInput& in, ControllerOutput& out) noexcept;
