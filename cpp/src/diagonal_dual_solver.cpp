@@ -45,13 +45,15 @@ class DiagonalDualSolver final : public DenseQPSolver {
   static constexpr double kViolated = 1e-12;  // a row is violated below -kViolated (1 + |ci0| + |CI x|)
 
   bool scale_from(const MatrixX& H) noexcept;     // inv_d_ from a diagonal positive H; false otherwise
-  void step_direction() noexcept;                 // d = J^T np, z = J_2 d_2, r = R^-1 d_1
+  void step_direction() noexcept;                 // d = J^T np, z = J_2 d_2, r = R^-1 d_1 (np from gather_row)
   double outside_norm() const noexcept;           // |d_2|: np's part outside the active rows' span
   void add_active(int row, double multiplier) noexcept;  // R and J for np joining, from d
   void drop_active(int k) noexcept;               // the active row at position k leaves
-  void gather_row(const MatrixX& A, int row, int width) noexcept;  // np = D^-1 A.row(row)^T
+  // np = D^-1 A.row(row)^T, whose entries from `width` on are zero; also notes np's nonzeros for step_direction.
+  void gather_row(const MatrixX& A, int row, int width) noexcept;
 
   int n_ = 0, n_eq_ = 0, n_in_ = 0, q_ = 0, iterations_ = 0;
+  int np_width_ = 0, np_single_ = -1;  // np is zero from np_width_ on; np_single_: its only nonzero, else -1
   MatrixX H_seen_;  // the H inv_d_ was taken from: a repeated H is compared, not scanned
   bool H_valid_ = false;
   VectorX inv_d_, y_, x_, z_, d_, np_, r_, u_, s_;
@@ -77,13 +79,25 @@ bool DiagonalDualSolver::scale_from(const MatrixX& H) noexcept {
 }
 
 void DiagonalDualSolver::gather_row(const MatrixX& A, int row, int width) noexcept {
-  for (int j = 0; j < width; ++j) np_[j] = A(row, j) * inv_d_[j];
+  int nonzeros = 0;
+  for (int j = 0; j < width; ++j) {
+    np_[j] = A(row, j) * inv_d_[j];
+    if (np_[j] != 0.0) ++nonzeros, np_single_ = j;
+  }
   for (int j = width; j < n_; ++j) np_[j] = 0.0;
+  np_width_ = width;
+  if (nonzeros != 1) np_single_ = -1;
 }
 
 void DiagonalDualSolver::step_direction() noexcept {
-  // J's columns are contiguous: J^T np is one dot per column, z a combination of the last n - q columns.
-  small_row_dots(J_.data(), n_, np_.data(), d_.data(), n_, n_);
+  // J's columns are contiguous: J^T np is one dot per column over np's leading nonzero part, z a combination of
+  // the last n - q columns. A bound (torque limit) has one nonzero: d is then that row of J, scaled.
+  if (np_single_ >= 0) {
+    const double a = np_[np_single_];
+    for (int c = 0; c < n_; ++c) d_[c] = a * J_(np_single_, c);
+  } else {
+    small_row_dots(J_.data(), n_, np_.data(), d_.data(), n_, np_width_);
+  }
   if (q_ < n_)
     small_column_product(J_.data() + static_cast<Eigen::Index>(q_) * n_, n_, d_.data() + q_, z_.data(), n_, n_ - q_);
   else
