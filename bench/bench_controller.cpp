@@ -248,7 +248,7 @@ int main(int argc, char** argv) {
                 c.path == Path::Sweep ? "moving" : to_string(c.status), med, quantile(c.us, 0.99), p999, p999 / med,
                 c.pin_ratios.empty() ? NAN : quantile(c.pin_ratios, 0.5), quantile(to_optimal, 0.5));
   }
-  std::printf("\nSWEEP: updates that ran the cold solver (eiquadprog), per robot:");
+  std::printf("\nSWEEP: updates that ran the cold solver, per robot:");
   for (const Case& c : cases)
     if (c.path == Path::Sweep)
       std::printf(" %s%s %ld of %ld;", c.robot.c_str(), c.warm ? "" : "-cold", c.cold_solves, c.calls);

@@ -17,11 +17,11 @@ flags="-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-
 cmake -S . -B build/fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only" \
   -DCMAKE_CXX_COMPILER=clang++-14 \
   -DLEGSTIFF_BUILD_FUZZERS=ON -Deiquadprog_DIR="$eiquadprog_dir" -DCMAKE_CXX_FLAGS="$flags" >/dev/null 2>&1
-cmake --build build/fuzz -j"$(nproc)" --target fuzz_urdf fuzz_controller >/dev/null
+cmake --build build/fuzz -j"$(nproc)" --target fuzz_urdf fuzz_controller fuzz_qp >/dev/null
 mkdir -p build/fuzz/findings
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
-for target in urdf controller; do
+for target in urdf controller qp; do
   work="build/fuzz/corpus/$target"
   mkdir -p "$work"
   cp -n tests/fuzz/corpus/"$target"/* "$work"/

@@ -38,11 +38,15 @@ class DiagonalDualSolver final : public DenseQPSolver {
   const char* name() const noexcept override { return "diagonal-dual"; }
 
  private:
-  enum : char { kInactive, kActive };
+  // kExcluded: in the active rows' span and implied by them (to rounding), until the active set changes.
+  enum : char { kInactive, kActive, kExcluded };
   // A row n (in y) counts as in the span of the active ones when what is left of it outside, |J_2^T n|, is below
-  // this fraction of |n|: then no primal step can move along it (R would get a pivot of that size).
-  static constexpr double kDependent = 1e-12;
+  // this fraction of |n|: then no primal step can move along it (R would get a pivot of that size). The rotations
+  // leave an exactly dependent row up to a few 1e-12 outside on rows scaled a thousandfold apart (found by
+  // fuzz_qp), and a step of s / |J_2^T n|^2 along that would be 1e20 long.
+  static constexpr double kDependent = 1e-9;
   static constexpr double kViolated = 1e-12;  // a row is violated below -kViolated (1 + |ci0| + |CI x|)
+  static constexpr double kImplied = 1e-9;    // a dependent row's implied value, relative to its terms
 
   bool scale_from(const MatrixX& H) noexcept;     // inv_d_ from a diagonal positive H; false otherwise
   void step_direction() noexcept;                 // d = J^T np, z = J_2 d_2, r = R^-1 d_1 (np from gather_row)
@@ -51,6 +55,8 @@ class DiagonalDualSolver final : public DenseQPSolver {
   void drop_active(int k) noexcept;               // the active row at position k leaves
   // np = D^-1 A.row(row)^T, whose entries from `width` on are zero; also notes np's nonzeros for step_direction.
   void gather_row(const MatrixX& A, int row, int width) noexcept;
+  double active_offset(const DenseQP& qp, int k) const noexcept;  // b of the active row at position k
+  void clear_exclusions() noexcept;
 
   int n_ = 0, n_eq_ = 0, n_in_ = 0, q_ = 0, iterations_ = 0;
   int np_width_ = 0, np_single_ = -1;  // np is zero from np_width_ on; np_single_: its only nonzero, else -1
@@ -60,6 +66,7 @@ class DiagonalDualSolver final : public DenseQPSolver {
   MatrixX J_, R_;
   std::vector<int> active_;  // positions [0, n_eq) hold the equalities, then the active rows of CI
   std::vector<char> state_;
+  int excluded_ = 0;  // rows marked kExcluded
 };
 
 bool DiagonalDualSolver::scale_from(const MatrixX& H) noexcept {
@@ -190,11 +197,13 @@ QPStatus DiagonalDualSolver::solve(const DenseQP& qp, VectorX& x) noexcept {
     add_active(-1 - e, t);
   }
   std::fill(state_.begin(), state_.end(), kInactive);
+  excluded_ = 0;
   while (true) {
     // Step 1: the most violated inactive row; none, and y is the optimum.
     for (int i = 0; i < n_; ++i) x_[i] = y_[i] * inv_d_[i];
     s_ = qp.ci0;
     small_column_product(qp.CI.data(), qp.CI.outerStride(), x_.data(), s_.data(), n_in_, width, ProductInto::Add);
+  pick:
     int p = -1;
     double worst = 0.0;
     for (int i = 0; i < n_in_; ++i) {
@@ -212,12 +221,27 @@ QPStatus DiagonalDualSolver::solve(const DenseQP& qp, VectorX& x) noexcept {
     while (true) {
       if (++iterations_ > max_steps) return QPStatus::MaxIterations;
       step_direction();
+      const double outside = outside_norm();
+      const bool primal = outside > kDependent * np_.norm();
+      if (!primal && u_p == 0.0) {
+        // Row p is a combination sum_k r_k n_k of the active rows, which hold with equality: its value there is
+        // b_p - sum_k r_k b_k whatever y. When that is not negative, its violation is the rounding of the steps
+        // so far (a row repeated, or an equality's copy), and it is passed over until the active set changes.
+        double implied = qp.ci0[p], terms = 1.0 + std::abs(qp.ci0[p]);
+        for (int k = 0; k < q_; ++k) {
+          const double rb = r_[k] * active_offset(qp, k);
+          implied -= rb, terms += std::abs(rb);
+        }
+        if (implied >= -kImplied * terms) {
+          state_[p] = kExcluded;
+          ++excluded_;
+          goto pick;
+        }
+      }
       int leave = -1;
       double t1 = std::numeric_limits<double>::infinity();
       for (int k = n_eq_; k < q_; ++k)
         if (r_[k] > 0.0 && u_[k] / r_[k] < t1) t1 = u_[k] / r_[k], leave = k;
-      const double outside = outside_norm();
-      const bool primal = outside > kDependent * np_.norm();
       const double t2 = primal ? -s_p / (outside * outside) : std::numeric_limits<double>::infinity();
       const double t = std::min(t1, t2);
       // No step in either space: row p and the active rows that oppose it admit no point (Farkas).
@@ -225,6 +249,7 @@ QPStatus DiagonalDualSolver::solve(const DenseQP& qp, VectorX& x) noexcept {
       if (primal) y_ += t * z_;
       for (int k = 0; k < q_; ++k) u_[k] -= t * r_[k];
       u_p += t;
+      clear_exclusions();  // the active set changes below
       if (primal && t == t2) {
         add_active(p, u_p);
         state_[p] = kActive;
@@ -239,6 +264,18 @@ QPStatus DiagonalDualSolver::solve(const DenseQP& qp, VectorX& x) noexcept {
       }
     }
   }
+}
+
+double DiagonalDualSolver::active_offset(const DenseQP& qp, int k) const noexcept {
+  const int row = active_[k];
+  return row < 0 ? qp.ce0[-1 - row] : qp.ci0[row];
+}
+
+void DiagonalDualSolver::clear_exclusions() noexcept {
+  if (excluded_ == 0) return;
+  for (char& st : state_)
+    if (st == kExcluded) st = kInactive;
+  excluded_ = 0;
 }
 
 }  // namespace

@@ -218,3 +218,53 @@ TEST(DiagonalDualSolver, RefusesWhatItCannotSolveWithAnError) {
   EXPECT_EQ(solver->solve(qp, x), QPStatus::Optimal);
   EXPECT_LT((qp.CE * x + qp.ce0).norm(), 1e-14);
 }
+
+// Found by fuzz_qp. An inequality that repeats the equality row: after the equality's step from the unconstrained
+// minimum (1e6 away, H spanning 2^-17 to 2^17) it reads -1e-9, and it lies in the active rows' span, so no step can
+// move it. Its value there is implied by the equality's (b_p - r b_e = 0): it is passed over, not taken for a proof
+// that the set is empty.
+TEST(DiagonalDualSolver, ARowImpliedByTheActiveOnesIsNotAProofOfInfeasibility) {
+  DenseQP qp;
+  qp.resize(3, 1, 2);
+  qp.H.diagonal() << std::ldexp(1.0, -17), 0.25, std::ldexp(1.0, 17);
+  qp.g << 7.75, 0.8125, -8.0;
+  qp.CE << -8.0, -8.0, -8.0;
+  qp.ce0 << -8.0;
+  qp.CI << -8.0, -8.0, -8.0, -8.0, -8.0, -8.0;
+  qp.ci0 << -8.0, -8.0;
+  auto solver = make_diagonal_dual_solver(), reference = make_eiquadprog_solver();
+  solver->reserve(3, 1, 2);
+  reference->reserve(3, 1, 2);
+  VectorX x(3), x_ref(3);
+  ASSERT_EQ(reference->solve(qp, x_ref), QPStatus::Optimal);
+  ASSERT_EQ(solver->solve(qp, x), QPStatus::Optimal);
+  EXPECT_LT((x - x_ref).lpNorm<Eigen::Infinity>(), 1e-8 * (1.0 + x_ref.lpNorm<Eigen::Infinity>()));
+}
+
+// Found by fuzz_qp. Rows 6 and 7 are opposite (a x <= -7.875 and a x >= 8): no point. On the way there a bound on
+// x_0 lies in the active rows' span, up to 5e-12 of its norm after the rotations (rows scaled a thousandfold apart);
+// taken as independent, the step along it was 1e26 long and the answer "optimal" at x = 1e16.
+TEST(DiagonalDualSolver, ANearlyDependentRowTakesNoStep) {
+  DenseQP qp;
+  qp.resize(8, 0, 12);
+  qp.H.diagonal() << 1024.0, VectorX::Constant(7, 1.0 / 1024.0);
+  qp.H(2, 2) = 1.0;
+  qp.g << VectorX::Constant(7, -8.0), 1.8125;
+  qp.CI << 1.6875, -1.5, -8, -8, -8, -8, -8, -8,  //
+      -8, -8, -8, -8, -8, -8, -5.5625, -8,          //
+      -7.8125, -8, -8, -8, -8, -8, -8, -8,          //
+      -7.8125, -8, -8, -8, -8, -8, -8, -8,          //
+      -8, 0, 0, 0, 0, 0, 0, 0,                      //
+      -8, -8, -8, -5.75, -8, -8, -6.8125, -8,       //
+      -8, -7.8125, -8, -8, -8, -8, -8, -7.9375,     //
+      8, 7.8125, 8, 8, 8, 8, 8, 7.9375,             //
+      -8, -8, -8, -8, -2.3125, 1.75, 1.6875, -1.5,  //
+      -8, -8, 1.9375, -3.625, -7.8125, -8, -8, -8,  //
+      -8, -7, -8, 4.5625, -8, -8, -8, 4.5625,       //
+      0, 0, 0, 0, 0, 0, 0, 7.9375;
+  qp.ci0 << -8, -8, -8, -8, -8, -8, -7.875, -8, -8, -4, -8, -7.5625;
+  auto solver = make_diagonal_dual_solver();
+  solver->reserve(8, 0, 12);
+  VectorX x(8);
+  EXPECT_EQ(solver->solve(qp, x), QPStatus::Infeasible);
+}

@@ -2,7 +2,7 @@
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "LEGSTIFF_BUILD_FUZZERS needs Clang (libFuzzer), got ${CMAKE_CXX_COMPILER_ID}")
 endif()
-foreach(target fuzz_urdf fuzz_controller)
+foreach(target fuzz_urdf fuzz_controller fuzz_qp)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE legstiff_planning)
   target_compile_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
