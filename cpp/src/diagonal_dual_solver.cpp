@@ -10,6 +10,7 @@
 #include <limits>
 #include <vector>
 
+#include "legstiff/householder.hpp"
 #include "legstiff/small_product.hpp"
 
 namespace legstiff {
@@ -26,6 +27,9 @@ class DiagonalDualSolver final : public DenseQPSolver {
     R_.setZero(n, n);
     y_.setZero(n), x_.setZero(n), z_.setZero(n), d_.setZero(n), np_.setZero(n), r_.setZero(n), u_.setZero(n);
     active_.assign(n, 0);
+    E_.setZero(n, n_eq);
+    eq_coeffs_.setZero(n_eq), eq_norms_.setZero(n_eq), t_.setZero(n);
+    eq_lengths_.assign(n_eq, 0);
     s_.setZero(n_in);
     state_.assign(n_in, kInactive);
   }
@@ -57,6 +61,7 @@ class DiagonalDualSolver final : public DenseQPSolver {
   void gather_row(const MatrixX& A, int row, int width) noexcept;
   double active_offset(const DenseQP& qp, int k) const noexcept;  // b of the active row at position k
   void clear_exclusions() noexcept;
+  bool join_equalities(const DenseQP& qp) noexcept;  // J, R, y and u with every equality active; false if dependent
 
   int n_ = 0, n_eq_ = 0, n_in_ = 0, q_ = 0, iterations_ = 0;
   int np_width_ = 0, np_single_ = -1;  // np is zero from np_width_ on; np_single_: its only nonzero, else -1
@@ -65,6 +70,9 @@ class DiagonalDualSolver final : public DenseQPSolver {
   VectorX inv_d_, y_, x_, z_, d_, np_, r_, u_, s_;
   MatrixX J_, R_;
   std::vector<int> active_;  // positions [0, n_eq) hold the equalities, then the active rows of CI
+  MatrixX E_;                // the equalities' normals D^-1 CE^T (n x n_eq), then their Householder QR
+  VectorX eq_coeffs_, eq_norms_, t_;
+  std::vector<Eigen::Index> eq_lengths_;
   std::vector<char> state_;
   int excluded_ = 0;  // rows marked kExcluded
 };
@@ -183,19 +191,7 @@ QPStatus DiagonalDualSolver::solve(const DenseQP& qp, VectorX& x) noexcept {
     return QPStatus::Error;
   const int width = qp.ci_width();
   const int max_steps = 10 * (n_ + n_eq_ + n_in_) + 10;
-  J_.setIdentity();
-  for (int i = 0; i < n_; ++i) y_[i] = -qp.g[i] * inv_d_[i];  // the unconstrained minimum
-  // The equalities join first, each with the full step onto its row.
-  for (int e = 0; e < n_eq_; ++e) {
-    gather_row(qp.CE, e, n_);
-    step_direction();
-    const double outside = outside_norm();
-    if (!(outside > kDependent * np_.norm())) return QPStatus::Error;  // dependent equality rows
-    const double t = -(np_.dot(y_) + qp.ce0[e]) / (outside * outside);
-    y_ += t * z_;
-    for (int k = 0; k < q_; ++k) u_[k] -= t * r_[k];
-    add_active(-1 - e, t);
-  }
+  if (!join_equalities(qp)) return QPStatus::Error;  // dependent equality rows
   std::fill(state_.begin(), state_.end(), kInactive);
   excluded_ = 0;
   while (true) {
@@ -264,6 +260,42 @@ QPStatus DiagonalDualSolver::solve(const DenseQP& qp, VectorX& x) noexcept {
       }
     }
   }
+}
+
+bool DiagonalDualSolver::join_equalities(const DenseQP& qp) noexcept {
+  // All at once rather than a row at a time: the normals' QR, N = Q [R; 0], gives J = Q and R, where a Givens
+  // sweep per row costs twice as much on the relaxed QP's 13 rows. With gt = D^-1 g and v = R^-T b, the point is
+  // y = -Q [v; Q_2^T gt] (N^T y = -b, and y + gt in the span of N), and R u = Q_1^T gt - v.
+  for (int i = 0; i < n_; ++i) y_[i] = -qp.g[i] * inv_d_[i];  // the unconstrained minimum
+  J_.setIdentity();
+  if (n_eq_ == 0) return true;
+  if (n_eq_ > n_) return false;
+  auto N = E_.leftCols(n_eq_);
+  for (int e = 0; e < n_eq_; ++e) {
+    for (int i = 0; i < n_; ++i) N(i, e) = qp.CE(e, i) * inv_d_[i];
+    eq_norms_[e] = N.col(e).norm();
+  }
+  householder_qr_in_place(N, eq_coeffs_, eq_lengths_.data());
+  for (int e = 0; e < n_eq_; ++e)  // a pivot that small: the row is (nearly) a combination of the ones before
+    if (!(std::abs(N(e, e)) > kDependent * eq_norms_[e])) return false;
+  form_householder_q(N, eq_coeffs_, J_);
+  for (int j = 0; j < n_eq_; ++j)
+    for (int i = 0; i <= j; ++i) R_(i, j) = N(i, j);
+  t_ = -y_;  // gt
+  apply_householder_qt(N, eq_coeffs_, t_, eq_lengths_.data());
+  auto v = r_.head(n_eq_);
+  v = qp.ce0;
+  solve_r_transpose(N, v);
+  auto u = u_.head(n_eq_);
+  u = t_.head(n_eq_) - v;
+  solve_r(N, u);
+  t_.head(n_eq_) = v;
+  t_ *= -1.0;
+  y_ = t_;
+  apply_householder_q(N, eq_coeffs_, y_, eq_lengths_.data());
+  for (int e = 0; e < n_eq_; ++e) active_[e] = -1 - e;
+  q_ = n_eq_;
+  return true;
 }
 
 double DiagonalDualSolver::active_offset(const DenseQP& qp, int k) const noexcept {

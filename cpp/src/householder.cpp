@@ -140,6 +140,19 @@ void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<c
     if (coeffs[k] != 0.0) reflect(qr.col(k).data() + k, lengths ? lengths[k] : rows - k, coeffs[k], x.data() + k);
 }
 
+void form_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
+                        MatrixX& q) noexcept {
+  const Eigen::Index rows = qr.rows();
+  q.setIdentity();
+  for (Eigen::Index k = coeffs.size() - 1; k >= 0; --k) {
+    const double tau = coeffs[k];
+    if (tau == 0.0) continue;
+    const double* v = qr.col(k).data() + k;
+    reflect_columns(v, nonzero_length(v, rows - k), tau, q.data() + k + k * q.outerStride(), q.outerStride(),
+                    rows - k);
+  }
+}
+
 void apply_householder_qt(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
                           Eigen::Ref<VectorX> x, const Eigen::Index* lengths) noexcept {
   // Each reflector is its own inverse and transpose: Q^T = H_{k-1} ... H_0.

@@ -29,6 +29,13 @@ TEST(Householder, MatchesEigenQrWithoutAllocating) {
     EXPECT_LT((q.leftCols(cols) * r - a).norm(), 1e-10 * a.norm());
     EXPECT_LT((q.transpose() * q - MatrixX::Identity(rows, rows)).norm(), 1e-10 * rows);
     EXPECT_TRUE(householder_full_rank(qr, cols, 1e-10));
+    MatrixX formed(rows, rows);
+    {
+      legstiff_test::AllocationGuard formed_guard;
+      form_householder_q(qr, coeffs, formed);
+      EXPECT_EQ(formed_guard.count(), 0u);
+    }
+    EXPECT_LT((formed - q).norm(), 1e-13 * rows) << rows << "x" << cols;  // the same reflections, fewer columns
     a.col(cols - 1) = a.col(0);  // dependent columns are seen
     qr = a;
     householder_qr_in_place(qr, coeffs);

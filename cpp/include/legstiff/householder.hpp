@@ -25,6 +25,11 @@ void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<c
 // On a vector: with the factorisation's `lengths`, each reflection spans only its reflector's nonzeros.
 void apply_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
                          Eigen::Ref<VectorX> x, const Eigen::Index* lengths = nullptr) noexcept;
+// q <- Q, explicitly (q: rows x rows, allocated by the caller). Applied to the identity from the last reflector
+// back, H_k meets only columns k on, where the product so far differs from the identity; apply_householder_q on
+// an identity spans every column.
+void form_householder_q(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
+                        MatrixX& q) noexcept;
 // x <- Q^T x.
 void apply_householder_qt(const Eigen::Ref<const MatrixX>& qr, const Eigen::Ref<const VectorX>& coeffs,
                           Eigen::Ref<VectorX> x, const Eigen::Index* lengths = nullptr) noexcept;
