@@ -1,5 +1,6 @@
 // The diagonal-H dual solver (diagonal_dual_solver.cpp) against eiquadprog on random QPs, feasible, infeasible
-// and degenerate, against closed forms, and on its refusals; it allocates nothing once reserved.
+// and degenerate, and on its refusals; it allocates nothing once reserved. The closed forms both backends must
+// meet are in test_eiquadprog_solver.cpp.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -109,7 +110,8 @@ TEST(DiagonalDualSolver, GivesEiquadprogsAnswerOnRandomDiagonalQPs) {
   // The controller's shapes among them: the reduced QP (6 x 58), the relaxed one (32 variables, 13 equalities,
   // rows on the first 19), the paper model's (11 x 5 x 18).
   for (auto [n, n_eq, n_in, dependent, unit, zero_tail] :
-       {std::tuple{1, 0, 2, 0, 1, 0}, {3, 1, 6, 0, 0, 0}, {6, 0, 20, 4, 19, 0}, {11, 5, 8, 2, 5, 4}, {12, 4, 30, 6, 6, 0},
+       {std::tuple{1, 0, 2, 0, 1, 0}, {3, 1, 6, 0, 0, 0}, {6, 0, 20, 4, 19, 0}, {11, 5, 8, 2, 5, 4},
+        {12, 4, 30, 6, 6, 0},
         {32, 13, 20, 6, 19, 13}, {24, 0, 60, 0, 0, 0}}) {
     auto ours = make_diagonal_dual_solver(), reference = make_eiquadprog_solver();
     const DenseQP shape = random_qp(rng, n, n_eq, n_in, 0.0, dependent, unit, zero_tail);
@@ -127,65 +129,6 @@ TEST(DiagonalDualSolver, GivesEiquadprogsAnswerOnRandomDiagonalQPs) {
   EXPECT_GT(counts.optimal, 150);   // optimal problems with rows that bind,
   EXPECT_GT(counts.active, 600);
   EXPECT_GT(counts.infeasible, 40);  // and problems without a point, were both reached
-}
-
-TEST(DiagonalDualSolver, BoxQPMatchesItsClosedForm) {
-  // min sum h_i x_i^2 / 2 + g_i x_i over lo <= x <= hi: x = clip(-g / h), each clipped bound active with
-  // multiplier |h x + g|.
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> u(-2.0, 2.0), pos(0.5, 3.0);
-  const int n = 5;
-  auto solver = make_diagonal_dual_solver();
-  solver->reserve(n, 0, 2 * n);
-  int clipped_total = 0;
-  for (int trial = 0; trial < 40; ++trial) {
-    DenseQP qp;
-    qp.resize(n, 0, 2 * n);
-    VectorX h(n), lo(n), hi(n);
-    for (int i = 0; i < n; ++i) h[i] = pos(rng), qp.g[i] = u(rng), lo[i] = -0.5 * pos(rng), hi[i] = 0.5 * pos(rng);
-    qp.H = h.asDiagonal();
-    qp.CI.topRows(n).setIdentity();
-    qp.ci0.head(n) = -lo;
-    qp.CI.bottomRows(n) = -MatrixX::Identity(n, n);
-    qp.ci0.tail(n) = hi;
-    VectorX x(n);
-    ASSERT_EQ(solver->solve(qp, x), QPStatus::Optimal);
-    const VectorX expected = (-qp.g.cwiseQuotient(h)).cwiseMax(lo).cwiseMin(hi);
-    EXPECT_LT((x - expected).lpNorm<Eigen::Infinity>(), 1e-14);
-    int clipped = 0;
-    for (int i = 0; i < n; ++i) clipped += expected[i] != -qp.g[i] / h[i];
-    ASSERT_EQ(solver->active_set_size(), clipped);
-    for (int k = 0; k < clipped; ++k) {
-      const int i = solver->active_inequality(k) % n;
-      EXPECT_NEAR(solver->active_multiplier(k), std::abs(h[i] * x[i] + qp.g[i]), 1e-13);
-    }
-    clipped_total += clipped;
-  }
-  EXPECT_GT(clipped_total, 20);
-  EXPECT_STREQ(solver->name(), "diagonal-dual");
-}
-
-TEST(DiagonalDualSolver, LeastNormPointOnAHyperplaneAndIncompatibleBounds) {
-  DenseQP qp;
-  qp.resize(3, 1, 0);
-  qp.H.setIdentity();
-  const Vector3 a(1.0, -2.0, 0.5);
-  qp.CE.row(0) = a.transpose();
-  qp.ce0[0] = -4.0;
-  auto solver = make_diagonal_dual_solver();
-  solver->reserve(3, 1, 0);
-  VectorX x(3);
-  ASSERT_EQ(solver->solve(qp, x), QPStatus::Optimal);
-  EXPECT_LT((x - a * 4.0 / a.squaredNorm()).norm(), 1e-15);
-
-  DenseQP pair;
-  pair.resize(1, 0, 2);
-  pair.H(0, 0) = 2.0;
-  pair.CI << 1.0, -1.0;  // x >= 1 and -x >= 1
-  pair.ci0 << -1.0, -1.0;
-  solver->reserve(1, 0, 2);
-  x.resize(1);
-  EXPECT_EQ(solver->solve(pair, x), QPStatus::Infeasible);
 }
 
 TEST(DiagonalDualSolver, RefusesWhatItCannotSolveWithAnError) {

@@ -47,7 +47,8 @@ bool kkt_holds(const legstiff::DenseQP& qp, const legstiff::VectorX& x, const le
   using legstiff::VectorX;
   const VectorX start = qp.g.cwiseQuotient(qp.H.diagonal()).cwiseAbs();
   VectorX residual = qp.H * x + qp.g;
-  double terms = 1.0 + qp.g.lpNorm<Eigen::Infinity>() + (qp.H.diagonal().cwiseProduct(x.cwiseAbs() + start)).lpNorm<Eigen::Infinity>();
+  double terms = 1.0 + qp.g.lpNorm<Eigen::Infinity>() +
+                 qp.H.diagonal().cwiseProduct(x.cwiseAbs() + start).lpNorm<Eigen::Infinity>();
   for (int k = 0; k < s.active_set_size() - qp.n_eq(); ++k) {
     const int row = s.active_inequality(k);
     const double mu = s.active_multiplier(k), row_terms = 1.0 + std::abs(qp.ci0[row]) +
