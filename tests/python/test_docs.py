@@ -37,7 +37,7 @@ def test_docs_build_with_warnings_as_errors(tmp_path):
                         str(tmp_path)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-3000:]
     for page in ["index", "architecture", "tutorial", "scenario_reference", "paper_example", "equations",
-                 "python_api", "cpp_api"]:
+                 "performance", "python_api", "cpp_api"]:
         assert (tmp_path / f"{page}.html").exists(), page
     api = (tmp_path / "python_api.html").read_text()
     assert "Controller" in api and "PlaneEstimator" in api and "dask_map" in api
