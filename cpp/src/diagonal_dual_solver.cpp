@@ -57,6 +57,9 @@ class DiagonalDualSolver final : public DenseQPSolver {
   double outside_norm() const noexcept;           // |d_2|: np's part outside the active rows' span
   void add_active(int row, double multiplier) noexcept;  // R and J for np joining, from d
   void drop_active(int k) noexcept;               // the active row at position k leaves
+  // The rotation (c, s) taking (a, b) to (h, 0); returns h. Both updates of J [R; 0] = N use it.
+  static double givens(double a, double b, double& c, double& s) noexcept;
+  void rotate_j_columns(int j, double c, double s) noexcept;  // (J_j, J_j+1) <- (c J_j + s J_j+1, c J_j+1 - s J_j)
   // np = D^-1 A.row(row)^T, whose entries from `width` on are zero; also notes np's nonzeros for step_direction.
   void gather_row(const MatrixX& A, int row, int width) noexcept;
   double active_offset(const DenseQP& qp, int k) const noexcept;  // b of the active row at position k
@@ -117,11 +120,8 @@ void DiagonalDualSolver::step_direction() noexcept {
     small_column_product(J_.data() + static_cast<Eigen::Index>(q_) * n_, n_, d_.data() + q_, z_.data(), n_, n_ - q_);
   else
     z_.setZero();
-  for (int i = q_ - 1; i >= 0; --i) {  // R r = d_1, back substitution
-    double v = d_[i];
-    for (int k = i + 1; k < q_; ++k) v -= R_(i, k) * r_[k];
-    r_[i] = v / R_(i, i);
-  }
+  r_.head(q_) = d_.head(q_);  // R r = d_1
+  solve_r(R_, r_.head(q_));
 }
 
 double DiagonalDualSolver::outside_norm() const noexcept {
@@ -130,21 +130,30 @@ double DiagonalDualSolver::outside_norm() const noexcept {
   return std::sqrt(s);
 }
 
+double DiagonalDualSolver::givens(double a, double b, double& c, double& s) noexcept {
+  const double h = std::sqrt(a * a + b * b);  // no overflow at these scales
+  c = a / h, s = b / h;
+  return h;
+}
+
+void DiagonalDualSolver::rotate_j_columns(int j, double c, double s) noexcept {
+  double* p = J_.data() + static_cast<Eigen::Index>(j) * n_;
+  double* q = p + n_;
+  for (int k = 0; k < n_; ++k) {
+    const double t1 = p[k], t2 = q[k];
+    p[k] = c * t1 + s * t2;
+    q[k] = c * t2 - s * t1;
+  }
+}
+
 void DiagonalDualSolver::add_active(int row, double multiplier) noexcept {
   // Rotations of J's columns from the last to q's zero d below position q, so that J_1^T np fills R's new column.
   for (int j = n_ - 1; j > q_; --j) {
-    const double a = d_[j - 1], b = d_[j];
-    if (b == 0.0) continue;
-    const double h = std::sqrt(a * a + b * b), c = a / h, s = b / h;  // no overflow at these scales
-    d_[j - 1] = h;
+    if (d_[j] == 0.0) continue;
+    double c, s;
+    d_[j - 1] = givens(d_[j - 1], d_[j], c, s);
     d_[j] = 0.0;
-    double* p = J_.data() + static_cast<Eigen::Index>(j - 1) * n_;
-    double* q = p + n_;
-    for (int k = 0; k < n_; ++k) {
-      const double t1 = p[k], t2 = q[k];
-      p[k] = c * t1 + s * t2;
-      q[k] = c * t2 - s * t1;
-    }
+    rotate_j_columns(j - 1, c, s);
   }
   for (int i = 0; i <= q_; ++i) R_(i, q_) = d_[i];
   active_[q_] = row;
@@ -162,23 +171,16 @@ void DiagonalDualSolver::drop_active(int k) noexcept {
   }
   --q_;
   for (int j = k; j < q_; ++j) {
-    const double a = R_(j, j), b = R_(j + 1, j);
-    if (b == 0.0) continue;
-    const double h = std::sqrt(a * a + b * b), c = a / h, s = b / h;  // no overflow at these scales
-    R_(j, j) = h;
+    if (R_(j + 1, j) == 0.0) continue;
+    double c, s;
+    R_(j, j) = givens(R_(j, j), R_(j + 1, j), c, s);
     R_(j + 1, j) = 0.0;
     for (int l = j + 1; l < q_; ++l) {
       const double t1 = R_(j, l), t2 = R_(j + 1, l);
       R_(j, l) = c * t1 + s * t2;
       R_(j + 1, l) = c * t2 - s * t1;
     }
-    double* p = J_.data() + static_cast<Eigen::Index>(j) * n_;
-    double* q = p + n_;
-    for (int m = 0; m < n_; ++m) {
-      const double t1 = p[m], t2 = q[m];
-      p[m] = c * t1 + s * t2;
-      q[m] = c * t2 - s * t1;
-    }
+    rotate_j_columns(j, c, s);
   }
 }
 
